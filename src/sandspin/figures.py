@@ -1,0 +1,185 @@
+"""The paper's figures: the data behind each, and the matplotlib figure.
+
+Each figure has a ``*_data`` function returning an xarray Dataset and a
+plotting function taking that Dataset and returning a ``Figure``; models know
+nothing of figures. :func:`write_figure` stores PNG, PDF, CSV and NetCDF.
+"""
+
+import os
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import xarray as xr  # noqa: E402
+
+from . import theory  # noqa: E402
+from .params import RunParams  # noqa: E402
+from .simulate import run, save  # noqa: E402
+
+#: Tilts of Figure 3: every degree the model accepts (0 <= alpha < 90).
+FIGURE3_ALPHAS = np.arange(0.0, 90.0, 1.0)
+
+
+def figure3_data(alphas=FIGURE3_ALPHAS, params=None, progress=False):
+    """``R_k(α)`` from the automaton with ``R_c(α)`` and ``R_c^φ(α)``.
+
+    Examples
+    --------
+    >>> ds = figure3_data([30, 45], RunParams(R_max=2.0, dR=0.02, dphi_deg=3.0))
+    >>> ds.R_k.sel(alpha=30).item()
+    0.0
+    """
+    from tqdm.auto import tqdm
+
+    params = params or RunParams()
+    alphas = np.asarray(alphas, dtype=float)
+    keys = ("R_k", "R_k_left", "R_k_right", "break_R_left", "break_R_right")
+    rows = {k: [] for k in (*keys, "rotations", "steady")}
+    for alpha in tqdm(alphas, desc="Figure 3", unit="tilt", disable=not progress, leave=False):
+        ds = run(params.replace(alpha=float(alpha)))
+        for k in keys:
+            rows[k].append(float(ds[k]))
+        rows["rotations"].append(int(ds.attrs["rotations"]))
+        rows["steady"].append(int(ds.attrs["steady"]))
+    out = xr.Dataset(
+        {k: ("alpha", np.asarray(v)) for k, v in rows.items()},
+        coords={"alpha": ("alpha", alphas, {"units": "degree", "long_name": "tilt"})},
+        attrs={k: v for k, v in ds.attrs.items() if k not in ("alpha", "rotations", "steady")},
+    )
+    out["R_c"] = ("alpha", theory.critical_radius(alphas, params.theta_f), {"long_name": "Eq. 7"})
+    out["R_c_phi"] = ("alpha", theory.azimuthal_critical_radius(alphas, params.theta_f))
+    for k in ("R_k", "R_k_left", "R_k_right", "R_c", "R_c_phi", "break_R_left", "break_R_right"):
+        out[k].attrs["units"] = "g/omega^2"
+    return out
+
+
+def plot_figure3(ds):
+    """R_k from the automaton (circles) against R_c of Eq. 7 (line)."""
+    fig, ax = plt.subplots(figsize=(6.0, 4.5), constrained_layout=True)
+    fine = np.linspace(0.0, 89.99, 1000)
+    theta_f = float(ds.attrs["theta_f"])
+    ax.plot(fine, theory.critical_radius(fine, theta_f), "k-", lw=1.5, label=r"$R_c$ (Eq. 7)")
+    ax.plot(fine, theory.azimuthal_critical_radius(fine, theta_f), "k:", lw=1.0, label=r"$R_c^{\phi}$ (azimuthal)")
+    ax.plot(ds.alpha, ds.R_k, "o-", ms=3.5, mfc="white", color="tab:blue", lw=0.8, label=r"$R_k$ simulation")
+    ax.axvline(theta_f, color="0.6", lw=0.8, ls="--")
+    ax.text(theta_f + 0.8, 0.05, r"$\alpha=\theta_f$", color="0.4", fontsize=8)
+    ax.set(xlim=(0, 90), ylim=(0, None), xlabel=r"tilt $\alpha$ (degrees)", ylabel=r"$R = r\omega^2/g$")
+    ax.set_title(rf"Fig. 3: kink radius and critical radius, $\theta_f={theta_f:g}^\circ$", fontsize=10)
+    ax.legend(loc="upper left", fontsize=8)
+    return fig
+
+
+def figure5_data(alpha=45.0, params=None):
+    """Half a rotation of the steady profile for both preparations at ``alpha``.
+
+    The half rotation starts when the ``R > 0`` end is highest (phase 90°)
+    and ends at phase 270°.
+    """
+    params = (params or RunParams()).replace(alpha=float(alpha))
+    parts, kinks = [], {}
+    for init in ("tilt", "spin-then-tilt"):
+        ds = run(params.replace(init=init))
+        half = ds.h.sizes["step"] // 2
+        h = np.concatenate([ds.h.values[-1:], ds.h.values[:half]])
+        phase = np.concatenate([ds.phase.values[-1:], ds.phase.values[:half]])
+        parts.append(
+            xr.Dataset(
+                {"h": (("step", "R"), h, ds.h.attrs), "phase": ("step", phase, ds.phase.attrs)},
+                coords={"R": ds.R, "step": np.arange(h.shape[0])},
+            )
+        )
+        kinks[init] = {k: float(ds[k]) for k in ("R_k", "R_k_left", "R_k_right", "R_c")}
+        kinks[init]["rotations"] = int(ds.attrs["rotations"])
+    out = xr.concat(parts, dim=xr.DataArray(["tilt", "spin-then-tilt"], dims="init", name="init"))
+    for name in ("R_k", "R_k_left", "R_k_right", "rotations"):
+        out[name] = ("init", [kinks[i][name] for i in out.init.values])
+    out["R_c"] = kinks["tilt"]["R_c"]
+    out.attrs = {k: v for k, v in ds.attrs.items() if k not in ("init", "rotations", "steady")}
+    return out
+
+
+def plot_figure5(ds, lines=6):
+    """Profiles during half a rotation: open circles first, filled circles last."""
+    fig, axes = plt.subplots(2, 1, figsize=(6.5, 7.5), sharex=True, constrained_layout=True)
+    titles = {"tilt": "(a) first tilt, then rotate", "spin-then-tilt": "(b) first rotate vertically, then tilt slowly"}
+    for ax, init in zip(axes, ds.init.values, strict=True):
+        sub = ds.sel(init=init)
+        R, h = sub.R.values, sub.h.values
+        last = h.shape[0] - 1
+        every = max(1, R.size // 60)
+        for k in np.linspace(0, last, lines + 2).round().astype(int)[1:-1]:
+            ax.plot(R, h[k], color="0.55", lw=0.7)
+        ax.plot(R[::every], h[0, ::every], "o", mfc="white", mec="k", ms=4, label=f"phase {sub.phase.values[0]:.0f}°")
+        ax.plot(R[::every], h[last, ::every], "o", color="k", ms=3.5, label=f"phase {sub.phase.values[last]:.0f}°")
+        rk = float(sub.R_k)
+        for x in (-float(sub.R_k_left), float(sub.R_k_right)):
+            ax.axvline(x, color="tab:red", ls="--", lw=0.9)
+        for x in (-float(ds.R_c), float(ds.R_c)):
+            ax.axvline(x, color="tab:blue", ls=":", lw=0.9)
+        _clip_to_interior(ax, R, h)
+        _inset_fluid_region(ax, R, h, rk, lines)
+        ax.set_title(f"{titles[init]}: kink at |R| = {rk:.2f} (red), $R_c$ = {float(ds.R_c):.2f} (blue)", fontsize=9)
+        ax.set_ylabel(r"$h\,\omega^2/g$")
+        ax.legend(loc="lower left", fontsize=8, title="half a rotation", title_fontsize=8)
+    axes[-1].set_xlabel(r"$R = r\omega^2/g$ (R > 0: upper half at phase 90°)")
+    fig.suptitle(rf"Fig. 5: $\alpha={float(ds.attrs['alpha']):g}^\circ$, $\theta_f={float(ds.attrs['theta_f']):g}^\circ$")
+    return fig
+
+
+def _clip_to_interior(ax, R, h, fraction=0.9):
+    """Scale the y axis to ``|R| <= fraction R_max``; grains piled on the walls go off scale."""
+    inner = np.abs(R) <= fraction * np.abs(R).max()
+    low, high = h[:, inner].min(), h[:, inner].max()
+    ax.set_ylim(low - 0.05 * (high - low), high + 0.05 * (high - low))
+    if h.max() > high + 0.05 * (high - low):
+        ax.text(0.99, 0.02, "grains piled on the wall: off scale", transform=ax.transAxes, ha="right", fontsize=7)
+
+
+def _inset_fluid_region(ax, R, h, rk, lines):
+    """Zoom on the fluid-like region, with an arrow from the first profile to the last."""
+    width = max(1.5 * rk, 0.3)
+    inset = ax.inset_axes([0.31, 0.45, 0.38, 0.42])
+    near = np.abs(R) <= width
+    for k in np.linspace(0, h.shape[0] - 1, lines + 2).round().astype(int):
+        inset.plot(R[near], h[k, near], color="0.55", lw=0.6)
+    inset.plot(R[near], h[0, near], "k-", lw=1.0, label="first")
+    inset.plot(R[near], h[-1, near], "k--", lw=1.0, label="last")
+    change = h[-1] - h[0]
+    i = int(np.argmax(np.where(near, np.abs(change), 0.0)))
+    inset.annotate("", xy=(R[i], h[-1, i]), xytext=(R[i], h[0, i]), arrowprops={"arrowstyle": "->", "color": "tab:red"})
+    for x in (-rk, rk):
+        inset.axvline(x, color="tab:red", ls="--", lw=0.8)
+    inset.tick_params(labelsize=6)
+    inset.set_title("fluid-like region", fontsize=7)
+
+
+def write_figure(fig, ds, folder, name, table):
+    """Write ``name``.png/.pdf (the figure), .nc (``ds``) and .csv (``table``).
+
+    Returns the paths written. Each file is complete or absent.
+    """
+    os.makedirs(folder, exist_ok=True)
+    paths = {}
+    for ext in ("png", "pdf"):
+        paths[ext] = os.path.join(folder, f"{name}.{ext}")
+        part = paths[ext] + ".part"
+        fig.savefig(part, dpi=150, format=ext)
+        os.replace(part, paths[ext])
+    plt.close(fig)
+    paths["nc"] = os.path.join(folder, f"{name}.nc")
+    save(ds, paths["nc"])
+    paths["csv"] = os.path.join(folder, f"{name}.csv")
+    table.to_csv(paths["csv"] + ".part", index=False)
+    os.replace(paths["csv"] + ".part", paths["csv"])
+    return paths
+
+
+def figure3_table(ds):
+    return ds.to_dataframe().reset_index()
+
+
+def figure5_table(ds):
+    """Long table: one row per (preparation, step, R)."""
+    return ds[["h", "phase"]].to_dataframe().reset_index()

@@ -1,0 +1,1 @@
+"""Slow, obvious implementations that the fast code is tested against."""

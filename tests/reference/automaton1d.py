@@ -1,0 +1,69 @@
+"""The paper's automaton written out plainly, in pure Python with trig calls.
+
+Same rules as ``sandspin.models._kernel1d`` (docs/model.md), none of its
+shortcuts: the band comes from ``math.tan(beta ± theta_f)`` of the angle
+itself, and the profile is a Python list.
+"""
+
+import math
+
+
+def band(R, phase, alpha, theta_f, beta="radial"):
+    """Allowed slopes ``(lo, hi)`` of ``dh/dR`` at signed radius ``R`` (radians in)."""
+    x = R - math.sin(alpha) * math.sin(phase)
+    if beta == "radial":
+        b = math.atan2(x, math.cos(alpha))
+    else:
+        cos_b = math.cos(alpha) / math.sqrt(R * R + 1 - 2 * R * math.sin(alpha) * math.sin(phase))
+        b = math.acos(min(1.0, cos_b)) * (1.0 if x >= 0 else -1.0)
+    lo = -math.inf if b - theta_f <= -math.pi / 2 else math.tan(b - theta_f)
+    hi = math.inf if b + theta_f >= math.pi / 2 else math.tan(b + theta_f)
+    return lo, hi
+
+
+def relax(h, R_bonds, dR, phase, alpha, theta_f, beta="radial", backward="front", tol=1e-12):
+    """Relax the list ``h`` in place at one phase; returns it."""
+    bands = [band(R, phase, alpha, theta_f, beta) for R in R_bonds]
+    lo = [b[0] * dR for b in bands]
+    hi = [b[1] * dR for b in bands]
+    nb = len(R_bonds)
+    while True:
+        moved = False
+        # uphill is -R for grains flowing towards +R
+        for k in range(nb):
+            if h[k + 1] - h[k] < lo[k] - tol:
+                half = (lo[k] - (h[k + 1] - h[k])) / 2
+                h[k] -= half
+                h[k + 1] += half
+                moved = True
+                j = k - 1
+                while j >= 0 and lo[j] - (h[j + 1] - h[j]) > tol:
+                    excess = lo[j] - (h[j + 1] - h[j])
+                    h[j] -= excess
+                    h[k + 1 if backward == "front" else j + 2] += excess
+                    j -= 1
+        # uphill is +R for grains flowing towards -R
+        for k in reversed(range(nb)):
+            if h[k + 1] - h[k] > hi[k] + tol:
+                half = ((h[k + 1] - h[k]) - hi[k]) / 2
+                h[k + 1] -= half
+                h[k] += half
+                moved = True
+                j = k + 1
+                while j < nb and (h[j + 1] - h[j]) - hi[j] > tol:
+                    excess = (h[j + 1] - h[j]) - hi[j]
+                    h[j + 1] -= excess
+                    h[k if backward == "front" else j - 1] += excess
+                    j += 1
+        if not moved:
+            return h
+
+
+def run(h, n, dR, phases, alphas, theta_f, beta="radial", backward="front", tol=1e-12):
+    """Relax ``h`` (a list over sites ``-n … n``) at each phase; returns every profile."""
+    R_bonds = [(k - n + 0.5) * dR for k in range(2 * n)]
+    out = []
+    for phase, alpha in zip(phases, alphas, strict=True):
+        relax(h, R_bonds, dR, phase, alpha, theta_f, beta, backward, tol)
+        out.append(list(h))
+    return out
