@@ -21,7 +21,25 @@ def band(R, phase, alpha, theta_f, beta="radial"):
     return lo, hi
 
 
-def relax(h, R_bonds, dR, phase, alpha, theta_f, beta="radial", backward="front", tol=1e-12):
+def band_by_addition(R, phase, alpha, theta_f, beta="radial"):
+    """The same band as :func:`band`, by the addition theorem as the kernel computes it.
+
+    A threshold automaton turns one-ulp differences in its band into
+    different avalanches some steps later, so whole trajectories can only be
+    compared when both sides compute the band with the same arithmetic.
+    """
+    x = R - math.sin(alpha) * math.sin(phase)
+    if beta == "radial":
+        t = x / math.cos(alpha)
+    else:
+        t = math.copysign(math.sqrt(x * x + (math.sin(alpha) * math.cos(phase)) ** 2), x) / math.cos(alpha)
+    T = math.tan(theta_f)
+    hi = (t + T) / (1 - t * T) if 1 - t * T > 0 else math.inf
+    lo = (t - T) / (1 + t * T) if 1 + t * T > 0 else -math.inf
+    return lo, hi
+
+
+def relax(h, R_bonds, dR, phase, alpha, theta_f, beta="radial", backward="front", tol=1e-12, band=band):
     """Relax the list ``h`` in place at one phase; returns it."""
     bands = [band(R, phase, alpha, theta_f, beta) for R in R_bonds]
     lo = [b[0] * dR for b in bands]
@@ -59,11 +77,11 @@ def relax(h, R_bonds, dR, phase, alpha, theta_f, beta="radial", backward="front"
             return h
 
 
-def run(h, n, dR, phases, alphas, theta_f, beta="radial", backward="front", tol=1e-12):
+def run(h, n, dR, phases, alphas, theta_f, beta="radial", backward="front", tol=1e-12, band=band):
     """Relax ``h`` (a list over sites ``-n … n``) at each phase; returns every profile."""
     R_bonds = [(k - n + 0.5) * dR for k in range(2 * n)]
     out = []
     for phase, alpha in zip(phases, alphas, strict=True):
-        relax(h, R_bonds, dR, phase, alpha, theta_f, beta, backward, tol)
+        relax(h, R_bonds, dR, phase, alpha, theta_f, beta, backward, tol, band)
         out.append(list(h))
     return out

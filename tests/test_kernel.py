@@ -1,0 +1,130 @@
+"""The compiled kernel against the slow reference, mass conservation and stability after relaxation."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from reference import automaton1d as ref
+
+from sandspin import theory
+from sandspin.models import _kernel1d, advance, bond_radii, initial_profile, site_radii
+from sandspin.params import RunParams
+
+
+def _tol(p):
+    return p.slope_tol * p.dR
+
+
+@pytest.mark.parametrize("beta", ["radial", "eq6"])
+@pytest.mark.parametrize("backward", ["front", "next-but-one"])
+@pytest.mark.parametrize("alpha", [20.0, 45.0, 70.0])
+def test_kernel_matches_reference_trajectory(alpha, beta, backward):
+    """120 steps from a rough surface, both sides computing the band by the addition theorem."""
+    p = RunParams(alpha=alpha, R_max=1.5, dR=0.1, beta=beta, backward=backward)
+    rng = np.random.default_rng(7)
+    h0 = initial_profile(p) + rng.normal(0, 0.3, p.n_sites)
+    phases = np.radians(90.0 + 7.3 * np.arange(120))
+    alphas = np.full(phases.size, math.radians(alpha))
+    fast = advance(h0.copy(), p, phases, alphas)
+    slow = ref.run(list(h0), p.n, p.dR, phases, alphas, math.radians(p.theta_f), beta, backward, _tol(p),
+                   band=ref.band_by_addition)
+    np.testing.assert_allclose(fast, np.array(slow), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("beta", ["radial", "eq6"])
+@pytest.mark.parametrize("backward", ["front", "next-but-one"])
+@pytest.mark.parametrize("alpha", [20.0, 45.0, 70.0])
+def test_kernel_matches_reference_step_by_step(alpha, beta, backward):
+    """Each step from the same profile, the reference computing the band with trig calls.
+
+    ``tan(β + θ_f)`` by trig carries a relative error of ~1e-16/cos²: near a
+    vertical bound (always met somewhere on the diameter) that is ~1e-13, and
+    a chain of marginal bonds adds such errors up. The addition theorem is the
+    better conditioned of the two, so the trig twin is held to 1e-9 per step;
+    the trajectory test above holds the rules themselves to 1e-12.
+    """
+    p = RunParams(alpha=alpha, R_max=1.5, dR=0.1, beta=beta, backward=backward, slope_tol=1e-13)
+    rng = np.random.default_rng(11)
+    h = initial_profile(p) + rng.normal(0, 0.3, p.n_sites)
+    R_bonds = [(k - p.n + 0.5) * p.dR for k in range(2 * p.n)]
+    a = math.radians(alpha)
+    for phase in np.radians(90.0 + 7.3 * np.arange(60)):
+        slow = ref.relax(list(h), R_bonds, p.dR, phase, a, math.radians(p.theta_f), beta, backward, _tol(p))
+        advance(h, p, np.array([phase]), np.array([a]), record=False)
+        np.testing.assert_allclose(h, slow, rtol=0, atol=1e-9)
+
+
+def test_kernel_matches_reference_on_a_full_spin_then_tilt_run():
+    p = RunParams(alpha=50, R_max=1.0, dR=0.05, dphi_deg=6.0, init="spin-then-tilt", tilt_rotations=2)
+    from sandspin import protocols
+
+    phases, alphas = protocols.preparation(p)
+    more, tilt = protocols.rotation(p, phases.size)
+    phases, alphas = np.concatenate([phases, more]), np.concatenate([alphas, tilt])
+    h0 = initial_profile(p)
+    fast = advance(h0.copy(), p, phases, alphas)
+    slow = ref.run(list(h0), p.n, p.dR, phases, alphas, math.radians(p.theta_f), tol=_tol(p), band=ref.band_by_addition)
+    np.testing.assert_allclose(fast, np.array(slow), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("beta", ["radial", "eq6"])
+def test_band_without_trig_matches_theory(beta):
+    p = RunParams()
+    Rb = bond_radii(p)
+    lo, hi = np.empty(Rb.size), np.empty(Rb.size)
+    for phase in (0.0, 33.0, 90.0, 200.0, 270.0):
+        _kernel1d.band_steps(Rb, p.dR, math.radians(phase), math.sin(math.radians(50)), math.cos(math.radians(50)),
+                             math.tan(math.radians(34)), _kernel1d.BETA_CODES[beta], lo, hi)
+        a_lo, a_hi = theory.stability_band(Rb, phase, 50.0, 34.0, beta)
+        expect_lo = np.where(a_lo <= -90, -np.inf, np.tan(np.radians(a_lo)) * p.dR)
+        expect_hi = np.where(a_hi >= 90, np.inf, np.tan(np.radians(a_hi)) * p.dR)
+        finite = np.isfinite(expect_hi) & (np.abs(expect_hi) < 1e6 * p.dR)
+        np.testing.assert_allclose(hi[finite], expect_hi[finite], rtol=1e-9)
+        finite = np.isfinite(expect_lo) & (np.abs(expect_lo) < 1e6 * p.dR)
+        np.testing.assert_allclose(lo[finite], expect_lo[finite], rtol=1e-9)
+        assert np.array_equal(np.isinf(hi), a_hi >= 90.0) and np.array_equal(np.isinf(lo), a_lo <= -90.0)
+
+
+@pytest.mark.parametrize("init", ["tilt", "spin-then-tilt"])
+def test_mass_conserved_over_100_rotations(init):
+    p = RunParams(alpha=45, init=init)
+    h = initial_profile(p)
+    mass0 = h.sum()
+    spr = p.steps_per_rotation
+    phases = math.radians(90) + 2 * math.pi / spr * np.arange(1, 100 * spr + 1)
+    advance(h, p, phases, np.full(phases.size, math.radians(45)), record=False)
+    assert abs(h.sum() - mass0) / np.abs(h).sum() < 1e-12
+    assert not np.allclose(h, initial_profile(p))  # the surface did move
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    alpha=st.floats(0.0, 89.0),
+    theta_f=st.floats(5.0, 80.0),
+    phase=st.floats(0.0, 360.0),
+    beta=st.sampled_from(["radial", "eq6"]),
+    backward=st.sampled_from(["front", "next-but-one"]),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_every_slope_in_its_band_after_relaxation(alpha, theta_f, phase, beta, backward, seed):
+    p = RunParams(alpha=alpha, theta_f=theta_f, R_max=2.0, dR=0.05, beta=beta, backward=backward)
+    rng = np.random.default_rng(seed)
+    h = initial_profile(p) + rng.normal(0, 1.0, p.n_sites)
+    mass0 = h.sum()
+    advance(h, p, np.radians([phase]), np.radians([alpha]), record=False)
+    lo, hi = theory.stability_band(bond_radii(p), phase, alpha, theta_f, beta)
+    slope = np.degrees(np.arctan(np.diff(h) / p.dR))
+    tol = 1e-6  # degrees; the kernel's slack is 1e-10 in slope
+    assert np.all(slope >= lo - tol) and np.all(slope <= hi + tol)
+    assert abs(h.sum() - mass0) <= 1e-12 * np.abs(h).sum()
+
+
+def test_stable_profile_is_left_alone():
+    """The frictionless paraboloid h = R²/2 of an upright bucket is stable: nothing moves, to the bit."""
+    p = RunParams(alpha=0.0)
+    h = 1.0 + 0.5 * site_radii(p) ** 2
+    before = h.copy()
+    advance(h, p, np.radians([90.0, 180.0]), np.radians([0.0, 0.0]), record=False)
+    np.testing.assert_array_equal(h, before)
