@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from reference import automaton1d as ref
 
+from reference import automaton1d as ref
 from sandspin import theory
 from sandspin.models import _kernel1d, advance, bond_radii, initial_profile, site_radii
 from sandspin.params import RunParams
@@ -28,8 +28,9 @@ def test_kernel_matches_reference_trajectory(alpha, beta, backward):
     phases = np.radians(90.0 + 7.3 * np.arange(120))
     alphas = np.full(phases.size, math.radians(alpha))
     fast = advance(h0.copy(), p, phases, alphas)
-    slow = ref.run(list(h0), p.n, p.dR, phases, alphas, math.radians(p.theta_f), beta, backward, _tol(p),
-                   band=ref.band_by_addition)
+    slow = ref.run(
+        list(h0), p.n, p.dR, phases, alphas, math.radians(p.theta_f), beta, backward, _tol(p), band=ref.band_by_addition
+    )
     np.testing.assert_allclose(fast, np.array(slow), rtol=0, atol=1e-12)
 
 
@@ -75,8 +76,17 @@ def test_band_without_trig_matches_theory(beta):
     Rb = bond_radii(p)
     lo, hi = np.empty(Rb.size), np.empty(Rb.size)
     for phase in (0.0, 33.0, 90.0, 200.0, 270.0):
-        _kernel1d.band_steps(Rb, p.dR, math.radians(phase), math.sin(math.radians(50)), math.cos(math.radians(50)),
-                             math.tan(math.radians(34)), _kernel1d.BETA_CODES[beta], lo, hi)
+        _kernel1d.band_steps(
+            Rb,
+            p.dR,
+            math.radians(phase),
+            math.sin(math.radians(50)),
+            math.cos(math.radians(50)),
+            math.tan(math.radians(34)),
+            _kernel1d.BETA_CODES[beta],
+            lo,
+            hi,
+        )
         a_lo, a_hi = theory.stability_band(Rb, phase, 50.0, 34.0, beta)
         expect_lo = np.where(a_lo <= -90, -np.inf, np.tan(np.radians(a_lo)) * p.dR)
         expect_hi = np.where(a_hi >= 90, np.inf, np.tan(np.radians(a_hi)) * p.dR)

@@ -4,8 +4,8 @@ import math
 
 import numpy as np
 import pytest
-from reference import stability as brute
 
+from reference import stability as brute
 from sandspin import theory
 
 ALPHAS = np.arange(35.0, 90.0, 1.0)
@@ -59,8 +59,13 @@ def test_n_h_matches_the_forces_and_eq6():
         np.testing.assert_allclose(n, ref, atol=1e-14)
         cos_beta = ref[2] / np.linalg.norm(ref)
         assert abs(theory.beta_eq6(R, phi, alpha) - math.degrees(math.acos(cos_beta))) < 1e-9
-        assert abs(theory.beta_radial(R, phi, alpha) - math.degrees(brute.radial_angle(R, math.radians(phi),
-                                                                                        math.radians(alpha)))) < 1e-9
+        assert (
+            abs(
+                theory.beta_radial(R, phi, alpha)
+                - math.degrees(brute.radial_angle(R, math.radians(phi), math.radians(alpha)))
+            )
+            < 1e-9
+        )
 
 
 def test_phase_90_is_the_highest_position():

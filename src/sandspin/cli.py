@@ -82,7 +82,8 @@ def _critical_radius(args):
         "R_c": float(theory.critical_radius(args.alpha, args.theta_f)),
         "R_c_phi": float(theory.azimuthal_critical_radius(args.alpha, args.theta_f)),
     }
-    text = f"R_c = {out['R_c']:.4f}   R_c_phi = {out['R_c_phi']:.4f}   (alpha = {args.alpha:g}, theta_f = {args.theta_f:g})"
+    angles = f"alpha = {args.alpha:g}, theta_f = {args.theta_f:g}"
+    text = f"R_c = {out['R_c']:.4f}   R_c_phi = {out['R_c_phi']:.4f}   ({angles})"
     return out, text
 
 

@@ -124,7 +124,9 @@ def plot_figure5(ds, lines=6):
         ax.set_ylabel(r"$h\,\omega^2/g$")
         ax.legend(loc="lower left", fontsize=8, title="half a rotation", title_fontsize=8)
     axes[-1].set_xlabel(r"$R = r\omega^2/g$ (R > 0: upper half at phase 90°)")
-    fig.suptitle(rf"Fig. 5: $\alpha={float(ds.attrs['alpha']):g}^\circ$, $\theta_f={float(ds.attrs['theta_f']):g}^\circ$")
+    fig.suptitle(
+        rf"Fig. 5: $\alpha={float(ds.attrs['alpha']):g}^\circ$, $\theta_f={float(ds.attrs['theta_f']):g}^\circ$"
+    )
     return fig
 
 

@@ -12,7 +12,7 @@ Examples
 >>> RunParams(alpha=95)
 Traceback (most recent call last):
 ...
-ValueError: alpha = 95.0 is out of range: allowed 0 <= alpha < 90 (degrees)
+ValueError: alpha = 95 is out of range: allowed 0 <= alpha < 90 (degrees)
 """
 
 import math

@@ -93,16 +93,28 @@ def _dataset(params, R, h_initial, record, phases, alphas, fluid, history, stead
             "alpha": ("step", np.degrees(alphas), {"long_name": "tilt of the rotation axis", "units": "degree"}),
             "omega_scale": ("step", np.ones(phases.size), {"long_name": "omega / nominal omega", "units": "1"}),
             "h_initial": ("R", h_initial, {"long_name": "surface before spinning", **length}),
-            "height_range": ("R", kinks.height_range(record), {"long_name": "height range over the rotation", **length}),
+            "height_range": (
+                "R",
+                kinks.height_range(record),
+                {"long_name": "height range over the rotation", **length},
+            ),
             "fluid": ("R", fluid, {"long_name": "fluid-like site (height keeps changing)"}),
-            "R_k_history": ("rotation", np.asarray(history), {"long_name": "kink radius after each rotation", **length}),
+            "R_k_history": (
+                "rotation",
+                np.asarray(history),
+                {"long_name": "kink radius after each rotation", **length},
+            ),
             "R_k": scalar(0.5 * (left + right), long_name="kink radius, mean of both sides", **length),
             "R_k_left": scalar(left, long_name="kink radius on the R < 0 side", **length),
             "R_k_right": scalar(right, long_name="kink radius on the R > 0 side", **length),
             "break_R_left": scalar(brk_left.radius, long_name="slope break radius, R < 0 side", **length),
             "break_R_right": scalar(brk_right.radius, long_name="slope break radius, R > 0 side", **length),
-            "break_jump_left": scalar(brk_left.jump_deg, long_name="change of surface angle at the break", units="degree"),
-            "break_jump_right": scalar(brk_right.jump_deg, long_name="change of surface angle at the break", units="degree"),
+            "break_jump_left": scalar(
+                brk_left.jump_deg, long_name="change of surface angle at the break", units="degree"
+            ),
+            "break_jump_right": scalar(
+                brk_right.jump_deg, long_name="change of surface angle at the break", units="degree"
+            ),
             "R_c": scalar(float(theory.critical_radius(params.alpha, params.theta_f)), long_name="Eq. 7", **length),
             "R_c_phi": scalar(
                 float(theory.azimuthal_critical_radius(params.alpha, params.theta_f)),

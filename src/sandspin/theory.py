@@ -146,7 +146,7 @@ def azimuthal_critical_radius(alpha, theta_f):
     --------
     >>> round(float(azimuthal_critical_radius(45, 34)), 4)
     0.9335
-    >>> round(float(azimuthal_critical_radius(89.999999, 34)), 4) == round(1 / np.sin(np.radians(34)), 4)
+    >>> bool(abs(azimuthal_critical_radius(89.999999, 34) - 1 / np.sin(np.radians(34))) < 1e-6)
     True
     """
     a, f = _rad(alpha), _rad(theta_f)

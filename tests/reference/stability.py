@@ -23,9 +23,7 @@ def effective_up(R, phase, alpha):
     """
     tilt = np.array([[1, 0, 0], [0, math.cos(alpha), -math.sin(alpha)], [0, math.sin(alpha), math.cos(alpha)]])
     # tilting about x lifts the bucket's y axis: phase 90° turns the point onto it
-    spin = np.array(
-        [[math.cos(phase), -math.sin(phase), 0], [math.sin(phase), math.cos(phase), 0], [0, 0, 1]]
-    )
+    spin = np.array([[math.cos(phase), -math.sin(phase), 0], [math.sin(phase), math.cos(phase), 0], [0, 0, 1]])
     frame = tilt @ spin  # co-rotating (rho, phi, z) of the point -> lab
     gravity_lab = np.array([0.0, 0.0, -1.0])
     gravity = frame.T @ gravity_lab
@@ -36,9 +34,7 @@ def effective_up(R, phase, alpha):
 def height_of_point(R, phase, alpha):
     """Lab height of the point at radius ``R`` and ``phase`` (for checking the phase convention)."""
     tilt = np.array([[1, 0, 0], [0, math.cos(alpha), -math.sin(alpha)], [0, math.sin(alpha), math.cos(alpha)]])
-    spin = np.array(
-        [[math.cos(phase), -math.sin(phase), 0], [math.sin(phase), math.cos(phase), 0], [0, 0, 1]]
-    )
+    spin = np.array([[math.cos(phase), -math.sin(phase), 0], [math.sin(phase), math.cos(phase), 0], [0, 0, 1]])
     frame = tilt @ spin
     return float((frame @ np.array([R, 0.0, 0.0]))[2])
 
@@ -60,8 +56,9 @@ def _extreme(f, sign, samples=721):
     values = np.array([sign * f(p) for p in phases])
     i = int(np.argmin(values))
     step = phases[1] - phases[0]
-    best = minimize_scalar(lambda p: sign * f(p), bounds=(phases[i] - step, phases[i] + step), method="bounded",
-                           options={"xatol": 1e-12})
+    best = minimize_scalar(
+        lambda p: sign * f(p), bounds=(phases[i] - step, phases[i] + step), method="bounded", options={"xatol": 1e-12}
+    )
     return sign * min(best.fun, values[i])
 
 

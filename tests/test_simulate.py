@@ -1,0 +1,81 @@
+"""The paper's claims that the automaton must show, with the paper's defaults."""
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import sandspin
+from sandspin import RunParams, run
+
+
+@pytest.fixture(scope="module")
+def runs_at_45():
+    return {init: run(alpha=45.0, init=init) for init in ("tilt", "spin-then-tilt")}
+
+
+@pytest.mark.parametrize("alpha", [0.0, 10.0, 20.0, 25.0, 30.0])
+def test_no_kink_below_threshold_and_surface_ends_static(alpha):
+    ds = run(alpha=alpha)
+    assert float(ds.R_k) == 0.0
+    assert not ds.fluid.any()
+    assert float(ds.height_range.max()) == 0.0  # the last rotation moved nothing at all
+
+
+@pytest.mark.parametrize("alpha", np.arange(36.0, 90.0, 1.0))
+def test_kink_beyond_critical_radius(alpha):
+    ds = run(alpha=alpha)
+    assert float(ds.R_k) > float(ds.R_c) > 0
+    assert bool(ds.attrs["steady"])
+
+
+def test_kink_radius_at_45_matches_fig5(runs_at_45):
+    assert 1.0 <= float(runs_at_45["tilt"].R_k) <= 1.4
+
+
+def test_preparations_same_kink_different_solid_profiles(runs_at_45):
+    a, b = runs_at_45["tilt"], runs_at_45["spin-then-tilt"]
+    assert abs(float(a.R_k) - float(b.R_k)) <= 0.05
+    solid = ~(a.fluid | b.fluid).values
+    gap = np.abs((a.h.isel(step=-1) - a.h.isel(step=-1).mean()) - (b.h.isel(step=-1) - b.h.isel(step=-1).mean()))
+    assert float(gap.values[solid].max()) > 0.5
+
+
+@pytest.mark.parametrize("init", ["tilt", "spin-then-tilt"])
+def test_border_and_slope_break_agree_at_45(runs_at_45, init):
+    ds = runs_at_45[init]
+    dR = ds.attrs["dR"]
+    assert abs(float(ds.R_k_left) - float(ds.break_R_left)) <= 2 * dR
+    assert abs(float(ds.R_k_right) - float(ds.break_R_right)) <= 2 * dR
+
+
+def test_dataset_contents_and_netcdf_round_trip(tmp_path, runs_at_45):
+    ds = runs_at_45["tilt"]
+    assert ds.h.dims == ("step", "R") and ds.h.sizes["step"] == 600 and ds.h.sizes["R"] == 801
+    for name in ("phase", "alpha", "omega_scale", "fluid", "R_k", "R_c"):
+        assert name in ds
+    for key in ("alpha", "theta_f", "dR", "R_max", "dphi_deg", "beta", "backward", "init", "sandspin_version"):
+        assert key in ds.attrs
+    assert ds.attrs["sandspin_version"] == sandspin.__version__
+    path = tmp_path / "run.nc"
+    sandspin.save(ds, path)
+    back = xr.load_dataset(path)
+    xr.testing.assert_identical(back, ds)
+    assert RunParams.from_attrs(back.attrs) == RunParams(alpha=45.0)
+    assert list(tmp_path.iterdir()) == [path]
+
+
+def test_steady_state_reports_rotations():
+    ds = run(alpha=45.0)
+    assert ds.attrs["rotations"] == ds.R_k_history.size
+    assert ds.attrs["rotations"] < RunParams().max_rotations
+    history = ds.R_k_history.values
+    assert np.ptp(history[-3:]) <= ds.attrs["dR"]
+
+
+def test_fill_level_does_not_change_the_kink():
+    assert float(run(alpha=50.0, fill=4.0).R_k) == float(run(alpha=50.0, fill=-3.0).R_k)
+
+
+def test_run_accepts_keyword_changes():
+    ds = run(RunParams(alpha=40.0), theta_f=30.0, R_max=2.0)
+    assert ds.attrs["theta_f"] == 30.0 and ds.attrs["alpha"] == 40.0 and float(ds.R.max()) == 2.0
