@@ -11,6 +11,8 @@ True
 """
 
 import math
+import os
+import tempfile
 
 import numpy as np
 import xarray as xr
@@ -51,7 +53,9 @@ def run(params=None, progress=False, **changes):
         ``omega_scale``; the fluid/solid map; the kink radii from both
         definitions; ``R_c`` and ``R_c_phi``; every parameter in ``attrs``.
     """
-    params = (params or RunParams()).replace(**changes) if changes else (params or RunParams())
+    params = params or RunParams()
+    if changes:
+        params = params.replace(**changes)
     R = site_radii(params)
     h = initial_profile(params)
     h_initial = h.copy()
@@ -162,9 +166,6 @@ def _num(da):
 
 def save(ds, path):
     """Write ``ds`` to NetCDF atomically: a failed write leaves no file behind."""
-    import os
-    import tempfile
-
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
     os.makedirs(folder, exist_ok=True)
