@@ -146,14 +146,15 @@ def _inset_fluid_region(ax, R, h, rk, lines):
     near = np.abs(R) <= width
     for k in np.linspace(0, h.shape[0] - 1, lines + 2).round().astype(int):
         inset.plot(R[near], h[k, near], color="0.55", lw=0.6)
-    inset.plot(R[near], h[0, near], "k-", lw=1.0, label="first")
-    inset.plot(R[near], h[-1, near], "k--", lw=1.0, label="last")
+    inset.plot(R[near], h[0, near], "k-", lw=1.0, label="start")
+    inset.plot(R[near], h[-1, near], "k--", lw=1.0, label="after half a rotation")
     change = h[-1] - h[0]
     i = int(np.argmax(np.where(near, np.abs(change), 0.0)))
     inset.annotate("", xy=(R[i], h[-1, i]), xytext=(R[i], h[0, i]), arrowprops={"arrowstyle": "->", "color": "tab:red"})
     for x in (-rk, rk):
         inset.axvline(x, color="tab:red", ls="--", lw=0.8)
     inset.tick_params(labelsize=6)
+    inset.legend(fontsize=5, loc="upper center", frameon=False)
     inset.set_title("fluid-like region", fontsize=7)
 
 
