@@ -52,6 +52,7 @@ def test_run_without_kink_reports_zero():
         (["run", "--init", "shake"], "argument --init: invalid choice: 'shake'"),
         (["run", "--beta", "full"], "argument --beta: invalid choice"),
         (["figure", "4", "--out", "figs"], "argument number: invalid choice: 4"),
+        (["run", "--rotations", "0"], "rotations = 0 is out of range: allowed integer rotations >= 1"),
         (["critical-radius", "--alpha", "100"], "alpha = 100.0 is out of range"),
         (["figure", "3", "--out", "figs", "--dR", "-1"], "dR = -1.0 is out of range"),
         (["reproduce", "--out", "figs", "--theta-f", "100"], "theta_f = 100.0 is out of range"),

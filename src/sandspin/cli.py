@@ -22,6 +22,17 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+def _rotation_count(text):
+    """``--rotations``: an integer >= 1, checked here so the message names the flag."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"rotations = {text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"rotations = {value} is out of range: allowed integer rotations >= 1")
+    return value
+
+
 def _model_options(p):
     p.add_argument("--theta-f", type=float, default=_DEFAULTS.theta_f, help="angle of internal friction, degrees")
     p.add_argument("--dR", type=float, default=_DEFAULTS.dR, help="grid spacing of R = r omega^2/g")
@@ -29,7 +40,9 @@ def _model_options(p):
     p.add_argument("--dphi-deg", type=float, default=_DEFAULTS.dphi_deg, help="rotation per step, degrees")
     p.add_argument("--beta", choices=BETA_CHOICES, default=_DEFAULTS.beta, help="which beta centres the band")
     p.add_argument("--backward", choices=BACKWARD_CHOICES, default=_DEFAULTS.backward, help="backward propagation")
-    p.add_argument("--rotations", type=int, default=_DEFAULTS.max_rotations, help="most rotations at the final tilt")
+    p.add_argument(
+        "--rotations", type=_rotation_count, default=_DEFAULTS.max_rotations, help="most rotations at the final tilt"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object with the numbers")
 
 
@@ -42,7 +55,7 @@ def _params(args, **extra):
         beta=args.beta,
         backward=args.backward,
         max_rotations=args.rotations,
-        min_rotations=min(_DEFAULTS.min_rotations, max(args.rotations, 1)),
+        min_rotations=min(_DEFAULTS.min_rotations, args.rotations),
         **extra,
     )
 

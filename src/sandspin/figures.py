@@ -15,6 +15,7 @@ import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
 from . import theory  # noqa: E402
+from ._io import atomic_path  # noqa: E402
 from .params import RunParams  # noqa: E402
 from .simulate import run, save  # noqa: E402
 
@@ -163,19 +164,14 @@ def write_figure(fig, ds, folder, name, table):
 
     Returns the paths written. Each file is complete or absent.
     """
-    os.makedirs(folder, exist_ok=True)
-    paths = {}
+    paths = {ext: os.path.join(folder, f"{name}.{ext}") for ext in ("png", "pdf", "nc", "csv")}
     for ext in ("png", "pdf"):
-        paths[ext] = os.path.join(folder, f"{name}.{ext}")
-        part = paths[ext] + ".part"
-        fig.savefig(part, dpi=150, format=ext)
-        os.replace(part, paths[ext])
+        with atomic_path(paths[ext]) as tmp:
+            fig.savefig(tmp, dpi=150, format=ext)
     plt.close(fig)
-    paths["nc"] = os.path.join(folder, f"{name}.nc")
     save(ds, paths["nc"])
-    paths["csv"] = os.path.join(folder, f"{name}.csv")
-    table.to_csv(paths["csv"] + ".part", index=False)
-    os.replace(paths["csv"] + ".part", paths["csv"])
+    with atomic_path(paths["csv"]) as tmp:
+        table.to_csv(tmp, index=False)
     return paths
 
 

@@ -15,6 +15,7 @@ import json
 import os
 
 from . import figures
+from ._io import atomic_path
 from ._version import __version__
 from .figures import FIGURE3_ALPHAS
 
@@ -40,8 +41,6 @@ def reproduce(folder, params=None, alphas=FIGURE3_ALPHAS, progress=False):
     result = {"sandspin_version": __version__, "folder": os.path.abspath(folder), "figures": {}}
     for number in (3, 5):
         result["figures"][f"figure{number}"] = make_figure(number, folder, params, alphas, progress)
-    path = os.path.join(folder, "summary.json")
-    with open(path + ".part", "w") as f:
+    with atomic_path(os.path.join(folder, "summary.json")) as tmp, open(tmp, "w") as f:
         json.dump(result, f, indent=2)
-    os.replace(path + ".part", path)
     return result

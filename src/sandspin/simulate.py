@@ -11,13 +11,12 @@ True
 """
 
 import math
-import os
-import tempfile
 
 import numpy as np
 import xarray as xr
 
 from . import kinks, protocols, theory
+from ._io import atomic_path
 from ._version import __version__
 from .models import advance, initial_profile, site_radii
 from .params import RunParams
@@ -166,18 +165,8 @@ def _num(da):
 
 def save(ds, path):
     """Write ``ds`` to NetCDF atomically: a failed write leaves no file behind."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=".nc.part", dir=folder)
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         ds.to_netcdf(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
 
 
 __all__ = ["RunParams", "run", "save", "summary", "is_steady"]
