@@ -8,13 +8,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from reference import automaton1d as ref
-from sandspin import theory
+from sandspin import run, theory
 from sandspin.models import _kernel1d, advance, bond_radii, initial_profile, site_radii
-from sandspin.params import RunParams
+from sandspin.params import ExperimentParams, RunParams
+from sandspin.protocols import omega_squared_over_g
 
 
 def _tol(p):
-    return p.slope_tol * p.dR
+    return p.slope_tol * p.spacing
 
 
 @pytest.mark.parametrize("beta", ["radial", "eq6"])
@@ -57,17 +58,36 @@ def test_kernel_matches_reference_step_by_step(alpha, beta, backward):
         np.testing.assert_allclose(h, slow, rtol=0, atol=1e-9)
 
 
-def test_kernel_matches_reference_on_a_full_spin_then_tilt_run():
+def test_run_matches_reference_on_a_full_spin_then_tilt_run():
+    """The driver's whole schedule, written out step by step here: upright, a linear tilt, then rotations."""
     p = RunParams(alpha=50, R_max=1.0, dR=0.05, dphi_deg=6.0, init="spin-then-tilt", tilt_rotations=2)
-    from sandspin import protocols
-
-    phases, alphas = protocols.preparation(p)
-    more, tilt = protocols.rotation(p, phases.size)
-    phases, alphas = np.concatenate([phases, more]), np.concatenate([alphas, tilt])
-    h0 = initial_profile(p)
-    fast = advance(h0.copy(), p, phases, alphas)
+    ds = run(p)
+    spr, a = p.steps_per_rotation, math.radians(50)
+    after = ds.attrs["total_rotations"] - 1 - p.tilt_rotations
+    ramp = [math.radians(50 * (k / (2 * spr))) for k in range(1, 2 * spr + 1)]  # degrees first, as the schedule
+    alphas = [0.0] * (1 + spr) + ramp + [a] * (after * spr)
+    phases = [math.radians(90) + 2 * math.pi / spr * k for k in range(len(alphas))]
+    cone = -math.tan(math.radians(p.theta_f)) * np.abs(site_radii(p))
+    h0 = p.fill + cone - cone.mean()
     slow = ref.run(list(h0), p.n, p.dR, phases, alphas, math.radians(p.theta_f), tol=_tol(p), band=ref.band_by_addition)
+    np.testing.assert_allclose(ds.h.values[-1], slow[-1], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ds.h_initial.values, h0, rtol=0, atol=1e-15)
+
+
+def test_physical_run_matches_reference_with_omega_changing_every_step():
+    """Metres and a rate that changes at every step: the band follows R = r ω²/g of the current ω."""
+    e = ExperimentParams(radius_cm=2.0, dr_mm=1.0, dphi_deg=9.0)
+    rng = np.random.default_rng(3)
+    h0 = 0.05 + rng.normal(0, 2e-3, e.n_sites)
+    phases = np.radians(90.0 + 9.0 * np.arange(200))
+    alphas = np.full(phases.size, math.radians(45.0))
+    w2gs = omega_squared_over_g(np.linspace(150, 300, phases.size), e.g)
+    fast = advance(h0.copy(), e, phases, alphas, w2gs)
+    slow = ref.run(
+        list(h0), e.n, e.spacing, phases, alphas, math.radians(34.0), tol=_tol(e), band=ref.band_by_addition, w2gs=w2gs
+    )
     np.testing.assert_allclose(fast, np.array(slow), rtol=0, atol=1e-12)
+    assert np.ptp(fast[-1] - fast[0]) > 1e-3  # the surface did move
 
 
 @pytest.mark.parametrize("beta", ["radial", "eq6"])
@@ -78,6 +98,7 @@ def test_band_without_trig_matches_theory(beta):
     for phase in (0.0, 33.0, 90.0, 200.0, 270.0):
         _kernel1d.band_steps(
             Rb,
+            1.0,
             p.dR,
             math.radians(phase),
             math.sin(math.radians(50)),

@@ -51,7 +51,7 @@ def test_border_and_slope_break_agree_at_45(runs_at_45, init):
 def test_dataset_contents_and_netcdf_round_trip(tmp_path, runs_at_45):
     ds = runs_at_45["tilt"]
     assert ds.h.dims == ("step", "R") and ds.h.sizes["step"] == 600 and ds.h.sizes["R"] == 801
-    for name in ("phase", "alpha", "omega_scale", "fluid", "R_k", "R_c"):
+    for name in ("phase", "alpha", "fluid", "R_k", "R_c", "h_end", "kink_radius", "kink_kind"):
         assert name in ds
     for key in ("alpha", "theta_f", "dR", "R_max", "dphi_deg", "beta", "backward", "init", "sandspin_version"):
         assert key in ds.attrs

@@ -1,20 +1,24 @@
 """The ``sandspin`` command line: parses arguments and calls the API, nothing more.
 
 Bad input ends with a one-line message naming the parameter, exit code 2, no
-traceback and no file written.
+traceback and no file written. Options left out keep the defaults of
+:mod:`sandspin.params`; those that do not fit the run asked for are refused.
 """
 
 import argparse
 import json
 import math
+import os
 import sys
 
 from . import theory
 from ._version import __version__
-from .params import BACKWARD_CHOICES, INIT_CHOICES, RunParams
+from .materials import material
+from .params import BACKWARD_CHOICES, INIT_CHOICES, ExperimentParams, RunParams
 from .theory import BETA_CHOICES
 
 _DEFAULTS = RunParams()
+_BUCKET = ExperimentParams()
 
 
 class _Parser(argparse.ArgumentParser):
@@ -34,30 +38,72 @@ def _rotation_count(text):
 
 
 def _model_options(p):
-    p.add_argument("--theta-f", type=float, default=_DEFAULTS.theta_f, help="angle of internal friction, degrees")
-    p.add_argument("--dR", type=float, default=_DEFAULTS.dR, help="grid spacing of R = r omega^2/g")
-    p.add_argument("--R-max", type=float, default=_DEFAULTS.R_max, help="half width of the container")
-    p.add_argument("--dphi-deg", type=float, default=_DEFAULTS.dphi_deg, help="rotation per step, degrees")
-    p.add_argument("--beta", choices=BETA_CHOICES, default=_DEFAULTS.beta, help="which beta centres the band")
-    p.add_argument("--backward", choices=BACKWARD_CHOICES, default=_DEFAULTS.backward, help="backward propagation")
+    p.add_argument("--theta-f", type=float, help="angle of internal friction, degrees (default: 34, or the material's)")
+    p.add_argument("--dphi-deg", type=float, help=f"rotation per step, degrees (default {_DEFAULTS.dphi_deg})")
+    p.add_argument("--beta", choices=BETA_CHOICES, help=f"which beta centres the band (default {_DEFAULTS.beta})")
+    p.add_argument("--backward", choices=BACKWARD_CHOICES, help=f"backward propagation (default {_DEFAULTS.backward})")
     p.add_argument(
-        "--rotations", type=_rotation_count, default=_DEFAULTS.max_rotations, help="most rotations at the final tilt"
+        "--rotations", type=_rotation_count, help=f"most rotations until steady (default {_DEFAULTS.max_rotations})"
     )
     p.add_argument("--json", action="store_true", help="print one JSON object with the numbers")
 
 
-def _params(args, **extra):
-    return RunParams(
-        theta_f=args.theta_f,
-        dR=args.dR,
-        R_max=args.R_max,
-        dphi_deg=args.dphi_deg,
-        beta=args.beta,
-        backward=args.backward,
-        max_rotations=args.rotations,
-        min_rotations=min(_DEFAULTS.min_rotations, args.rotations),
-        **extra,
+def _grid_options(p):
+    p.add_argument(
+        "--dR", type=float, help=f"dimensionless runs: grid spacing of R = r omega^2/g (default {_DEFAULTS.dR})"
     )
+    p.add_argument(
+        "--R-max", type=float, help=f"dimensionless runs: half width of the container (default {_DEFAULTS.R_max})"
+    )
+
+
+def _bucket_options(p):
+    p.add_argument("--radius-cm", type=float, help=f"physical runs: container radius, cm (default {_BUCKET.radius_cm})")
+    p.add_argument("--dr-mm", type=float, help=f"physical runs: grid spacing, mm (default {_BUCKET.dr_mm})")
+    p.add_argument("--material", help="sand, silica-gel or sugar (see: sandspin materials; default sand)")
+
+
+def _given(args, *names):
+    return {name: getattr(args, name) for name in names if getattr(args, name, None) is not None}
+
+
+def _model_kwargs(args):
+    kw = _given(args, "dphi_deg", "beta", "backward")
+    if args.rotations is not None:
+        kw["max_rotations"] = args.rotations
+        kw["min_rotations"] = min(_DEFAULTS.min_rotations, args.rotations)
+    return kw
+
+
+def _refuse(args, names, why):
+    for name in names:
+        if getattr(args, name, None) is not None:
+            flag = "--" + name.replace("_", "-")
+            raise ValueError(f"{flag} is not allowed here: {why}")
+
+
+def _run_params(args, strict=True, **extra):
+    """A dimensionless run; ``--material`` only lends its angle of friction."""
+    if strict:
+        _refuse(args, ("radius_cm", "dr_mm"), "give --rpm or --protocol for a run in physical units")
+    kw = {**_model_kwargs(args), **_given(args, "dR", "R_max"), **extra}
+    if args.theta_f is not None:
+        kw["theta_f"] = args.theta_f
+    elif getattr(args, "material", None) is not None:
+        mat = material(args.material)
+        if mat.theta_f is None:
+            raise ValueError(f"theta_f is required for material {mat.name!r}, which has none: give --theta-f")
+        kw["theta_f"] = mat.theta_f
+    return RunParams(**kw)
+
+
+def _experiment(args, strict=True):
+    """A bucket in physical units; the rotations belong to the schedule."""
+    if strict:
+        _refuse(args, ("dR", "R_max"), "a run in physical units takes --dr-mm and --radius-cm")
+    kw = {k: v for k, v in _model_kwargs(args).items() if k not in ("max_rotations", "min_rotations")}
+    kw.update(_given(args, "radius_cm", "dr_mm", "material", "theta_f"))
+    return ExperimentParams(**kw)
 
 
 def build_parser():
@@ -70,19 +116,47 @@ def build_parser():
     p.add_argument("--theta-f", type=float, default=_DEFAULTS.theta_f, help="angle of internal friction, degrees")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
-    p = sub.add_parser("run", help="run the automaton to its steady state")
-    p.add_argument("--alpha", type=float, default=_DEFAULTS.alpha, help="tilt, degrees")
-    p.add_argument("--init", choices=INIT_CHOICES, default=_DEFAULTS.init, help="preparation of Fig. 5")
+    p = sub.add_parser(
+        "run",
+        help="run the automaton to its steady state (dimensionless, or in cm and rpm with --rpm or --protocol)",
+    )
+    p.add_argument("--alpha", type=float, help=f"tilt, degrees (default {_DEFAULTS.alpha})")
+    p.add_argument("--init", choices=INIT_CHOICES, help="preparation of Fig. 5 (default tilt)")
+    p.add_argument("--rpm", type=float, help="rotation rate, rev/min: a run in physical units")
+    p.add_argument("--protocol", help="a schedule in a TOML file (docs/protocols.md): a run in physical units")
     p.add_argument("--out", help="write the run to this NetCDF file")
+    _bucket_options(p)
+    _grid_options(p)
     _model_options(p)
 
     p = sub.add_parser("figure", help="make one of the paper's figures")
-    p.add_argument("number", type=int, choices=(3, 5), help="figure number")
+    p.add_argument("number", type=int, choices=(2, 3, 5), help="figure number")
     p.add_argument("--out", required=True, help="folder for PNG, PDF, CSV and NetCDF")
+    _bucket_options(p)
+    _grid_options(p)
     _model_options(p)
 
-    p = sub.add_parser("reproduce", help="every figure this package makes, into one folder")
+    p = sub.add_parser("hysteresis", help="a protocol of changing omega or alpha, with every kink after each change")
+    p.add_argument("--protocol", required=True, help="alpha-jump, omega-up, omega-down, omega-random, or a TOML file")
+    p.add_argument("--out", required=True, help="folder for PNG, PDF, CSV and NetCDF")
+    p.add_argument("--alpha", type=float, help="tilt, degrees (omega protocols)")
+    p.add_argument("--rpm", type=float, help="rate, rev/min (alpha-jump)")
+    p.add_argument("--alpha-from", type=float, help="alpha-jump: first tilt, degrees")
+    p.add_argument("--alpha-to", type=float, help="alpha-jump: second tilt, degrees")
+    p.add_argument("--rpm-from", type=float, help="omega-up/-down: first rate")
+    p.add_argument("--rpm-to", type=float, help="omega protocols: final rate")
+    p.add_argument("--seed", type=int, help="omega-random: seed of the random rates")
+    p.add_argument("--changes", type=int, help="omega-random: how many random rates before the final one")
+    _bucket_options(p)
+    _model_options(p)
+
+    p = sub.add_parser("materials", help="the registered granular materials")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+    p = sub.add_parser("reproduce", help="every figure and claim this package reproduces, into one folder")
     p.add_argument("--out", required=True, help="folder")
+    _bucket_options(p)
+    _grid_options(p)
     _model_options(p)
     return parser
 
@@ -100,39 +174,106 @@ def _critical_radius(args):
     return out, text
 
 
+def _schedule(args):
+    """The schedule of ``sandspin run``: a TOML protocol, or a preparation at ``--rpm``."""
+    from . import protocols
+
+    if args.protocol is not None:
+        _refuse(
+            args, ("rpm", "alpha", "init", "rotations"), "the protocol file sets the tilt, the rate and the rotations"
+        )
+        return protocols.read_toml(args.protocol)
+    alpha = _DEFAULTS.alpha if args.alpha is None else args.alpha
+    rotations = _DEFAULTS.max_rotations if args.rotations is None else args.rotations
+    if args.init == "spin-then-tilt":
+        return protocols.spin_then_tilt(alpha, args.rpm, _DEFAULTS.tilt_rotations, rotations)
+    return protocols.tilt_then_spin(alpha, args.rpm, rotations)
+
+
 def _run(args):
     from .simulate import run, save, summary
 
-    params = _params(args, alpha=args.alpha, init=args.init)
     if args.out and not args.out.endswith(".nc"):
         raise ValueError(f"out = {args.out!r} is not allowed: the file name must end in .nc")
-    ds = run(params, progress=_tty(args))
+    if args.rpm is not None or args.protocol is not None:
+        params, schedule = _experiment(args), _schedule(args)
+    else:
+        params, schedule = _run_params(args, **_given(args, "alpha", "init")), None
+    ds = run(params, schedule, progress=_tty(args))
     if args.out:
         save(ds, args.out)
     out = summary(ds)
     if args.out:
         out["out"] = args.out
-    text = (
-        f"R_k = {_fmt(out['R_k'])} (left {_fmt(out['R_k_left'])}, right {_fmt(out['R_k_right'])}), "
-        f"R_c = {out['R_c']:.4f}, {out['rotations']} rotations, steady: {out['steady']}"
-    )
-    return out, text
+    return out, _run_text(out)
+
+
+def _run_text(out):
+    if "r_k_cm" in out:
+        where = "outside the container" if out["kink_outside_container"] else f"r_k = {_fmt(out['r_k_cm'])} cm"
+        head = f"{where}, R_k = {_fmt(out['R_k'])} at {out['rpm']:g} rpm"
+    else:
+        head = f"R_k = {_fmt(out['R_k'])} (left {_fmt(out['R_k_left'])}, right {_fmt(out['R_k_right'])})"
+    lines = [f"{head}, R_c = {out['R_c']:.4f}, {out['rotations']} rotations, steady: {out['steady']}"]
+    for k in out["kinks"]:
+        radius = f"r = {k['r_cm']:.3f} cm" if "r_cm" in k else f"R = {k['radius']:.3f}"
+        lines.append(f"  kink: {k['kind']:<6} {radius}  (R = {k['R']:.3f}, {k['sides']})")
+    return "\n".join(lines)
 
 
 def _figure(args):
     from .reproduce import make_figure
 
-    params = _params(args)
-    result = make_figure(args.number, args.out, params, progress=_tty(args))
+    if args.number == 2:
+        result = make_figure(2, args.out, experiment=_experiment(args), progress=_tty(args))
+    else:
+        result = make_figure(args.number, args.out, _run_params(args), progress=_tty(args))
     return result, "\n".join(result["paths"].values())
+
+
+def _hysteresis(args):
+    from . import protocols
+    from .reproduce import make_hysteresis
+
+    experiment = _experiment(args)
+    if args.protocol.endswith(".toml") or os.path.sep in args.protocol:
+        _refuse(
+            args,
+            ("alpha", "rpm", "alpha_from", "alpha_to", "rpm_from", "rpm_to", "seed", "changes", "rotations"),
+            "the protocol file sets the tilt, the rate and the rotations",
+        )
+        schedule = protocols.read_toml(args.protocol)
+    else:
+        options = _given(args, "alpha", "rpm", "alpha_from", "alpha_to", "rpm_from", "rpm_to", "changes", "rotations")
+        if args.seed is not None:
+            options["rng"] = args.seed
+        schedule = protocols.ready_made(args.protocol, **options)
+    result = make_hysteresis(schedule, args.out, experiment, progress=_tty(args))
+    lines = [*result["paths"].values()]
+    for seg in result["segments"]:
+        kinks = ", ".join(f"{k['kind']} {k['r_cm']:.3f} cm ({k['sides']})" for k in seg["kinks"]) or "none"
+        lines.append(f"after segment {seg['segment']} ({seg['rpm']:g} rpm, {seg['alpha']:g}°): {kinks}")
+    return result, "\n".join(lines)
+
+
+def _materials(args):
+    from .materials import MATERIALS
+
+    out = {name: m.as_dict() for name, m in MATERIALS.items()}
+    lines = [f"{'name':<11} {'theta_f (deg)':<14} {'density (g/cm3)':<16} {'grain (mm)':<10} source"]
+    for m in MATERIALS.values():
+        theta = "none: give one" if m.theta_f is None else f"{m.theta_f:g} ± {m.theta_f_error:g}"
+        density = "-" if m.density is None else f"{m.density:g}"
+        lines.append(f"{m.name:<11} {theta:<14} {density:<16} {m.grain_mm:<10g} {m.source}")
+    return out, "\n".join(lines)
 
 
 def _reproduce(args):
     from .reproduce import reproduce
 
-    result = reproduce(args.out, _params(args), progress=_tty(args))
+    result = reproduce(args.out, _run_params(args, strict=False), _experiment(args, strict=False), progress=_tty(args))
     lines = [p for fig in result["figures"].values() for p in fig["paths"].values()]
-    return result, "\n".join(lines)
+    return result, "\n".join([*lines, result["claims_path"]])
 
 
 def _tty(args):
@@ -143,7 +284,14 @@ def _fmt(x):
     return "nan" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.3f}"
 
 
-COMMANDS = {"critical-radius": _critical_radius, "run": _run, "figure": _figure, "reproduce": _reproduce}
+COMMANDS = {
+    "critical-radius": _critical_radius,
+    "run": _run,
+    "figure": _figure,
+    "hysteresis": _hysteresis,
+    "materials": _materials,
+    "reproduce": _reproduce,
+}
 
 
 def main(argv=None):

@@ -20,6 +20,7 @@ Examples
 [0.25, 0.25]
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -121,3 +122,169 @@ def slope_breaks(R, h, threshold=SLOPE_JUMP_THRESHOLD, reach=2):
         return SlopeBreak(float(abs(R[site])), float(change))
 
     return walk(-1), walk(+1)
+
+
+#: Smallest change of the radial surface angle, degrees, that :func:`find_kinks` counts as a kink.
+KINK_ANGLE_THRESHOLD = 5.0
+
+KINK_KINDS = ("border", "frozen")
+
+
+@dataclass(frozen=True)
+class Kink:
+    """A kink on one side of the axis.
+
+    ``radius`` is its distance from the axis (run's length unit); ``side`` is
+    -1 (``R < 0``) or +1; ``kind`` is ``"border"`` for the live fluid/solid
+    border, ``"frozen"`` for a slope break inside the solid-like region;
+    ``jump_deg`` the change of the outward surface angle across it.
+    """
+
+    radius: float
+    side: int
+    kind: str
+    jump_deg: float
+
+
+def angle_jumps(r, h, reach=5):
+    """Change of the outward surface angle at each site, degrees, on each side.
+
+    At site ``i`` on the ``R > 0`` side it is ``atan(s_out) - atan(s_in)``,
+    ``s_in`` and ``s_out`` the median slopes of the ``reach`` bonds inside and
+    outside the site (the ``R < 0`` side mirrored, so outward is always away
+    from the axis). The median makes a one-bond cliff (a step in height, not a
+    change of slope) invisible. Sites closer than ``reach`` to a wall get
+    ``nan``. Returns an array the shape of ``h`` for each side: ``(left, right)``.
+    """
+    h = np.asarray(h, dtype=float)
+    dr = abs(float(r[1] - r[0]))
+
+    def outward(profile):
+        slope = np.diff(profile) / dr
+        windows = np.lib.stride_tricks.sliding_window_view(slope, reach)
+        median = np.median(windows, axis=1)  # median[j]: bonds j … j+reach-1
+        out = np.full(profile.shape, np.nan)
+        # site i: inside bonds i-reach … i-1, outside bonds i … i+reach-1
+        out[reach : profile.size - reach] = np.degrees(np.arctan(median[reach:]) - np.arctan(median[:-reach]))
+        return out
+
+    return outward(h[::-1])[::-1], outward(h)
+
+
+def find_kinks(r, record, fluid_threshold=0.01, angle_threshold=KINK_ANGLE_THRESHOLD, reach=5):
+    """Every kink of a recorded rotation, outermost first.
+
+    The live border of the fluid-like region on each side (:func:`border_radii`),
+    and every break in the solid-like region outside it where the
+    rotation-averaged profile changes its outward surface angle by more than
+    ``angle_threshold`` degrees (:func:`angle_jumps`). A break within
+    ``2 * reach`` sites outside the border is the border's own slope change
+    (its ``jump_deg``); one within ``reach`` sites of the wall cannot be
+    measured; two opposite breaks that cancel within ``2 * reach`` sites are a
+    cliff, not a kink. No border is reported on a side where the fluid region
+    reaches the wall, nor when the axis is solid-like.
+
+    Examples
+    --------
+    >>> r = np.arange(-20, 21) * 0.1
+    >>> h = np.where(np.abs(r) < 1.0, 0.0, np.abs(r) - 1.0)   # a flat floor, then 45°
+    >>> [(k.kind, round(k.radius, 2), k.side, round(k.jump_deg)) for k in find_kinks(r, np.stack([h, h]))]
+    [('frozen', 1.0, -1, 45), ('frozen', 1.0, 1, 45)]
+    """
+    r = np.asarray(r, dtype=float)
+    record = np.atleast_2d(np.asarray(record, dtype=float))
+    borders = border_radii(r, fluid_map(record, fluid_threshold))
+    jumps = angle_jumps(r, record.mean(axis=0), reach)
+    centre = int(np.argmin(np.abs(r)))
+    dr = abs(float(r[1] - r[0]))
+    found = []
+    for side, border, jump in zip((-1, 1), borders, jumps, strict=True):
+        if not np.isfinite(border):
+            continue  # the fluid region reaches the wall: nothing here is solid
+        outward = jump[centre:] if side > 0 else jump[centre::-1]
+        start = 0
+        if border > 0:
+            last_fluid = int(round(border / dr - 0.5))
+            start = last_fluid + 1 + 2 * reach
+            near = np.nan_to_num(outward[max(last_fluid - reach, 0) : start], nan=0.0)
+            size = float(near[np.argmax(np.abs(near))]) if near.size else float("nan")
+            found.append(Kink(float(border), side, "border", size))
+        for site, size in _breaks(outward, angle_threshold, start, reach):
+            found.append(Kink(float(site * dr), side, "frozen", size))
+    return sorted(found, key=lambda k: (-k.radius, k.side))
+
+
+def _breaks(jump, threshold, start, reach):
+    """``(site, jump)`` of each run of sites ``>= start`` whose ``|jump|`` exceeds ``threshold`` with one sign.
+
+    A sharp break shows as a plateau of the median jump ``reach`` sites wide;
+    the break sits at the centre of the sites within 10 % of the run's peak.
+    """
+    jump = np.nan_to_num(np.asarray(jump, dtype=float), nan=0.0)
+    strong = np.abs(jump) > threshold
+    strong[:start] = False
+    out = []
+    i = 0
+    while i < jump.size:
+        if not strong[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < jump.size and strong[j + 1] and np.sign(jump[j + 1]) == np.sign(jump[i]):
+            j += 1
+        run = np.abs(jump[i : j + 1])
+        top = np.nonzero(run >= 0.9 * run.max())[0]
+        site = i + int(round(0.5 * (top[0] + top[-1])))
+        out.append((site, float(jump[i + int(np.argmax(run))])))
+        i = j + 1
+    return _without_cliffs(out, reach)
+
+
+def _without_cliffs(breaks, reach):
+    """Drop pairs of breaks closer than ``2 reach`` sites whose jumps cancel: a cliff, not a change of slope."""
+    kept = []
+    for site, size in breaks:
+        if kept:
+            prev_site, prev_size = kept[-1]
+            cancel = abs(prev_size + size) < 0.5 * max(abs(prev_size), abs(size))
+            if site - prev_site < 2 * reach and np.sign(size) != np.sign(prev_size) and cancel:
+                kept.pop()
+                continue
+        kept.append((site, size))
+    return kept
+
+
+def pair_sides(found, tolerance):
+    """Join kinks of the same kind seen on both sides into circles, outermost first.
+
+    ``tolerance(radius)`` is the largest difference of the two sides' radii
+    that still makes one circle. Each entry is a dict with ``radius``,
+    ``kind``, ``sides`` (``"both"``, ``"left"`` or ``"right"``),
+    ``radius_left``, ``radius_right`` (``None`` on a side without it) and
+    ``jump_deg`` (the larger change of angle of the two).
+    """
+    left = [k for k in found if k.side < 0]
+    right = [k for k in found if k.side > 0]
+    circles = []
+    for k in left:
+        match = [m for m in right if m.kind == k.kind and abs(m.radius - k.radius) <= tolerance(k.radius)]
+        if match:
+            m = min(match, key=lambda m: abs(m.radius - k.radius))
+            right.remove(m)
+            jump = max((k.jump_deg, m.jump_deg), key=lambda j: -1.0 if math.isnan(j) else abs(j))
+            circles.append(_circle(0.5 * (k.radius + m.radius), k.kind, "both", k.radius, m.radius, jump))
+        else:
+            circles.append(_circle(k.radius, k.kind, "left", k.radius, None, k.jump_deg))
+    circles += [_circle(m.radius, m.kind, "right", None, m.radius, m.jump_deg) for m in right]
+    return sorted(circles, key=lambda c: -c["radius"])
+
+
+def _circle(radius, kind, sides, left, right, jump):
+    return {
+        "radius": radius,
+        "kind": kind,
+        "sides": sides,
+        "radius_left": left,
+        "radius_right": right,
+        "jump_deg": jump,
+    }

@@ -1,51 +1,334 @@
-"""Schedules of the bucket's phase and tilt, step by step (radians).
+"""Protocols as data: schedules of the bucket's tilt α and rotation rate ω.
 
-A run is a preparation followed by rotations at the final tilt. Global step
-``k`` has phase ``φ0 + k δφ``; step 0 relaxes the initial surface before the
-bucket turns.
+A :class:`Schedule` is an initial surface, a starting tilt and rate, and a
+list of :class:`Segment` s, each lasting a number of rotations during which α
+and ω are held, ramped linearly or jumped to a new value. The bucket turns by
+δφ every step whatever ω is: the automaton is quasi-static, so only the phase
+and the current ``ω²/g`` matter, not time. A schedule without ``rpm`` is
+dimensionless (lengths in ``g/ω²``, ω fixed).
+
+Schedules are built in Python, taken ready-made from :data:`PROTOCOLS`, or read
+from TOML (:func:`read_toml`)::
+
+    name = "omega-up"
+    alpha = 45          # tilt at the start, degrees
+    rpm = 150           # rotation rate at the start
+    surface = "level"   # or "cone"
+
+    [[segment]]
+    rotations = 60
+    until_steady = true
+
+    [[segment]]
+    rotations = 60
+    rpm = 250           # change defaults to "jump" when a target is given
+    until_steady = true
 
 Examples
 --------
->>> from sandspin.params import RunParams
->>> phases, alphas = preparation(RunParams(alpha=45, init="tilt"))
->>> len(phases), round(float(np.degrees(phases[0])), 6)
-(1, 90.0)
->>> phases, alphas = preparation(RunParams(alpha=45, init="spin-then-tilt", tilt_rotations=2))
->>> len(phases), round(float(np.degrees(alphas[-1])), 6)
-(1801, 45.0)
+>>> s = omega_steps([150, 250], alpha=45)
+>>> [(seg.change, seg.rpm) for seg in s.segments]
+[('hold', None), ('jump', 250.0)]
+>>> Segment(rotations=-1)
+Traceback (most recent call last):
+...
+ValueError: rotations = -1 is out of range: allowed 0 < rotations (rotations)
+>>> Schedule([{"rotations": 2, "rpm": 0}], rpm=100)
+Traceback (most recent call last):
+...
+ValueError: segment 1: rpm = 0 is out of range: allowed 0 < rpm (rev/min)
 """
 
 import math
+import os
+import tomllib
+from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
+from ._validate import check_choice, check_number, check_optional_number
 
-def phases(params, first_step, count):
-    """Phases of ``count`` steps starting at global step ``first_step``."""
-    dphi = 2.0 * math.pi / params.steps_per_rotation
-    return math.radians(params.phase0_deg) + dphi * np.arange(first_step, first_step + count)
+CHANGES = ("hold", "ramp", "jump")
+SURFACES = ("level", "cone")
 
 
-def preparation(params):
-    """Phases and tilts of the steps that prepare the surface (Fig. 5a or 5b).
+def _check_alpha(name, value):
+    return check_optional_number(name, value, 0.0, 90.0, high_open=True, unit="degrees")
 
-    ``"tilt"``: one step, the tilted bucket at rest (its surface is relaxed
-    once at ``phase0_deg``). ``"spin-then-tilt"``: one rotation upright, then
-    ``tilt_rotations`` rotations while the tilt rises linearly to ``alpha``.
+
+def _check_rpm(name, value):
+    return check_optional_number(name, value, 0.0, math.inf, low_open=True, unit="rev/min")
+
+
+def omega_squared_over_g(rpm, g):
+    """``ω²/g`` (1/m) of a rate in rev/min."""
+    return (2.0 * math.pi * np.asarray(rpm, dtype=float) / 60.0) ** 2 / g
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A stretch of ``rotations`` during which α and ω are held, ramped or jumped.
+
+    Parameters
+    ----------
+    rotations : float
+        Duration, rotations (> 0); the longest it may last when ``until_steady``.
+    alpha, rpm : float or None
+        Targets for the tilt (degrees) and the rate (rev/min); ``None`` keeps
+        the current value.
+    change : {"hold", "ramp", "jump"} or None
+        ``"jump"``: the targets hold from the segment's first step;
+        ``"ramp"``: linear from the current values to the targets, reached at
+        its last step; ``"hold"``: no targets. ``None`` picks ``"jump"`` when a
+        target is given, else ``"hold"``.
+    until_steady : bool
+        End the segment early once the kink has stopped moving (after
+        ``min_rotations``, over ``steady_rotations``; not for ramps).
     """
-    alpha = math.radians(params.alpha)
+
+    rotations: float
+    alpha: float | None = None
+    rpm: float | None = None
+    change: str | None = None
+    until_steady: bool = False
+
+    def __post_init__(self):
+        set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
+        set_("rotations", check_number("rotations", self.rotations, 0.0, math.inf, low_open=True, unit="rotations"))
+        set_("alpha", _check_alpha("alpha", self.alpha))
+        set_("rpm", _check_rpm("rpm", self.rpm))
+        targets = self.alpha is not None or self.rpm is not None
+        change = self.change if self.change is not None else ("jump" if targets else "hold")
+        set_("change", check_choice("change", change, CHANGES))
+        if change == "hold" and targets:
+            raise ValueError("change = 'hold' is not allowed with a target alpha or rpm: use 'jump' or 'ramp'")
+        if change != "hold" and not targets:
+            raise ValueError(f"change = {change!r} needs a target: give alpha or rpm")
+        if not isinstance(self.until_steady, bool):
+            raise ValueError(f"until_steady = {self.until_steady!r} is not allowed: choose true or false")
+        if self.until_steady and change == "ramp":
+            raise ValueError("until_steady = true is not allowed for a ramp: a ramp ends when it reaches its target")
+
+    def steps(self, steps_per_rotation):
+        """Number of steps, ``round(rotations · steps_per_rotation)`` (at least one)."""
+        return max(1, round(self.rotations * steps_per_rotation))
+
+    def values(self, alpha, rpm, steps):
+        """Tilt (degrees) and rate of each of ``steps`` steps, starting from ``alpha`` and ``rpm``."""
+        fraction = np.arange(1, steps + 1) / steps if self.change == "ramp" else np.ones(steps)
+
+        def follow(start, target):
+            if target is None or start is None:
+                return np.full(steps, np.nan if start is None else start)
+            return start + (target - start) * fraction
+
+        return follow(alpha, self.alpha), follow(rpm, self.rpm)
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """A protocol: the initial surface, the starting α and ω, and the segments.
+
+    Parameters
+    ----------
+    segments : sequence of Segment or dict
+        What happens, in order (dicts are passed to :class:`Segment`).
+    alpha : float
+        Tilt at the start, degrees.
+    rpm : float or None
+        Rate at the start, rev/min; ``None`` for a dimensionless run.
+    surface : {"level", "cone"}
+        ``"level"``: the sand's free surface is level (horizontal in the lab)
+        at the starting tilt, as after tilting a bucket at rest;
+        ``"cone"``: a conical heap at the angle of repose, apex on the axis.
+    name : str
+        A label carried into results.
+    """
+
+    segments: tuple
+    alpha: float = 45.0
+    rpm: float | None = None
+    surface: str = "level"
+    name: str = "custom"
+
+    def __post_init__(self):
+        object.__setattr__(self, "alpha", _check_alpha("alpha", self.alpha))
+        object.__setattr__(self, "rpm", _check_rpm("rpm", self.rpm))
+        check_choice("surface", self.surface, SURFACES)
+        if isinstance(self.segments, Segment | dict) or not self.segments:
+            raise ValueError(f"segments = {self.segments!r} is not allowed: give a non-empty list of segments")
+        segments = []
+        for i, seg in enumerate(self.segments, start=1):
+            try:
+                segments.append(_segment(seg))
+            except ValueError as err:
+                raise ValueError(f"segment {i}: {err}") from None
+            if self.rpm is None and segments[-1].rpm is not None:
+                raise ValueError(
+                    f"segment {i}: rpm is not allowed in a dimensionless schedule (give the schedule an rpm)"
+                )
+        object.__setattr__(self, "segments", tuple(segments))
+
+    @property
+    def physical(self):
+        """True when the schedule sets a rotation rate (the run is in metres)."""
+        return self.rpm is not None
+
+    def final_rpm(self):
+        """The rate at the end of the schedule."""
+        rpm = self.rpm
+        for seg in self.segments:
+            rpm = seg.rpm if seg.rpm is not None else rpm
+        return rpm
+
+    def as_dict(self):
+        """Plain data (what :func:`from_dict` reads and TOML holds)."""
+        out = {k: v for k, v in asdict(self).items() if k != "segments" and v is not None}
+        out["segment"] = [{k: v for k, v in asdict(s).items() if v is not None} for s in self.segments]
+        return out
+
+
+def _segment(seg):
+    if isinstance(seg, Segment):
+        return seg
+    if not isinstance(seg, dict):
+        raise ValueError(f"segment = {seg!r} is not allowed: give a table of segment keys")
+    allowed = [f.name for f in fields(Segment)]
+    unknown = sorted(set(seg) - set(allowed))
+    if unknown:
+        raise ValueError(f"unknown key {unknown[0]!r}: allowed keys are {', '.join(allowed)}")
+    if "rotations" not in seg:
+        raise ValueError("rotations is missing: give the segment's duration in rotations")
+    return Segment(**seg)
+
+
+def from_dict(data):
+    """A :class:`Schedule` from plain data: top-level keys and a ``segment`` list."""
+    if not isinstance(data, dict):
+        raise ValueError(f"protocol = {data!r} is not allowed: give a table")
+    allowed = ("name", "alpha", "rpm", "surface", "segment")
+    unknown = sorted(set(data) - set(allowed))
+    if unknown:
+        raise ValueError(f"unknown key {unknown[0]!r} in the protocol: allowed keys are {', '.join(allowed)}")
+    if "segment" not in data:
+        raise ValueError("segment is missing: give at least one [[segment]] table")
+    return Schedule(
+        data["segment"],
+        **{k: data[k] for k in ("alpha", "rpm", "surface", "name") if k in data},
+    )
+
+
+def read_toml(path):
+    """Read a :class:`Schedule` from a TOML file (format in the module docstring)."""
+    try:
+        with open(path, "rb") as f:
+            data = tomllib.load(f)
+    except OSError as err:
+        raise ValueError(f"protocol = {str(path)!r} cannot be read: {err.strerror}") from None
+    except tomllib.TOMLDecodeError as err:
+        raise ValueError(f"protocol = {str(path)!r} is not valid TOML: {err}") from None
+    data.setdefault("name", os.path.splitext(os.path.basename(str(path)))[0])
+    return from_dict(data)
+
+
+# Ready-made protocols of the paper --------------------------------------------------------------
+
+#: Longest a segment that waits for the steady state may last, rotations.
+STEADY_ROTATIONS_MAX = 60
+
+
+def tilt_then_spin(alpha=45.0, rpm=None, rotations=STEADY_ROTATIONS_MAX):
+    """Fig. 5(a): tilt the bucket at rest (level surface), then spin until the kink is steady."""
+    return Schedule([Segment(rotations, until_steady=True)], alpha=alpha, rpm=rpm, name="tilt-then-spin")
+
+
+def spin_then_tilt(alpha=45.0, rpm=None, tilt_rotations=10, rotations=STEADY_ROTATIONS_MAX):
+    """Fig. 5(b): a conical heap spun upright for one rotation, tilted linearly over ``tilt_rotations``."""
+    if tilt_rotations:
+        tilt = [Segment(tilt_rotations, alpha=alpha, change="ramp"), Segment(rotations, until_steady=True)]
+    else:
+        tilt = [Segment(rotations, alpha=alpha, change="jump", until_steady=True)]
+    return Schedule([Segment(1), *tilt], alpha=0.0, rpm=rpm, surface="cone", name="spin-then-tilt")
+
+
+def alpha_jump(alpha_from=40.0, alpha_to=65.0, rpm=230.0, rotations=STEADY_ROTATIONS_MAX):
+    """The paper's hysteresis run: a steady kink at ``alpha_from``, then α jumps to ``alpha_to`` at fixed ω."""
+    steady = Segment(rotations, until_steady=True)
+    jump = Segment(rotations, alpha=alpha_to, until_steady=True)
+    return Schedule([steady, jump], alpha=alpha_from, rpm=rpm, name="alpha-jump")
+
+
+def omega_steps(rpms, alpha=45.0, rotations=STEADY_ROTATIONS_MAX, name="omega-steps"):
+    """Tilt then spin at ``rpms[0]``; then jump to each next rate, each held until the kink is steady."""
+    rpms = [float(r) for r in rpms]
+    if not rpms:
+        raise ValueError("rpms = [] is not allowed: give at least one rate")
+    segments = [Segment(rotations, until_steady=True)]
+    segments += [Segment(rotations, rpm=r, until_steady=True) for r in rpms[1:]]
+    return Schedule(segments, alpha=alpha, rpm=rpms[0], name=name)
+
+
+def omega_up(rpm_from=150.0, rpm_to=250.0, alpha=45.0, rotations=STEADY_ROTATIONS_MAX):
+    """ω raised in one step."""
+    return omega_steps([rpm_from, rpm_to], alpha, rotations, name="omega-up")
+
+
+def omega_down(rpm_from=250.0, rpm_to=150.0, alpha=45.0, rotations=STEADY_ROTATIONS_MAX):
+    """ω lowered in one step."""
+    return omega_steps([rpm_from, rpm_to], alpha, rotations, name="omega-down")
+
+
+def omega_random(rng=0, rpm_to=200.0, alpha=45.0, changes=4, low=150.0, high=300.0, rotations=STEADY_ROTATIONS_MAX):
+    """``changes`` rates drawn uniformly from ``[low, high]`` (seeded), then ``rpm_to``.
+
+    ``rng`` is a :class:`numpy.random.Generator` or a seed.
+    """
+    rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+    low, high = _check_rpm("low", low), _check_rpm("high", high)
+    if high < low:
+        raise ValueError(f"high = {high!r} is out of range: allowed high >= low = {low!r}")
+    rates = rng.uniform(low, high, size=int(changes)).round(1).tolist()
+    return omega_steps([*rates, rpm_to], alpha, rotations, name="omega-random")
+
+
+#: The ready-made protocols by name.
+PROTOCOLS = {
+    "tilt-then-spin": tilt_then_spin,
+    "spin-then-tilt": spin_then_tilt,
+    "alpha-jump": alpha_jump,
+    "omega-up": omega_up,
+    "omega-down": omega_down,
+    "omega-random": omega_random,
+}
+
+
+def for_params(params):
+    """The dimensionless schedule of a :class:`~sandspin.params.RunParams` run."""
     if params.init == "tilt":
-        return phases(params, 0, 1), np.array([alpha])
-    spr = params.steps_per_rotation
-    upright = spr + 1
-    ramp = params.tilt_rotations * spr
-    tilt = np.concatenate([np.zeros(upright), alpha * np.arange(1, ramp + 1) / max(ramp, 1)])
-    if ramp == 0:
-        tilt[-1] = alpha
-    return phases(params, 0, upright + ramp), tilt
+        return tilt_then_spin(params.alpha, None, params.max_rotations)
+    return spin_then_tilt(params.alpha, None, params.tilt_rotations, params.max_rotations)
 
 
-def rotation(params, first_step):
-    """Phases and tilts of one full rotation at the final tilt."""
-    spr = params.steps_per_rotation
-    return phases(params, first_step, spr), np.full(spr, math.radians(params.alpha))
+def ready_made(name, **options):
+    """The ready-made protocol ``name`` built with ``options`` (``None`` values are left at their defaults).
+
+    Examples
+    --------
+    >>> ready_made("omega-up", rpm_to=300).segments[-1].rpm
+    300.0
+    >>> ready_made("alpha-jump", rpm_from=100)
+    Traceback (most recent call last):
+    ...
+    ValueError: rpm_from is not allowed for protocol 'alpha-jump': allowed alpha_from, alpha_to, rpm, rotations
+    """
+    import inspect
+
+    build = PROTOCOLS.get(name)
+    if build is None:
+        raise ValueError(f"protocol = {name!r} is not allowed: choose one of {', '.join(PROTOCOLS)}, or a TOML file")
+    allowed = list(inspect.signature(build).parameters)
+    given = {k: v for k, v in options.items() if v is not None}
+    for key in given:
+        if key not in allowed:
+            raise ValueError(f"{key} is not allowed for protocol {name!r}: allowed {', '.join(allowed)}")
+    return build(**given)

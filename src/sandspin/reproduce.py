@@ -1,28 +1,47 @@
-"""Every figure this package makes, written into one folder.
+"""Every figure and claim this package reproduces, written into one folder.
 
 Examples
 --------
 >>> import tempfile
->>> from sandspin.params import RunParams
+>>> from sandspin.params import ExperimentParams, RunParams
 >>> quick = RunParams(R_max=1.5, dR=0.05, dphi_deg=6.0)
+>>> bucket = ExperimentParams(dr_mm=1.5, dphi_deg=6.0)
 >>> with tempfile.TemporaryDirectory() as d:
-...     result = reproduce(d, params=quick, alphas=[0, 45])
-...     sorted(result["figures"])
-['figure3', 'figure5']
+...     result = reproduce(d, params=quick, experiment=bucket, alphas=[0, 45], rpms=[200, 250, 300])
+...     names = sorted(result["figures"])
+>>> names[:3], len(names)
+(['figure2', 'figure3', 'figure5'], 7)
 """
 
 import json
 import os
+import re
 
-from . import figures
+from . import claims, figures, protocols
 from ._io import atomic_path
 from ._version import __version__
-from .figures import FIGURE3_ALPHAS
+from .figures import FIGURE2_RPMS, FIGURE3_ALPHAS
+from .params import ExperimentParams
+from .simulate import kink_list, run
+
+#: The hysteresis protocols ``reproduce`` runs, with their defaults.
+HYSTERESIS_PROTOCOLS = ("alpha-jump", "omega-up", "omega-down", "omega-random")
 
 
-def make_figure(number, folder, params=None, alphas=FIGURE3_ALPHAS, progress=False):
-    """Compute and write Figure ``number`` (3 or 5); returns its paths and numbers."""
-    if number == 3:
+def make_figure(number, folder, params=None, alphas=FIGURE3_ALPHAS, progress=False, experiment=None, rpms=FIGURE2_RPMS):
+    """Compute and write Figure ``number`` (2, 3 or 5); returns its paths and numbers.
+
+    Figure 2 runs ``experiment`` (a bucket in physical units) at ``rpms``;
+    Figures 3 and 5 run the dimensionless ``params`` (Figure 3 at ``alphas``).
+    """
+    if number == 2:
+        ds = figures.figure2_data(experiment, rpms=rpms, progress=progress)
+        paths = figures.write_figure(figures.plot_figure2(ds), ds, folder, "figure2", figures.figure2_table(ds))
+        numbers = {
+            f"{a:g}": {k: float(ds[k].sel(alpha=a)) for k in ("x", "x_err", "R_k_mean", "R_k_spread")}
+            for a in ds.alpha.values
+        }
+    elif number == 3:
         ds = figures.figure3_data(alphas, params, progress=progress)
         paths = figures.write_figure(figures.plot_figure3(ds), ds, folder, "figure3", figures.figure3_table(ds))
         numbers = {"alpha": ds.alpha.values.tolist(), "R_k": ds.R_k.values.tolist(), "R_c": ds.R_c.values.tolist()}
@@ -32,15 +51,53 @@ def make_figure(number, folder, params=None, alphas=FIGURE3_ALPHAS, progress=Fal
         numbers = {str(i): float(ds.R_k.sel(init=i)) for i in ds.init.values}
         numbers = {"R_k": numbers, "R_c": float(ds.R_c)}
     else:
-        raise ValueError(f"figure = {number!r} is not allowed: choose one of 3, 5")
+        raise ValueError(f"figure = {number!r} is not allowed: choose one of 2, 3, 5")
     return {"paths": paths, "numbers": numbers}
 
 
-def reproduce(folder, params=None, alphas=FIGURE3_ALPHAS, progress=False):
-    """Write Figures 3 and 5 (PNG, PDF, CSV, NetCDF) and ``summary.json`` into ``folder``."""
+def make_hysteresis(schedule, folder, experiment=None, progress=False):
+    """Run ``schedule`` in ``experiment`` and write ``hysteresis_<name>`` (PNG, PDF, NetCDF, CSV of kinks).
+
+    Returns the paths and, for each segment, its final tilt, rate and kinks.
+    """
+    ds = run(experiment or ExperimentParams(), schedule, progress=progress)
+    name = "hysteresis_" + re.sub(r"[^A-Za-z0-9_-]", "_", schedule.name)
+    paths = figures.write_figure(figures.plot_hysteresis(ds), ds, folder, name, figures.hysteresis_table(ds))
+    segments = [
+        {
+            "segment": int(i),
+            "alpha": float(ds.segment_alpha.sel(segment=i)),
+            "rpm": float(ds.segment_rpm.sel(segment=i)),
+            "rotations": int(ds.segment_rotations.sel(segment=i)),
+            "steady": bool(ds.segment_steady.sel(segment=i)),
+            "kinks": kink_list(ds, int(i)),
+        }
+        for i in ds.segment.values
+    ]
+    return {"name": name, "protocol": schedule.as_dict(), "paths": paths, "segments": segments}
+
+
+def reproduce(folder, params=None, experiment=None, alphas=FIGURE3_ALPHAS, rpms=FIGURE2_RPMS, progress=False):
+    """Write Figures 2, 3, 5, the hysteresis figures, ``claims.json`` and ``summary.json`` into ``folder``.
+
+    ``params`` (dimensionless) drives Figures 3 and 5, ``experiment`` (physical
+    units) Figure 2, the hysteresis protocols and the claims of
+    :mod:`sandspin.claims`.
+    """
+    experiment = experiment or ExperimentParams()
     result = {"sandspin_version": __version__, "folder": os.path.abspath(folder), "figures": {}}
+    result["figures"]["figure2"] = make_figure(2, folder, progress=progress, experiment=experiment, rpms=rpms)
     for number in (3, 5):
         result["figures"][f"figure{number}"] = make_figure(number, folder, params, alphas, progress)
-    with atomic_path(os.path.join(folder, "summary.json")) as tmp, open(tmp, "w") as f:
-        json.dump(result, f, indent=2)
+    for name in HYSTERESIS_PROTOCOLS:
+        made = make_hysteresis(protocols.ready_made(name), folder, experiment, progress)
+        result["figures"][made["name"]] = made
+    result["claims_path"] = _write_json(os.path.join(folder, "claims.json"), claims.all_claims(experiment))
+    _write_json(os.path.join(folder, "summary.json"), result)
     return result
+
+
+def _write_json(path, data):
+    with atomic_path(path) as tmp, open(tmp, "w") as f:
+        json.dump(data, f, indent=2)
+    return path

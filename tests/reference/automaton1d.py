@@ -77,11 +77,16 @@ def relax(h, R_bonds, dR, phase, alpha, theta_f, beta="radial", backward="front"
             return h
 
 
-def run(h, n, dR, phases, alphas, theta_f, beta="radial", backward="front", tol=1e-12, band=band):
-    """Relax ``h`` (a list over sites ``-n … n``) at each phase; returns every profile."""
-    R_bonds = [(k - n + 0.5) * dR for k in range(2 * n)]
+def run(h, n, dr, phases, alphas, theta_f, beta="radial", backward="front", tol=1e-12, band=band, w2gs=None):
+    """Relax ``h`` (a list over sites ``-n … n``, spacing ``dr``) at each phase; returns every profile.
+
+    ``w2gs`` gives ``ω²/g`` at each step (default 1: lengths in ``g/ω²``); the
+    bond at position ``r`` then feels the band of ``R = r ω²/g``.
+    """
+    w2gs = [1.0] * len(phases) if w2gs is None else w2gs
+    r_bonds = [(k - n + 0.5) * dr for k in range(2 * n)]
     out = []
-    for phase, alpha in zip(phases, alphas, strict=True):
-        relax(h, R_bonds, dR, phase, alpha, theta_f, beta, backward, tol, band)
+    for phase, alpha, w2g in zip(phases, alphas, w2gs, strict=True):
+        relax(h, [r * w2g for r in r_bonds], dr, phase, alpha, theta_f, beta, backward, tol, band)
         out.append(list(h))
     return out

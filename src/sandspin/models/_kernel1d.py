@@ -4,9 +4,14 @@ The slow, obvious twin of every function here lives in
 ``tests/reference/automaton1d.py``; the tests hold the two to 1e-12.
 
 Sign conventions (docs/physics.md): sites ``i = 0 … n_sites-1`` sit at
-``R = (i - n) ΔR``; bond ``k`` joins sites ``k`` and ``k+1`` at
-``R = (k - n + 1/2) ΔR``; a bond's height step is ``h[k+1] - h[k]``. The
+``r = (i - n) Δr``; bond ``k`` joins sites ``k`` and ``k+1`` at
+``r = (k - n + 1/2) Δr``; a bond's height step is ``h[k+1] - h[k]``. The
 band of a bond is an interval ``[lo, hi]`` of allowed height steps.
+
+Lengths are in any unit; ``w2g = ω²/g`` in the inverse unit turns a position
+into the dimensionless ``R = r ω²/g`` that the band depends on. Dimensionless
+runs measure lengths in ``g/ω²`` and pass ``w2g = 1``; physical runs hold
+metres and pass the current ``ω²/g``, so ω may change from step to step.
 """
 
 import math
@@ -20,8 +25,11 @@ BACKWARD_CODES = {"front": 0, "next-but-one": 1}
 
 
 @njit(cache=True)
-def band_steps(R_bond, dR, phase, sin_a, cos_a, tan_f, beta_code, lo, hi):
+def band_steps(r_bond, w2g, dr, phase, sin_a, cos_a, tan_f, beta_code, lo, hi):
     """Fill ``lo``/``hi`` with the allowed height steps of every bond at ``phase``.
+
+    The bond at ``r_bond[k]`` sits at ``R = r_bond[k] * w2g``; its steps are
+    slopes times ``dr``.
 
     ``tan(β ± θ_f)`` comes from ``tan β`` by the addition theorem, so no
     trigonometric call is made per bond; a bound whose angle passes ±90° is
@@ -29,16 +37,16 @@ def band_steps(R_bond, dR, phase, sin_a, cos_a, tan_f, beta_code, lo, hi):
     """
     radial_pull = sin_a * math.sin(phase)
     azimuthal = sin_a * math.cos(phase)
-    for k in range(R_bond.shape[0]):
-        x = R_bond[k] - radial_pull
+    for k in range(r_bond.shape[0]):
+        x = r_bond[k] * w2g - radial_pull
         if beta_code == 0:
             t = x / cos_a
         else:
             t = math.copysign(math.sqrt(x * x + azimuthal * azimuthal), x) / cos_a
         den = 1.0 - t * tan_f
-        hi[k] = (t + tan_f) / den * dR if den > 0.0 else np.inf
+        hi[k] = (t + tan_f) / den * dr if den > 0.0 else np.inf
         den = 1.0 + t * tan_f
-        lo[k] = (t - tan_f) / den * dR if den > 0.0 else -np.inf
+        lo[k] = (t - tan_f) / den * dr if den > 0.0 else -np.inf
 
 
 @njit(cache=True)
@@ -97,20 +105,20 @@ def relax(h, lo, hi, tol, backward_code, max_sweeps):
 
 
 @njit(cache=True)
-def advance(h, R_bond, dR, phases, alphas, tan_f, beta_code, backward_code, tol, max_sweeps, record):
-    """Relax ``h`` at each ``(phase, alpha)`` in turn, writing every profile to ``record``.
+def advance(h, r_bond, dr, phases, alphas, w2gs, tan_f, beta_code, backward_code, tol, max_sweeps, record):
+    """Relax ``h`` at each ``(phase, alpha, w2g)`` in turn, writing every profile to ``record``.
 
     ``record`` has shape ``(len(phases), len(h))`` (or ``(0, len(h))`` to record
     nothing). Returns the largest number of sweeps one step needed, or -1 as
     soon as a step did not converge.
     """
-    nb = R_bond.shape[0]
+    nb = r_bond.shape[0]
     lo = np.empty(nb)
     hi = np.empty(nb)
     worst = 0
     for step in range(phases.shape[0]):
         a = alphas[step]
-        band_steps(R_bond, dR, phases[step], math.sin(a), math.cos(a), tan_f, beta_code, lo, hi)
+        band_steps(r_bond, w2gs[step], dr, phases[step], math.sin(a), math.cos(a), tan_f, beta_code, lo, hi)
         sweeps = relax(h, lo, hi, tol, backward_code, max_sweeps)
         if sweeps < 0:
             return -1

@@ -26,35 +26,46 @@ from . import _kernel1d
 
 
 def site_radii(params):
-    """Signed radii of the sites, ``R_i = i ΔR`` for ``i = -n … n``."""
-    return np.arange(-params.n, params.n + 1) * params.dR
+    """Signed positions of the sites, ``r_i = i Δr`` for ``i = -n … n``, in the run's length unit."""
+    return np.arange(-params.n, params.n + 1) * params.spacing
 
 
 def bond_radii(params):
-    """Signed radii of the bonds, midway between neighbouring sites."""
-    return (np.arange(-params.n, params.n) + 0.5) * params.dR
+    """Signed positions of the bonds, midway between neighbouring sites."""
+    return (np.arange(-params.n, params.n) + 0.5) * params.spacing
 
 
-def initial_profile(params):
-    """The surface before spinning, with mean height ``params.fill``.
+#: Initial surfaces of a dimensionless run, by its ``init``.
+SURFACE_OF_INIT = {"tilt": "level", "spin-then-tilt": "cone"}
 
-    ``"tilt"``: the level surface of the bucket tilted by ``alpha``, seen along
-    the diameter at ``phase0_deg``: ``h = fill - tan α sin φ0 R``.
-    ``"spin-then-tilt"``: a conical heap at the angle of repose, apex on the axis.
+
+def initial_profile(params, surface=None, alpha=None, fill=None):
+    """The surface before spinning, with mean height ``fill``.
+
+    ``"level"``: the free surface left level by tilting the bucket at rest by
+    ``alpha`` (degrees), seen along the diameter at ``phase0_deg``:
+    ``h = fill - tan α sin φ0 r``. ``"cone"``: a conical heap at the angle of
+    repose, apex on the axis. The defaults are those of a
+    :class:`~sandspin.params.RunParams` (its ``init``, ``alpha`` and ``fill``).
     """
-    R = site_radii(params)
-    if params.init == "tilt":
-        a = math.radians(params.alpha)
-        return params.fill - math.tan(a) * math.sin(math.radians(params.phase0_deg)) * R
-    cone = -math.tan(math.radians(params.theta_f)) * np.abs(R)
-    return params.fill + cone - cone.mean()
+    surface = SURFACE_OF_INIT[params.init] if surface is None else surface
+    alpha = params.alpha if alpha is None else alpha
+    fill = params.fill if fill is None else fill
+    r = site_radii(params)
+    if surface == "level":
+        return fill - math.tan(math.radians(alpha)) * math.sin(math.radians(params.phase0_deg)) * r
+    cone = -math.tan(math.radians(params.theta_f)) * np.abs(r)
+    return fill + cone - cone.mean()
 
 
-def advance(h, params, phases, alphas, record=True):
+def advance(h, params, phases, alphas, w2g=1.0, record=True):
     """Turn the bucket through ``phases`` (radians) at tilts ``alphas`` (radians).
 
-    ``h`` is relaxed in place at every step. Returns the profile after each
-    step, shape ``(len(phases), n_sites)``, or ``None`` when ``record`` is false.
+    ``w2g`` is ``ω²/g`` in the inverse length unit of the run, one value or
+    one per step: 1 for a dimensionless run, the current ``ω²/g`` (1/m) for a
+    physical one. ``h`` is relaxed in place at every step. Returns the profile
+    after each step, shape ``(len(phases), n_sites)``, or ``None`` when
+    ``record`` is false.
 
     Raises
     ------
@@ -63,17 +74,19 @@ def advance(h, params, phases, alphas, record=True):
     """
     phases = np.ascontiguousarray(phases, dtype=float)
     alphas = np.ascontiguousarray(alphas, dtype=float)
+    w2gs = np.ascontiguousarray(np.broadcast_to(np.asarray(w2g, dtype=float), phases.shape))
     out = np.empty((phases.size if record else 0, h.size))
     worst = _kernel1d.advance(
         h,
         bond_radii(params),
-        params.dR,
+        params.spacing,
         phases,
         alphas,
+        w2gs,
         math.tan(math.radians(params.theta_f)),
         _kernel1d.BETA_CODES[params.beta],
         _kernel1d.BACKWARD_CODES[params.backward],
-        params.slope_tol * params.dR,
+        params.slope_tol * params.spacing,
         params.max_sweeps,
         out,
     )

@@ -1,75 +1,12 @@
-"""The paper's figures: the data behind each, and the matplotlib figure.
+"""Figure 5: half a rotation of the steady profile, for both preparations."""
 
-Each figure has a ``*_data`` function returning an xarray Dataset and a
-plotting function taking that Dataset and returning a ``Figure``; models know
-nothing of figures. :func:`write_figure` stores PNG, PDF, CSV and NetCDF.
-"""
+import matplotlib.pyplot as plt
+import numpy as np
+import xarray as xr
 
-import os
-
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import xarray as xr  # noqa: E402
-
-from . import theory  # noqa: E402
-from ._io import atomic_path  # noqa: E402
-from .params import RunParams  # noqa: E402
-from .simulate import run, save  # noqa: E402
-
-#: Tilts of Figure 3: every degree the model accepts (0 <= alpha < 90).
-FIGURE3_ALPHAS = np.arange(0.0, 90.0, 1.0)
-
-
-def figure3_data(alphas=FIGURE3_ALPHAS, params=None, progress=False):
-    """``R_k(α)`` from the automaton with ``R_c(α)`` and ``R_c^φ(α)``.
-
-    Examples
-    --------
-    >>> ds = figure3_data([30, 45], RunParams(R_max=2.0, dR=0.02, dphi_deg=3.0))
-    >>> ds.R_k.sel(alpha=30).item()
-    0.0
-    """
-    from tqdm.auto import tqdm
-
-    params = params or RunParams()
-    alphas = np.asarray(alphas, dtype=float)
-    keys = ("R_k", "R_k_left", "R_k_right", "break_R_left", "break_R_right")
-    rows = {k: [] for k in (*keys, "rotations", "steady")}
-    for alpha in tqdm(alphas, desc="Figure 3", unit="tilt", disable=not progress, leave=False):
-        ds = run(params.replace(alpha=float(alpha)))
-        for k in keys:
-            rows[k].append(float(ds[k]))
-        rows["rotations"].append(int(ds.attrs["rotations"]))
-        rows["steady"].append(int(ds.attrs["steady"]))
-    out = xr.Dataset(
-        {k: ("alpha", np.asarray(v)) for k, v in rows.items()},
-        coords={"alpha": ("alpha", alphas, {"units": "degree", "long_name": "tilt"})},
-        attrs={k: v for k, v in ds.attrs.items() if k not in ("alpha", "rotations", "steady")},
-    )
-    out["R_c"] = ("alpha", theory.critical_radius(alphas, params.theta_f), {"long_name": "Eq. 7"})
-    out["R_c_phi"] = ("alpha", theory.azimuthal_critical_radius(alphas, params.theta_f))
-    for k in ("R_k", "R_k_left", "R_k_right", "R_c", "R_c_phi", "break_R_left", "break_R_right"):
-        out[k].attrs["units"] = "g/omega^2"
-    return out
-
-
-def plot_figure3(ds):
-    """R_k from the automaton (circles) against R_c of Eq. 7 (line)."""
-    fig, ax = plt.subplots(figsize=(6.0, 4.5), constrained_layout=True)
-    fine = np.linspace(0.0, 89.99, 1000)
-    theta_f = float(ds.attrs["theta_f"])
-    ax.plot(fine, theory.critical_radius(fine, theta_f), "k-", lw=1.5, label=r"$R_c$ (Eq. 7)")
-    ax.plot(fine, theory.azimuthal_critical_radius(fine, theta_f), "k:", lw=1.0, label=r"$R_c^{\phi}$ (azimuthal)")
-    ax.plot(ds.alpha, ds.R_k, "o-", ms=3.5, mfc="white", color="tab:blue", lw=0.8, label=r"$R_k$ simulation")
-    ax.axvline(theta_f, color="0.6", lw=0.8, ls="--")
-    ax.text(theta_f + 0.8, 0.05, r"$\alpha=\theta_f$", color="0.4", fontsize=8)
-    ax.set(xlim=(0, 90), ylim=(0, None), xlabel=r"tilt $\alpha$ (degrees)", ylabel=r"$R = r\omega^2/g$")
-    ax.set_title(rf"Fig. 3: kink radius and critical radius, $\theta_f={theta_f:g}^\circ$", fontsize=10)
-    ax.legend(loc="upper left", fontsize=8)
-    return fig
+from ..params import RunParams
+from ..simulate import RUN_ONLY_ATTRS as _RUN_ONLY
+from ..simulate import run
 
 
 def figure5_data(alpha=45.0, params=None):
@@ -97,7 +34,7 @@ def figure5_data(alpha=45.0, params=None):
     for name in ("R_k", "R_k_left", "R_k_right", "rotations"):
         out[name] = ("init", [kinks[i][name] for i in out.init.values])
     out["R_c"] = kinks["tilt"]["R_c"]
-    out.attrs = {k: v for k, v in ds.attrs.items() if k not in ("init", "rotations", "steady")}
+    out.attrs = {k: v for k, v in ds.attrs.items() if k not in ("init", *_RUN_ONLY)} | {"alpha": float(alpha)}
     return out
 
 
@@ -157,26 +94,6 @@ def _inset_fluid_region(ax, R, h, rk, lines):
     inset.tick_params(labelsize=6)
     inset.legend(fontsize=5, loc="upper center", frameon=False)
     inset.set_title("fluid-like region", fontsize=7)
-
-
-def write_figure(fig, ds, folder, name, table):
-    """Write ``name``.png/.pdf (the figure), .nc (``ds``) and .csv (``table``).
-
-    Returns the paths written. Each file is complete or absent.
-    """
-    paths = {ext: os.path.join(folder, f"{name}.{ext}") for ext in ("png", "pdf", "nc", "csv")}
-    for ext in ("png", "pdf"):
-        with atomic_path(paths[ext]) as tmp:
-            fig.savefig(tmp, dpi=150, format=ext)
-    plt.close(fig)
-    save(ds, paths["nc"])
-    with atomic_path(paths["csv"]) as tmp:
-        table.to_csv(tmp, index=False)
-    return paths
-
-
-def figure3_table(ds):
-    return ds.to_dataframe().reset_index()
 
 
 def figure5_table(ds):

@@ -1,0 +1,146 @@
+"""The paper's experimental claims, measured on the model in physical units.
+
+Each function runs the experiment a claim is about and returns plain numbers
+(JSON-ready), with the grid spacing they are to be judged against; the
+verdicts live in the tests and in docs/reproduction.md. Radii are in cm.
+
+Examples
+--------
+>>> from sandspin.params import ExperimentParams
+>>> out = materials_ratio(ExperimentParams(dr_mm=1.0, dphi_deg=3.0), alpha=45, rpm=230)
+>>> out["ratio"] > 1.0    # the model's silica gel (θ_f = 30°) has the larger kink
+True
+"""
+
+from . import protocols
+from .params import ExperimentParams
+from .simulate import kink_list, run
+
+#: The hysteresis experiments at α = 45°: rates in rpm.
+OMEGA_LOW, OMEGA_HIGH, OMEGA_FINAL = 150.0, 250.0, 200.0
+
+
+def border_cm(ds, segment=None):
+    """The live border's radius at the end of ``segment``, cm (``None`` if there is none)."""
+    borders = [k for k in kink_list(ds, segment) if k["kind"] == "border"]  # one at most
+    return borders[0]["r_cm"] if borders else None
+
+
+def single_rate(experiment, alpha, rpm):
+    """The steady border radius (cm) of a tilt-then-spin run at one rate."""
+    return border_cm(run(experiment, protocols.tilt_then_spin(alpha, rpm)))
+
+
+def omega_change(experiment=None, rpm_from=OMEGA_LOW, rpm_to=OMEGA_HIGH, alpha=45.0):
+    """ω stepped from ``rpm_from`` to ``rpm_to``: the kinks before and after, and each rate on its own."""
+    experiment = experiment or ExperimentParams()
+    ds = run(experiment, protocols.omega_steps([rpm_from, rpm_to], alpha))
+    before, after = kink_list(ds, 1), kink_list(ds, 2)
+    old = single_rate(experiment, alpha, rpm_from)
+    new = single_rate(experiment, alpha, rpm_to)
+    tol = 2.0 * experiment.dr_mm / 10.0
+
+    def near(radius):
+        return [k for k in after if any(abs(r - radius) <= tol for r in (k["r_left_cm"], k["r_right_cm"]) if r)]
+
+    return {
+        "rpm_from": rpm_from,
+        "rpm_to": rpm_to,
+        "alpha": alpha,
+        "single_rate_border_cm": {"from": old, "to": new},
+        "kinks_before": before,
+        "kinks_after": after,
+        "new_border_cm": border_cm(ds, 2),
+        "old_kink_survives": bool(near(old)),
+        "kinks_at_old_radius": near(old),
+        "tolerance_cm": tol,
+    }
+
+
+def path_independence(experiment=None, rpm_final=OMEGA_FINAL, alpha=45.0, seed=0):
+    """The final border after ω raised, lowered and changed at random to ``rpm_final``, and directly."""
+    experiment = experiment or ExperimentParams()
+    paths = {
+        "direct": protocols.tilt_then_spin(alpha, rpm_final),
+        "up": protocols.omega_up(OMEGA_LOW, rpm_final, alpha),
+        "down": protocols.omega_down(OMEGA_HIGH, rpm_final, alpha),
+        "random": protocols.omega_random(seed, rpm_final, alpha),
+    }
+    borders, rates = {}, {}
+    for name, schedule in paths.items():
+        borders[name] = border_cm(run(experiment, schedule))
+        rates[name] = [schedule.rpm] + [s.rpm for s in schedule.segments if s.rpm is not None]
+    values = [b for b in borders.values() if b is not None]
+    return {
+        "rpm_final": rpm_final,
+        "alpha": alpha,
+        "border_cm": borders,
+        "rates": rates,
+        "spread_cm": max(values) - min(values) if len(values) == len(borders) else None,
+        "grid_spacing_cm": experiment.dr_mm / 10.0,
+    }
+
+
+def alpha_jump(experiment=None, alpha_from=40.0, alpha_to=65.0, rpm=230.0):
+    """A steady kink at ``alpha_from``, then α jumps to ``alpha_to`` at fixed ω: the kinks before and after."""
+    experiment = experiment or ExperimentParams()
+    ds = run(experiment, protocols.alpha_jump(alpha_from, alpha_to, rpm))
+    return {
+        "alpha_from": alpha_from,
+        "alpha_to": alpha_to,
+        "rpm": rpm,
+        "kinks_before": kink_list(ds, 1),
+        "kinks_after": kink_list(ds, 2),
+        "border_before_cm": border_cm(ds, 1),
+        "border_after_cm": border_cm(ds, 2),
+        "single_tilt_border_cm": single_rate(experiment, alpha_to, rpm),
+    }
+
+
+def materials_ratio(experiment=None, alpha=45.0, rpm=230.0, material="silica-gel", reference="sand"):
+    """``R_k`` of ``material`` over that of ``reference`` at the same α and ω (paper: about 0.8)."""
+    experiment = experiment or ExperimentParams()
+    radii = {m: single_rate(experiment.replace(material=m), alpha, rpm) for m in (material, reference)}
+    thetas = {m: experiment.replace(material=m).theta_f for m in radii}
+    return {
+        "alpha": alpha,
+        "rpm": rpm,
+        "r_k_cm": radii,
+        "theta_f": thetas,
+        "ratio": radii[material] / radii[reference],
+        "paper_ratio": 0.8,
+    }
+
+
+def container_independence(experiment=None, radii_cm=(4.0, 5.25, 8.0), small_cm=1.5, alpha=45.0, rpm=200.0):
+    """The steady kink in containers of several radii, and in one smaller than the kink."""
+    experiment = experiment or ExperimentParams()
+    borders = {}
+    for radius in (*radii_cm, small_cm):
+        ds = run(experiment.replace(radius_cm=radius), protocols.tilt_then_spin(alpha, rpm))
+        borders[radius] = {
+            "r_k_cm": None if ds.r_k.isnull() else 100.0 * float(ds.r_k),
+            "kink_outside_container": bool(ds.r_k_left.isnull() or ds.r_k_right.isnull()),
+        }
+    values = [borders[r]["r_k_cm"] for r in radii_cm]
+    return {
+        "alpha": alpha,
+        "rpm": rpm,
+        "by_radius_cm": {str(r): v for r, v in borders.items()},
+        "spread_cm": max(values) - min(values) if None not in values else None,
+        "grid_spacing_cm": experiment.dr_mm / 10.0,
+        "small_radius_cm": small_cm,
+    }
+
+
+def all_claims(experiment=None):
+    """Every claim above with its default settings (what ``sandspin reproduce`` records)."""
+    experiment = experiment or ExperimentParams()
+    return {
+        "omega_up": omega_change(experiment, OMEGA_LOW, OMEGA_HIGH),
+        "omega_down": omega_change(experiment, OMEGA_HIGH, OMEGA_LOW),
+        "path_independence": path_independence(experiment),
+        "alpha_jump": alpha_jump(experiment),
+        "silica_gel_vs_sand": materials_ratio(experiment),
+        "container_independence": container_independence(experiment),
+    }
