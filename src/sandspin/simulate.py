@@ -83,8 +83,10 @@ def run(params=None, schedule=None, progress=False, **changes):
             raise ValueError("schedule is missing: a physical run needs a schedule with an rpm")
         schedule = protocols.for_params(params)
     if physical != schedule.physical:
-        need = "sets" if physical else "leaves out"
-        raise ValueError(f"schedule rpm = {schedule.rpm!r} is not allowed: a {type(params).__name__} run {need} rpm")
+        need = "a schedule that sets rpm" if physical else "a schedule without rpm (lengths in g/omega^2)"
+        raise ValueError(
+            f"schedule rpm = {schedule.rpm!r} is not allowed: a run of {type(params).__name__} needs {need}"
+        )
     trace = _drive(params, schedule, progress)
     return _dataset(params, schedule, trace)
 

@@ -1,0 +1,140 @@
+"""The paper's experimental claims, measured in physical units (cm, rpm) on the paper's beaker.
+
+Where the model disagrees with the paper the test pins what the model does and
+says so; docs/reproduction.md has the numbers and the reasons.
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import sandspin
+from sandspin import claims, protocols
+from sandspin.figures import figure2_data
+from sandspin.params import ExperimentParams, RunParams
+
+BEAKER = ExperimentParams()
+DR_CM = BEAKER.dr_mm / 10.0
+
+
+@pytest.fixture(scope="module")
+def figure2():
+    return figure2_data(BEAKER)
+
+
+@pytest.mark.parametrize("alpha", [45.0, 60.0])
+def test_figure2_exponent_in_the_papers_range_and_R_k_constant(figure2, alpha):
+    sub = figure2.sel(alpha=alpha)
+    assert -0.2 <= float(sub.x) <= 0.1
+    assert float(sub.x_err) < 0.02
+    inside = sub.R_k.values[sub.inside.values]
+    assert inside.size >= 10
+    assert np.all(np.abs(inside / inside.mean() - 1.0) <= 0.10)
+
+
+def test_figure2_says_where_the_kink_is_outside_the_beaker(figure2):
+    """At 100 rpm, g/ω² = 9 cm: a kink at R_k ≈ 1 would sit outside the 5.25 cm beaker."""
+    assert not figure2.inside.sel(alpha=45.0, rpm=100.0)
+    assert np.isnan(figure2.r_k.sel(alpha=45.0, rpm=100.0))
+    assert figure2.inside.sel(alpha=45.0, rpm=200.0)
+
+
+def test_physical_run_is_the_dimensionless_run_in_other_units():
+    """Choose ω and the bucket so that Δr ω²/g = 0.01 and the wall sits at R = 4: the paper's grid."""
+    w2g = 0.01 / BEAKER.spacing
+    rpm = 60.0 / (2.0 * math.pi) * math.sqrt(w2g * BEAKER.g)
+    bucket = BEAKER.replace(radius_cm=100.0 * 4.0 / w2g)
+    physical = sandspin.run(bucket, protocols.tilt_then_spin(45.0, rpm))
+    plain = sandspin.run(RunParams(alpha=45.0))
+    assert physical.sizes["r"] == plain.sizes["R"]
+    np.testing.assert_allclose(physical.R.values, plain.R.values, rtol=0, atol=1e-12)
+    assert abs(float(physical.R_k) - float(plain.R_k)) <= 0.01
+    assert float(physical.r_k) == pytest.approx(float(physical.R_k) / w2g)
+
+
+def test_omega_raised_new_kink_inside_old_one_washed_out():
+    """Paper: a new kink inside the old one, the old one "can be frozen". Model: the old one is washed out.
+
+    The solid region is marginal at the lower bound of its band; a faster ω
+    raises that bound everywhere outside the new kink, so the old surface
+    avalanches (docs/reproduction.md, claim 12).
+    """
+    out = claims.omega_change(BEAKER, 150.0, 250.0)
+    old, new = out["single_rate_border_cm"]["from"], out["single_rate_border_cm"]["to"]
+    assert new < old
+    assert abs(out["new_border_cm"] - new) <= 2 * DR_CM
+    assert [k["kind"] for k in out["kinks_before"]] == ["border"]
+    assert not out["old_kink_survives"]
+
+
+def test_omega_lowered_new_kink_outside_old_one_washed_out():
+    out = claims.omega_change(BEAKER, 250.0, 150.0)
+    old, new = out["single_rate_border_cm"]["from"], out["single_rate_border_cm"]["to"]
+    assert new > old and abs(out["new_border_cm"] - new) <= 2 * DR_CM
+    assert not out["old_kink_survives"]
+    assert [k for k in out["kinks_after"] if k["kind"] == "border" and k["sides"] == "both"]
+
+
+def test_final_kink_depends_only_on_the_final_rate():
+    out = claims.path_independence(BEAKER, 200.0)
+    assert set(out["border_cm"]) == {"direct", "up", "down", "random"}
+    assert out["spread_cm"] <= 2 * DR_CM
+    assert len(out["rates"]["random"]) == 5
+
+
+def test_alpha_jump_40_to_65():
+    """Paper: a new, smaller kink, the old one stays. Model: the new kink is larger and swallows the old one."""
+    out = claims.alpha_jump(BEAKER, 40.0, 65.0, 230.0)
+    assert abs(out["border_after_cm"] - out["single_tilt_border_cm"]) <= 2 * DR_CM
+    assert out["border_after_cm"] > out["border_before_cm"]
+    after = [k for k in out["kinks_after"] if k["kind"] == "border"]
+    assert len(after) == 1
+    old = out["border_before_cm"]
+    assert not [k for k in out["kinks_after"] if abs(k["r_cm"] - old) <= 2 * DR_CM]
+
+
+def test_silica_gel_against_sand():
+    """Paper: silica gel's R_k about 20 % smaller. Model: θ_f = 30° < 34° gives a larger kink."""
+    out = claims.materials_ratio(BEAKER, 45.0, 230.0)
+    assert out["theta_f"] == {"silica-gel": 30.0, "sand": 34.0}
+    assert 1.1 < out["ratio"] < 1.3
+
+
+def test_kink_independent_of_the_container_and_flagged_when_outside():
+    out = claims.container_independence(BEAKER, (4.0, 5.25, 8.0), small_cm=1.5, rpm=200.0)
+    assert out["spread_cm"] <= 2 * DR_CM
+    assert not any(out["by_radius_cm"][str(r)]["kink_outside_container"] for r in (4.0, 5.25, 8.0))
+    small = out["by_radius_cm"]["1.5"]
+    assert small["kink_outside_container"] and small["r_k_cm"] is None
+
+
+def test_physical_dataset_contents_and_netcdf_round_trip(tmp_path):
+    ds = sandspin.run(BEAKER, protocols.omega_up())
+    assert ds.h.dims == ("step", "r") and ds.r.attrs["units"] == "m" and "R" in ds.coords
+    assert float(ds.r.max()) == pytest.approx(0.0525)
+    np.testing.assert_allclose(ds.R.values, ds.r.values * (2 * np.pi * 250 / 60) ** 2 / 9.81)
+    assert ds.rpm.values.tolist() == [250.0] * 600 and ds.segment_rpm.values.tolist() == [150.0, 250.0]
+    assert ds.attrs["material"] == "sand" and ds.attrs["protocol"] == "omega-up"
+    assert protocols.from_dict(json.loads(ds.attrs["schedule"])) == protocols.omega_up()
+    path = tmp_path / "up.nc"
+    sandspin.save(ds, path)
+    back = xr.load_dataset(path)
+    xr.testing.assert_identical(back, ds)
+    assert ExperimentParams.from_attrs(back.attrs) == BEAKER
+    summary = sandspin.summary(back)
+    assert summary["r_k_cm"] == pytest.approx(100 * float(ds.r_k))
+    assert summary["kinks"][-1]["kind"] == "border" and summary["kinks"][-1]["sides"] == "both"
+    radii = [k["r_cm"] for k in summary["kinks"]]
+    assert radii == sorted(radii, reverse=True)
+
+
+def test_schedule_must_match_the_kind_of_run():
+    with pytest.raises(ValueError, match="schedule is missing"):
+        sandspin.run(BEAKER)
+    with pytest.raises(ValueError, match="a run of ExperimentParams needs a schedule that sets rpm"):
+        sandspin.run(BEAKER, protocols.tilt_then_spin(45.0))
+    with pytest.raises(ValueError, match="needs a schedule without rpm"):
+        sandspin.run(RunParams(), protocols.tilt_then_spin(45.0, 200.0))
