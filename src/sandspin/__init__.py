@@ -1,8 +1,9 @@
 """sandspin: circular kinks on sand in a tilted spinning bucket.
 
 Yoon, Eom, Lee and Yu, Phys. Rev. Lett. 82, 4639 (1999), as software: the
-Coulomb stability theory, the paper's cellular automaton, kink detection and
-the paper's figures.
+Coulomb stability theory, the paper's cellular automaton, kink detection, the
+paper's experiments in physical units (schedules of α and ω, materials,
+containers) and the paper's figures.
 
 Examples
 --------
@@ -12,8 +13,10 @@ Examples
 """
 
 from ._version import __version__
-from .params import RunParams
-from .simulate import run, save, summary
+from .materials import MATERIALS, Material
+from .params import ExperimentParams, RunParams
+from .protocols import PROTOCOLS, Schedule, Segment
+from .simulate import kink_list, run, save, summary
 from .theory import (
     azimuthal_critical_radius,
     band_critical_radius,
@@ -27,6 +30,13 @@ from .theory import (
 __all__ = [
     "__version__",
     "RunParams",
+    "ExperimentParams",
+    "Material",
+    "MATERIALS",
+    "Schedule",
+    "Segment",
+    "PROTOCOLS",
+    "kink_list",
     "run",
     "save",
     "summary",
