@@ -179,8 +179,8 @@ def find_kinks(r, record, fluid_threshold=0.01, angle_threshold=KINK_ANGLE_THRES
     rotation-averaged profile changes its outward surface angle by more than
     ``angle_threshold`` degrees (:func:`angle_jumps`). A break within
     ``2 * reach`` sites outside the border is the border's own slope change
-    (its ``jump_deg``); one within ``reach`` sites of the wall cannot be
-    measured; two opposite breaks that cancel within ``2 * reach`` sites are a
+    (its ``jump_deg``); one within ``reach`` sites of the axis or of the wall
+    cannot be measured; two opposite breaks that cancel within ``2 * reach`` sites are a
     cliff, not a kink. No border is reported on a side where the fluid region
     reaches the wall, nor when the axis is solid-like.
 
@@ -202,7 +202,7 @@ def find_kinks(r, record, fluid_threshold=0.01, angle_threshold=KINK_ANGLE_THRES
         if not np.isfinite(border):
             continue  # the fluid region reaches the wall: nothing here is solid
         outward = jump[centre:] if side > 0 else jump[centre::-1]
-        start = 0
+        start = reach  # nearer the axis the inner slopes would be the other side's
         if border > 0:
             last_fluid = int(round(border / dr - 0.5))
             start = last_fluid + 1 + 2 * reach

@@ -344,13 +344,15 @@ def concentric(ds, segment=None, tolerance=None):
         )
     ]
     spacing = float(abs(ds[_space(ds)].values[1] - ds[_space(ds)].values[0]))
-    R_per_length = float(ds.kink_R.values[sel][0] / ds.kink_radius.values[sel][0]) if sel.any() else 1.0
-    return [
-        {**c, "R": c["radius"] * R_per_length}
-        for c in kinks.pair_sides(
-            found, lambda radius: max(3 * spacing, 0.05 * radius) if tolerance is None else tolerance
-        )
-    ]
+    if "segment_rpm" in ds:  # lengths to R with the rate at the segment's end
+        to_R = float(protocols.omega_squared_over_g(ds.segment_rpm.sel(segment=segment), ds.attrs["g"]))
+    else:
+        to_R = 1.0
+
+    def pair_tolerance(radius):
+        return max(3 * spacing, 0.05 * radius) if tolerance is None else tolerance
+
+    return [{**c, "R": c["radius"] * to_R} for c in kinks.pair_sides(found, pair_tolerance)]
 
 
 def _space(ds):
