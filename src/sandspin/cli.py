@@ -225,7 +225,7 @@ def _figure(args):
     from .reproduce import make_figure
 
     if args.number == 2:
-        result = make_figure(2, args.out, experiment=_experiment(args), progress=_tty(args))
+        result = make_figure(2, args.out, experiment=_experiment(args), progress=_tty(args), rotations=args.rotations)
     else:
         result = make_figure(args.number, args.out, _run_params(args), progress=_tty(args))
     return result, "\n".join(result["paths"].values())

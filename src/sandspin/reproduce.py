@@ -28,14 +28,24 @@ from .simulate import kink_list, run
 HYSTERESIS_PROTOCOLS = ("alpha-jump", "omega-up", "omega-down", "omega-random")
 
 
-def make_figure(number, folder, params=None, alphas=FIGURE3_ALPHAS, progress=False, experiment=None, rpms=FIGURE2_RPMS):
+def make_figure(
+    number,
+    folder,
+    params=None,
+    alphas=FIGURE3_ALPHAS,
+    progress=False,
+    experiment=None,
+    rpms=FIGURE2_RPMS,
+    rotations=None,
+):
     """Compute and write Figure ``number`` (2, 3 or 5); returns its paths and numbers.
 
-    Figure 2 runs ``experiment`` (a bucket in physical units) at ``rpms``;
+    Figure 2 runs ``experiment`` (a bucket in physical units) at ``rpms``, each
+    for at most ``rotations``;
     Figures 3 and 5 run the dimensionless ``params`` (Figure 3 at ``alphas``).
     """
     if number == 2:
-        ds = figures.figure2_data(experiment, rpms=rpms, progress=progress)
+        ds = figures.figure2_data(experiment, rpms=rpms, progress=progress, rotations=rotations)
         paths = figures.write_figure(figures.plot_figure2(ds), ds, folder, "figure2", figures.figure2_table(ds))
         numbers = {
             f"{a:g}": {k: float(ds[k].sel(alpha=a)) for k in ("x", "x_err", "R_k_mean", "R_k_spread")}

@@ -11,7 +11,7 @@ import xarray as xr
 from scipy import stats
 
 from ..params import ExperimentParams
-from ..protocols import tilt_then_spin
+from ..protocols import STEADY_ROTATIONS_MAX, tilt_then_spin
 from ..simulate import RUN_ONLY_ATTRS, run
 
 #: Tilts and rates of Figure 2 (the paper's 0–300 rpm motor; ≥ 100 rpm as in its figure).
@@ -36,8 +36,11 @@ def fit_exponent(rpm, r_k):
     return float(fit.slope + 2.0), float(fit.stderr), float(fit.intercept)
 
 
-def figure2_data(experiment=None, alphas=FIGURE2_ALPHAS, rpms=FIGURE2_RPMS, progress=False):
+def figure2_data(experiment=None, alphas=FIGURE2_ALPHAS, rpms=FIGURE2_RPMS, progress=False, rotations=None):
     """``r_k(ω)`` and ``R_k(ω)`` at each tilt, the exponent fit, and where the kink left the container.
+
+    Each point is a tilt-then-spin run held until the kink is steady (at most
+    ``rotations``, default :data:`~sandspin.protocols.STEADY_ROTATIONS_MAX`).
 
     Examples
     --------
@@ -55,7 +58,7 @@ def figure2_data(experiment=None, alphas=FIGURE2_ALPHAS, rpms=FIGURE2_RPMS, prog
     bar = tqdm(total=r_k.size, desc="Figure 2", unit="run", disable=not progress, leave=False)
     for i, alpha in enumerate(alphas):
         for j, rpm in enumerate(rpms):
-            ds = run(experiment, tilt_then_spin(float(alpha), float(rpm)))
+            ds = run(experiment, tilt_then_spin(float(alpha), float(rpm), rotations or STEADY_ROTATIONS_MAX))
             r_k[i, j], R_k[i, j], steady[i, j] = float(ds.r_k), float(ds.R_k), ds.attrs["steady"]
             bar.update(1)
     bar.close()
