@@ -159,3 +159,35 @@ def test_stable_profile_is_left_alone():
     before = h.copy()
     advance(h, p, np.radians([90.0, 180.0]), np.radians([0.0, 0.0]), record=False)
     np.testing.assert_array_equal(h, before)
+
+
+@pytest.mark.parametrize("backward", ["front", "next-but-one"])
+def test_kernel_skipping_stable_bonds_matches_reference_from_the_steady_state(backward):
+    """The paper's grid from its steady state at 45°: the kernel looks only at the bonds that can move.
+
+    The solid region is stable at every phase, so the kernel leaves it alone
+    until a neighbour moves; the reference checks every bond at every step.
+    Both must give the same profiles (the benchmark case of docs/performance.md).
+    """
+    p = RunParams(alpha=45.0, backward=backward)
+    start = run(p).h.values[-1].copy()
+    spr = p.steps_per_rotation
+    phases = math.radians(90) + 2 * math.pi / spr * np.arange(1, 301)  # half a rotation
+    alphas = np.full(phases.size, math.radians(45))
+    counts = np.zeros(5, dtype=np.int64)
+    fast = advance(start.copy(), p, phases, alphas, counts=counts)
+    slow = ref.run(
+        list(start),
+        p.n,
+        p.dR,
+        phases,
+        alphas,
+        math.radians(34),
+        backward=backward,
+        tol=_tol(p),
+        band=ref.band_by_addition,
+    )
+    np.testing.assert_allclose(fast, np.array(slow), rtol=0, atol=1e-12)
+    bands_per_step = counts[4] / phases.size
+    assert bands_per_step < 0.3 * (p.n_sites - 1)  # most of the 800 bonds were never looked at
+    assert counts[1] > 0 and counts[2] > 0  # and the fluid region did topple, with backward propagation

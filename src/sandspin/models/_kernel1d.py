@@ -24,34 +24,102 @@ BETA_CODES = {"radial": 0, "eq6": 1}
 BACKWARD_CODES = {"front": 0, "next-but-one": 1}
 
 
+@njit(cache=True, inline="always")
+def band_one(r, w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code):
+    """``(lo, hi)``: the allowed height steps of the bond at ``r`` (``radial_pull = sin α sin φ``)."""
+    x = r * w2g - radial_pull
+    if beta_code == 0:
+        t = x / cos_a
+    else:
+        t = math.copysign(math.sqrt(x * x + azimuthal * azimuthal), x) / cos_a
+    den = 1.0 - t * tan_f
+    hi = (t + tan_f) / den * dr if den > 0.0 else np.inf
+    den = 1.0 + t * tan_f
+    lo = (t - tan_f) / den * dr if den > 0.0 else -np.inf
+    return lo, hi
+
+
 @njit(cache=True)
 def band_steps(r_bond, w2g, dr, phase, sin_a, cos_a, tan_f, beta_code, lo, hi):
     """Fill ``lo``/``hi`` with the allowed height steps of every bond at ``phase``.
 
     The bond at ``r_bond[k]`` sits at ``R = r_bond[k] * w2g``; its steps are
-    slopes times ``dr``.
-
-    ``tan(β ± θ_f)`` comes from ``tan β`` by the addition theorem, so no
-    trigonometric call is made per bond; a bound whose angle passes ±90° is
-    no bound at all (±inf).
+    slopes times ``dr``. ``tan(β ± θ_f)`` comes from ``tan β`` by the addition
+    theorem, so no trigonometric call is made per bond; a bound whose angle
+    passes ±90° is no bound at all (±inf).
     """
     radial_pull = sin_a * math.sin(phase)
     azimuthal = sin_a * math.cos(phase)
     for k in range(r_bond.shape[0]):
-        x = r_bond[k] * w2g - radial_pull
-        if beta_code == 0:
-            t = x / cos_a
-        else:
-            t = math.copysign(math.sqrt(x * x + azimuthal * azimuthal), x) / cos_a
-        den = 1.0 - t * tan_f
-        hi[k] = (t + tan_f) / den * dr if den > 0.0 else np.inf
-        den = 1.0 + t * tan_f
-        lo[k] = (t - tan_f) / den * dr if den > 0.0 else -np.inf
+        lo[k], hi[k] = band_one(r_bond[k], w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code)
+
+
+@njit(cache=True)
+def band_all_phases(r_bond, w2g, dr, sin_a, cos_a, tan_f, lo_all, hi_all):
+    """The steps allowed at *every* phase: ``lo_all = lo`` at the largest β, ``hi_all = hi`` at the smallest.
+
+    Over a rotation ``tan β`` runs over ``[(R - sin α)/cos α, (R + sin α)/cos α]``
+    for both β choices wherever ``|R| > sin α`` (the radial one everywhere), and
+    both bounds grow with ``tan β``. The extremes are computed with the same
+    arithmetic as :func:`band_one` at phases 90° and 270°. Where ``|R| <= sin α``
+    the eq6 angle jumps with the sign of its radial part; no bond there is
+    called safe (``lo_all = +inf``).
+    """
+    for k in range(r_bond.shape[0]):
+        lo_all[k], _ = band_one(r_bond[k], w2g, dr, -sin_a, 0.0, cos_a, tan_f, 0)
+        _, hi_all[k] = band_one(r_bond[k], w2g, dr, sin_a, 0.0, cos_a, tan_f, 0)
+        if lo_all[k] > hi_all[k]:
+            lo_all[k], hi_all[k] = np.inf, -np.inf  # no slope is stable at every phase here
+
+
+@njit(cache=True, inline="always")
+def _safe(h, k, lo_all, hi_all, tol):
+    """True when bond ``k`` is stable at every phase, with room to spare for rounding."""
+    d = h[k + 1] - h[k]
+    guard = 0.5 * tol
+    return d - lo_all[k] >= -guard + 1e-14 * abs(lo_all[k]) and hi_all[k] - d >= -guard + 1e-14 * abs(hi_all[k])
 
 
 @njit(cache=True)
 def relax(h, lo, hi, tol, backward_code, max_sweeps):
     """Topple ``h`` in place until every bond's step lies in ``[lo - tol, hi + tol]``.
+
+    The whole profile, every bond's band given. :func:`advance` runs the same
+    rules on the bonds that can move (:func:`_relax_range`); this form serves
+    callers that hold a band of their own.
+
+    Returns the number of sweeps that moved grains, or -1 when
+    ``max_sweeps`` were not enough.
+    """
+    bounds = np.array([0, lo.shape[0] - 1])
+    unused = np.empty(0)
+    no_counts = np.empty(0, dtype=np.int64)
+    return _relax_range(
+        h, lo, hi, bounds, tol, backward_code, max_sweeps, unused, 1.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0, False, no_counts
+    )
+
+
+@njit(cache=True)
+def _relax_range(
+    h,
+    lo,
+    hi,
+    bounds,
+    tol,
+    backward_code,
+    max_sweeps,
+    r_bond,
+    w2g,
+    dr,
+    radial_pull,
+    azimuthal,
+    cos_a,
+    tan_f,
+    beta_code,
+    extend,
+    counts,
+):
+    """The relaxation rules on the bonds ``bounds[0] … bounds[1]``, growing the range as grains move.
 
     Each sweep runs twice over the bonds, once for each way grains can flow,
     always from the uphill end of the flow towards its downhill end. An
@@ -61,65 +129,174 @@ def relax(h, lo, hi, tol, backward_code, max_sweeps):
     propagation): to the site below the first toppled bond (``front``) or to
     the site two below the lowered one (``next-but-one``).
 
-    Returns the number of sweeps that moved grains, or -1 when
-    ``max_sweeps`` were not enough.
+    Bonds outside the range are stable at every phase and need no look until
+    a site next to them moves; then (``extend``) the range grows to take them
+    in, with their band computed on the spot. The order of every topple is
+    that of a sweep over all bonds, so the result is the same to the bit.
+    Returns the sweeps that moved grains, or -1 after ``max_sweeps``.
+
+    ``counts``, when it has 5 entries, accumulates the work done (for
+    ``benchmarks/kernel_1d_counts.py``): checks, topples, cascade moves, sweeps.
     """
     nb = lo.shape[0]
+    counting = counts.shape[0] == 5
     for sweep in range(max_sweeps):
         moved = False
+        if counting:
+            counts[3] += 1
+            counts[0] += 2 * (bounds[1] - bounds[0] + 1)
         # Grains flowing towards +R: the step falls below its lower bound.
-        for k in range(nb):
+        k = bounds[0]
+        while k <= bounds[1]:
             d = h[k + 1] - h[k]
             if d < lo[k] - tol:
                 half = 0.5 * (lo[k] - d)
                 h[k] -= half
                 h[k + 1] += half
                 moved = True
+                if counting:
+                    counts[1] += 1
+                if extend and k + 1 < nb and k + 1 > bounds[1]:
+                    bounds[1] = k + 1
+                    lo[k + 1], hi[k + 1] = band_one(
+                        r_bond[k + 1], w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code
+                    )
+                # The cascade walks uphill; the site just lowered and the front's running
+                # sum stay in registers (the same additions, in the same order, as in memory).
+                upper = h[k]
+                front = h[k + 1]
                 j = k - 1
                 while j >= 0:
-                    excess = lo[j] - (h[j + 1] - h[j])
+                    if extend and j < bounds[0]:
+                        bounds[0] = j
+                        lo[j], hi[j] = band_one(r_bond[j], w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code)
+                    lower = h[j]
+                    excess = lo[j] - (upper - lower)
                     if excess <= tol:
                         break
-                    h[j] -= excess
-                    h[k + 1 if backward_code == 0 else j + 2] += excess
+                    lower -= excess
+                    h[j] = lower
+                    if counting:
+                        counts[2] += 1
+                    if backward_code == 0:
+                        front += excess
+                    else:
+                        h[j + 2] += excess
+                    upper = lower
                     j -= 1
+                if backward_code == 0:
+                    h[k + 1] = front
+            k += 1
         # Grains flowing towards -R: the step rises above its upper bound.
-        for k in range(nb - 1, -1, -1):
+        k = bounds[1]
+        while k >= bounds[0]:
             d = h[k + 1] - h[k]
             if d > hi[k] + tol:
                 half = 0.5 * (d - hi[k])
                 h[k + 1] -= half
                 h[k] += half
                 moved = True
+                if counting:
+                    counts[1] += 1
+                if extend and k - 1 >= 0 and k - 1 < bounds[0]:
+                    bounds[0] = k - 1
+                    lo[k - 1], hi[k - 1] = band_one(
+                        r_bond[k - 1], w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code
+                    )
+                lower = h[k + 1]
+                front = h[k]
                 j = k + 1
                 while j < nb:
-                    excess = (h[j + 1] - h[j]) - hi[j]
+                    if extend and j > bounds[1]:
+                        bounds[1] = j
+                        lo[j], hi[j] = band_one(r_bond[j], w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code)
+                    upper = h[j + 1]
+                    excess = (upper - lower) - hi[j]
                     if excess <= tol:
                         break
-                    h[j + 1] -= excess
-                    h[k if backward_code == 0 else j - 1] += excess
+                    upper -= excess
+                    h[j + 1] = upper
+                    if counting:
+                        counts[2] += 1
+                    if backward_code == 0:
+                        front += excess
+                    else:
+                        h[j - 1] += excess
+                    lower = upper
                     j += 1
+                if backward_code == 0:
+                    h[k] = front
+            k -= 1
         if not moved:
             return sweep
     return -1
 
 
 @njit(cache=True)
-def advance(h, r_bond, dr, phases, alphas, w2gs, tan_f, beta_code, backward_code, tol, max_sweeps, record):
+def advance(h, r_bond, dr, phases, alphas, w2gs, tan_f, beta_code, backward_code, tol, max_sweeps, record, counts):
     """Relax ``h`` at each ``(phase, alpha, w2g)`` in turn, writing every profile to ``record``.
 
-    ``record`` has shape ``(len(phases), len(h))`` (or ``(0, len(h))`` to record
-    nothing). Returns the largest number of sweeps one step needed, or -1 as
-    soon as a step did not converge.
+    Only the bonds that can move are looked at: those outside the range of
+    bonds that are not stable at every phase (:func:`band_all_phases`), until
+    a neighbour moves. ``record`` has shape ``(len(phases), len(h))`` (or
+    ``(0, len(h))`` to record nothing). ``counts`` (5 entries, or none) adds
+    up the work: checks, topples, cascade moves, sweeps, and bonds whose band
+    was computed. Returns the largest number of sweeps one step needed, or -1
+    as soon as a step did not converge.
     """
+    counting = counts.shape[0] == 5
     nb = r_bond.shape[0]
     lo = np.empty(nb)
     hi = np.empty(nb)
+    lo_all = np.empty(nb)
+    hi_all = np.empty(nb)
+    bounds = np.empty(2, dtype=np.int64)
     worst = 0
+    last_alpha = np.nan
+    last_w2g = np.nan
     for step in range(phases.shape[0]):
         a = alphas[step]
-        band_steps(r_bond, w2gs[step], dr, phases[step], math.sin(a), math.cos(a), tan_f, beta_code, lo, hi)
-        sweeps = relax(h, lo, hi, tol, backward_code, max_sweeps)
+        sin_a, cos_a = math.sin(a), math.cos(a)
+        if a != last_alpha or w2gs[step] != last_w2g:
+            last_alpha, last_w2g = a, w2gs[step]
+            band_all_phases(r_bond, last_w2g, dr, sin_a, cos_a, tan_f, lo_all, hi_all)
+            bounds[0], bounds[1] = 0, nb - 1
+        while bounds[0] <= bounds[1] and _safe(h, bounds[0], lo_all, hi_all, tol):
+            bounds[0] += 1
+        while bounds[1] >= bounds[0] and _safe(h, bounds[1], lo_all, hi_all, tol):
+            bounds[1] -= 1
+        radial_pull = sin_a * math.sin(phases[step])
+        azimuthal = sin_a * math.cos(phases[step])
+        unstable = False
+        if counting:
+            counts[4] += bounds[1] - bounds[0] + 1
+        for k in range(bounds[0], bounds[1] + 1):
+            lo[k], hi[k] = band_one(r_bond[k], last_w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code)
+            d = h[k + 1] - h[k]
+            unstable |= (d < lo[k] - tol) | (d > hi[k] + tol)
+        if not unstable:  # the common case: nothing to topple, no sweep needed
+            if record.shape[0] > 0:
+                record[step, :] = h
+            continue
+        sweeps = _relax_range(
+            h,
+            lo,
+            hi,
+            bounds,
+            tol,
+            backward_code,
+            max_sweeps,
+            r_bond,
+            last_w2g,
+            dr,
+            radial_pull,
+            azimuthal,
+            cos_a,
+            tan_f,
+            beta_code,
+            True,
+            counts,
+        )
         if sweeps < 0:
             return -1
         worst = max(worst, sweeps)

@@ -58,14 +58,15 @@ def initial_profile(params, surface=None, alpha=None, fill=None):
     return fill + cone - cone.mean()
 
 
-def advance(h, params, phases, alphas, w2g=1.0, record=True):
+def advance(h, params, phases, alphas, w2g=1.0, record=True, counts=None):
     """Turn the bucket through ``phases`` (radians) at tilts ``alphas`` (radians).
 
     ``w2g`` is ``ω²/g`` in the inverse length unit of the run, one value or
     one per step: 1 for a dimensionless run, the current ``ω²/g`` (1/m) for a
     physical one. ``h`` is relaxed in place at every step. Returns the profile
     after each step, shape ``(len(phases), n_sites)``, or ``None`` when
-    ``record`` is false.
+    ``record`` is false. ``counts``, an int64 array of 5, adds up the kernel's
+    work (checks, topples, cascade moves, sweeps, bands computed).
 
     Raises
     ------
@@ -89,6 +90,7 @@ def advance(h, params, phases, alphas, w2g=1.0, record=True):
         params.slope_tol * params.spacing,
         params.max_sweeps,
         out,
+        np.empty(0, dtype=np.int64) if counts is None else counts,
     )
     if worst < 0:
         raise RuntimeError(f"relaxation did not converge within max_sweeps = {params.max_sweeps}")
