@@ -10,6 +10,7 @@ import json
 import math
 import os
 import sys
+from dataclasses import fields
 
 from . import theory
 from ._version import __version__
@@ -19,6 +20,10 @@ from .theory import BETA_CHOICES
 
 _DEFAULTS = RunParams()
 _BUCKET = ExperimentParams()
+#: Every parameter a sweep may vary: the run's, the bucket's and the rate.
+_SWEEP_PARAMETERS = list(
+    dict.fromkeys([*(f.name for f in fields(RunParams)), *(f.name for f in fields(ExperimentParams)), "rpm"])
+)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -150,6 +155,20 @@ def build_parser():
     _bucket_options(p)
     _model_options(p)
 
+    p = sub.add_parser(
+        "sweep",
+        help="a grid of runs on Dask (local cores, or --scheduler) into a resumable Zarr store",
+        description="Each parameter takes start:stop:step (stop excluded), a,b,c, or one value (held fixed). "
+        "With --rpm the runs are in physical units.",
+    )
+    p.add_argument("--store", required=True, help="the Zarr store (a folder); run again to finish an interrupted sweep")
+    p.add_argument("--scheduler", help="address of a Dask scheduler, e.g. tcp://127.0.0.1:8786 (default: local cores)")
+    p.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
+    p.add_argument("--profiles", action="store_true", help="also store every point's final surface")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    for name in _SWEEP_PARAMETERS:
+        p.add_argument("--" + name.replace("_", "-"), dest=f"grid_{name}", metavar="VALUES", help=argparse.SUPPRESS)
+
     p = sub.add_parser("materials", help="the registered granular materials")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -256,6 +275,38 @@ def _hysteresis(args):
     return result, "\n".join(lines)
 
 
+def _sweep(args):
+    from .sweep import parse_values, sweep
+
+    grid, fixed = {}, {}
+    for name in _SWEEP_PARAMETERS:
+        text = getattr(args, f"grid_{name}")
+        if text is not None:
+            values = parse_values(name, text)
+            (grid if len(values) > 1 else fixed)[name] = values if len(values) > 1 else values[0]
+    if not grid:
+        raise ValueError("grid is empty: give at least one parameter with two or more values, e.g. --alpha 0:90:1")
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"workers = {args.workers} is out of range: allowed integer workers >= 1")
+    report = {}
+    ds = sweep(
+        args.store,
+        grid,
+        fixed=fixed,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        profiles=args.profiles,
+        progress=_tty(args),
+        report=report,
+    )
+    out = {"store": args.store, **report, "dims": {k: int(v) for k, v in ds.sizes.items()}}
+    text = (
+        f"{args.store}: {report['computed']} points computed, "
+        f"{report['already_done']} already there, {report['points']} in all"
+    )
+    return out, text
+
+
 def _materials(args):
     from .materials import MATERIALS
 
@@ -286,6 +337,7 @@ def _fmt(x):
 
 COMMANDS = {
     "critical-radius": _critical_radius,
+    "sweep": _sweep,
     "run": _run,
     "figure": _figure,
     "hysteresis": _hysteresis,

@@ -24,6 +24,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 #: Default slope jump (in slope units, per site) that counts as a break.
 SLOPE_JUMP_THRESHOLD = 0.1
@@ -31,8 +32,21 @@ SLOPE_JUMP_THRESHOLD = 0.1
 
 def height_range(record):
     """How far each site's height moved during the record: ``max - min`` over steps."""
-    record = np.asarray(record, dtype=float)
-    return record.max(axis=0) - record.min(axis=0)
+    low, high = _column_extremes(np.ascontiguousarray(record, dtype=float))
+    return high - low
+
+
+@njit(cache=True)
+def _column_extremes(record):
+    # lowest and highest height of every site, in one pass row by row (NumPy's min and max make two)
+    low = record[0].copy()
+    high = record[0].copy()
+    for step in range(1, record.shape[0]):
+        row = record[step]
+        for i in range(row.shape[0]):
+            low[i] = min(low[i], row[i])
+            high[i] = max(high[i], row[i])
+    return low, high
 
 
 def fluid_map(record, threshold=0.01):
@@ -44,8 +58,9 @@ def fluid_map(record, threshold=0.01):
     """
     if not 0.0 < threshold < 1.0:
         raise ValueError(f"threshold = {threshold!r} is out of range: allowed 0 < threshold < 1")
-    span = height_range(record)
-    scale = 1e-12 * max(1.0, float(np.abs(record).max()))
+    low, high = _column_extremes(np.ascontiguousarray(record, dtype=float))
+    span = high - low
+    scale = 1e-12 * max(1.0, float(max(np.abs(low).max(), np.abs(high).max())))
     top = float(span.max())
     if top <= scale:
         return np.zeros(span.shape, dtype=bool)

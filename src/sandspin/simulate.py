@@ -102,10 +102,14 @@ class _Window:
     rpm: np.ndarray = None
 
     def push(self, h, phase, alpha, rpm):
+        """Take the newest steps; a full rotation is kept as it is, without a copy."""
         for name, new in (("h", h), ("phase", phase), ("alpha", alpha), ("rpm", rpm)):
             old = getattr(self, name)
-            joined = new if old is None or new.shape[0] >= self.size else np.concatenate([old, new])
-            setattr(self, name, joined[-self.size :].copy())
+            joined = new if old is None or new.shape[0] >= self.size else np.concatenate([old, new])[-self.size :]
+            setattr(self, name, joined)
+
+    def copy(self):
+        return _Window(self.size, *(getattr(self, k).copy() for k in ("h", "phase", "alpha", "rpm")))
 
 
 @dataclass
@@ -138,6 +142,8 @@ def _drive(params, schedule, progress):
     advance(h, params, [phase0], [math.radians(alpha)], w2g(rpm if rpm else 1.0), record=False)
     step = 1
     window = _Window(spr)
+    # Two record buffers in turn: the window may still show the last rotation while the next is recorded.
+    buffers = [np.empty((spr, h.size)), np.empty((spr, h.size))]
     bar = _progress(sum(math.ceil(s.steps(spr) / spr) for s in schedule.segments), progress)
     for index, seg in enumerate(schedule.segments, start=1):
         n = seg.steps(spr)
@@ -147,7 +153,8 @@ def _drive(params, schedule, progress):
             m = min(spr, n - done)
             part = slice(done, done + m)
             phases = phase0 + dphi * np.arange(step, step + m)
-            record = advance(h, params, phases, np.radians(alphas[part]), w2g(rpms[part]))
+            buffers.reverse()
+            record = advance(h, params, phases, np.radians(alphas[part]), w2g(rpms[part]), out=buffers[0][:m])
             window.push(record, phases, alphas[part], rpms[part])
             step, done = step + m, done + m
             bar.update(1)
@@ -166,7 +173,7 @@ def _drive(params, schedule, progress):
                 bar.update(math.ceil((n - done) / spr))
                 break
         alpha, rpm = float(alphas[done - 1]), (float(rpms[done - 1]) if schedule.physical else None)
-        trace.ends.append(_Window(spr, window.h, window.phase, window.alpha, window.rpm))
+        trace.ends.append(window.copy())
         trace.segment_rotations.append(len(seg_history))
         trace.segment_steady.append(is_steady(seg_history, params.steady_rotations, params.kink_tolerance))
     bar.close()

@@ -58,15 +58,16 @@ def initial_profile(params, surface=None, alpha=None, fill=None):
     return fill + cone - cone.mean()
 
 
-def advance(h, params, phases, alphas, w2g=1.0, record=True, counts=None):
+def advance(h, params, phases, alphas, w2g=1.0, record=True, counts=None, out=None):
     """Turn the bucket through ``phases`` (radians) at tilts ``alphas`` (radians).
 
     ``w2g`` is ``ω²/g`` in the inverse length unit of the run, one value or
     one per step: 1 for a dimensionless run, the current ``ω²/g`` (1/m) for a
     physical one. ``h`` is relaxed in place at every step. Returns the profile
     after each step, shape ``(len(phases), n_sites)``, or ``None`` when
-    ``record`` is false. ``counts``, an int64 array of 5, adds up the kernel's
-    work (checks, topples, cascade moves, sweeps, bands computed).
+    ``record`` is false; ``out`` (that shape, C-contiguous) is filled instead
+    of a new array. ``counts``, an int64 array of 5, adds up the kernel's work
+    (checks, topples, cascade moves, sweeps, bands computed).
 
     Raises
     ------
@@ -76,7 +77,8 @@ def advance(h, params, phases, alphas, w2g=1.0, record=True, counts=None):
     phases = np.ascontiguousarray(phases, dtype=float)
     alphas = np.ascontiguousarray(alphas, dtype=float)
     w2gs = np.ascontiguousarray(np.broadcast_to(np.asarray(w2g, dtype=float), phases.shape))
-    out = np.empty((phases.size if record else 0, h.size))
+    if out is None or not record:
+        out = np.empty((phases.size if record else 0, h.size))
     worst = _kernel1d.advance(
         h,
         bond_radii(params),
