@@ -130,6 +130,10 @@ def build_parser():
     p.add_argument("--rpm", type=float, help="rotation rate, rev/min: a run in physical units")
     p.add_argument("--protocol", help="a schedule in a TOML file (docs/protocols.md): a run in physical units")
     p.add_argument("--out", help="write the run to this NetCDF file")
+    p.add_argument("--checkpoint", help="save the run's state to this file (.npz) and resume from it when it exists")
+    p.add_argument(
+        "--checkpoint-every", type=_rotation_count, default=10, help="rotations between checkpoints (default 10)"
+    )
     _bucket_options(p)
     _grid_options(p)
     _model_options(p)
@@ -218,7 +222,7 @@ def _run(args):
         params, schedule = _experiment(args), _schedule(args)
     else:
         params, schedule = _run_params(args, **_given(args, "alpha", "init")), None
-    ds = run(params, schedule, progress=_tty(args))
+    ds = run(params, schedule, progress=_tty(args), checkpoint=args.checkpoint, checkpoint_every=args.checkpoint_every)
     if args.out:
         save(ds, args.out)
     out = summary(ds)

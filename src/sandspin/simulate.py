@@ -22,7 +22,6 @@ True
 
 import json
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 import xarray as xr
@@ -30,7 +29,8 @@ import xarray as xr
 from . import kinks, protocols, theory
 from ._io import atomic_path
 from ._version import __version__
-from .models import advance, initial_profile, site_radii
+from .drive import drive, is_steady
+from .models import site_radii
 from .params import ExperimentParams, RunParams
 
 MODEL = "1D cellular automaton of Yoon, Eom, Lee and Yu, PRL 82, 4639 (1999)"
@@ -39,18 +39,7 @@ RUN_ONLY_ATTRS = ("alpha", "protocol", "schedule", "rotations", "total_rotations
 CONVENTIONS = "phase 90 deg puts the R > 0 end highest; R < 0 is azimuth phase + 180 deg"
 
 
-def is_steady(history, n, tol):
-    """True when the last ``n`` kink radii agree within ``tol`` (``nan`` matches only ``nan``)."""
-    if len(history) < n:
-        return False
-    last = np.asarray(history[-n:], dtype=float)
-    missing = np.isnan(last)
-    if missing.all():
-        return True
-    return not missing.any() and float(np.ptp(last)) <= tol
-
-
-def run(params=None, schedule=None, progress=False, **changes):
+def run(params=None, schedule=None, progress=False, checkpoint=None, checkpoint_every=10, **changes):
     """Run the automaton through a schedule.
 
     Parameters
@@ -65,6 +54,10 @@ def run(params=None, schedule=None, progress=False, **changes):
         by rotations until the kink stops moving, and must be dimensionless.
     progress : bool
         Show a progress bar over rotations.
+    checkpoint : str or path, optional
+        Write the run's state to this file every ``checkpoint_every``
+        rotations; a run that finds the file carries on from it, to the same
+        result as an uninterrupted run (:mod:`sandspin.drive`). Removed at the end.
 
     Returns
     -------
@@ -87,103 +80,10 @@ def run(params=None, schedule=None, progress=False, **changes):
         raise ValueError(
             f"schedule rpm = {schedule.rpm!r} is not allowed: a run of {type(params).__name__} needs {need}"
         )
-    trace = _drive(params, schedule, progress)
+    if isinstance(checkpoint_every, bool) or not isinstance(checkpoint_every, int) or checkpoint_every < 1:
+        raise ValueError(f"checkpoint_every = {checkpoint_every!r} is out of range: allowed integer >= 1")
+    trace = drive(params, schedule, progress, checkpoint, checkpoint_every)
     return _dataset(params, schedule, trace)
-
-
-@dataclass
-class _Window:
-    """The last ``size`` steps: profiles, phases (radians), tilts (degrees), rates."""
-
-    size: int
-    h: np.ndarray = None
-    phase: np.ndarray = None
-    alpha: np.ndarray = None
-    rpm: np.ndarray = None
-
-    def push(self, h, phase, alpha, rpm):
-        """Take the newest steps; a full rotation is kept as it is, without a copy."""
-        for name, new in (("h", h), ("phase", phase), ("alpha", alpha), ("rpm", rpm)):
-            old = getattr(self, name)
-            joined = new if old is None or new.shape[0] >= self.size else np.concatenate([old, new])[-self.size :]
-            setattr(self, name, joined)
-
-    def copy(self):
-        return _Window(self.size, *(getattr(self, k).copy() for k in ("h", "phase", "alpha", "rpm")))
-
-
-@dataclass
-class _Trace:
-    """What a drive produced: the initial surface, the history, and each segment's last rotation."""
-
-    h_initial: np.ndarray
-    history: list = field(default_factory=list)
-    history_segment: list = field(default_factory=list)
-    history_rpm: list = field(default_factory=list)
-    ends: list = field(default_factory=list)
-    segment_rotations: list = field(default_factory=list)
-    segment_steady: list = field(default_factory=list)
-
-
-def _drive(params, schedule, progress):
-    spr = params.steps_per_rotation
-    dphi = 2.0 * math.pi / spr
-    phase0 = math.radians(params.phase0_deg)
-    r = site_radii(params)
-    if schedule.physical:
-        w2g = lambda rpm: protocols.omega_squared_over_g(rpm, params.g)  # noqa: E731
-        fill = params.fill_cm * 1e-2
-    else:
-        w2g = lambda rpm: np.ones(np.shape(rpm))  # noqa: E731
-        fill = params.fill
-    h = initial_profile(params, schedule.surface, schedule.alpha, fill)
-    trace = _Trace(h.copy())
-    alpha, rpm = schedule.alpha, schedule.rpm
-    advance(h, params, [phase0], [math.radians(alpha)], w2g(rpm if rpm else 1.0), record=False)
-    step = 1
-    window = _Window(spr)
-    # Two record buffers in turn: the window may still show the last rotation while the next is recorded.
-    buffers = [np.empty((spr, h.size)), np.empty((spr, h.size))]
-    bar = _progress(sum(math.ceil(s.steps(spr) / spr) for s in schedule.segments), progress)
-    for index, seg in enumerate(schedule.segments, start=1):
-        n = seg.steps(spr)
-        alphas, rpms = seg.values(alpha, rpm, n)
-        done, seg_history = 0, []
-        while done < n:
-            m = min(spr, n - done)
-            part = slice(done, done + m)
-            phases = phase0 + dphi * np.arange(step, step + m)
-            buffers.reverse()
-            record = advance(h, params, phases, np.radians(alphas[part]), w2g(rpms[part]), out=buffers[0][:m])
-            window.push(record, phases, alphas[part], rpms[part])
-            step, done = step + m, done + m
-            bar.update(1)
-            if m < spr:
-                continue
-            radius = float(np.mean(kinks.border_radii(r, kinks.fluid_map(window.h, params.fluid_threshold))))
-            seg_history.append(radius)
-            trace.history.append(radius)
-            trace.history_segment.append(index)
-            trace.history_rpm.append(float(rpms[done - 1]))
-            if (
-                seg.until_steady
-                and len(seg_history) >= params.min_rotations
-                and is_steady(seg_history, params.steady_rotations, params.kink_tolerance)
-            ):
-                bar.update(math.ceil((n - done) / spr))
-                break
-        alpha, rpm = float(alphas[done - 1]), (float(rpms[done - 1]) if schedule.physical else None)
-        trace.ends.append(window.copy())
-        trace.segment_rotations.append(len(seg_history))
-        trace.segment_steady.append(is_steady(seg_history, params.steady_rotations, params.kink_tolerance))
-    bar.close()
-    return trace
-
-
-def _progress(total, enabled):
-    from tqdm.auto import tqdm
-
-    return tqdm(total=total, desc="rotations", unit="rot", disable=not enabled, leave=False)
 
 
 def _dataset(params, schedule, trace):

@@ -96,8 +96,9 @@ def _kind_of(name):
     for cls in (RunParams, ExperimentParams):
         for f in fields(cls):
             if f.name == name:
-                text = str(f.type)
-                return int if text.startswith("int") else (float if "float" in text else str)
+                if f.type is int:
+                    return int
+                return float if f.type is float or "float" in str(f.type) else str
     allowed = sorted({f.name for cls in (RunParams, ExperimentParams) for f in fields(cls)} | {"rpm"})
     raise ValueError(f"{name} is not a run parameter: allowed {', '.join(allowed)}")
 
@@ -122,6 +123,17 @@ def _spec(grid, base, fixed, profiles):
         raise ValueError("base is a RunParams but the sweep sets rpm: give an ExperimentParams base")
     if physical and "rpm" not in grid and "rpm" not in fixed:
         raise ValueError("rpm is missing: a sweep in physical units needs rpm, swept or fixed")
+    allowed = (
+        {f.name for f in fields(ExperimentParams)} | set(SCHEDULE_KEYS)
+        if physical
+        else {f.name for f in fields(RunParams)}
+    )
+    for name in [*grid, *fixed]:
+        if name not in allowed:
+            hint = "it belongs to runs in physical units: give rpm" if not physical else "give dr_mm and radius_cm"
+            raise ValueError(
+                f"{name} is not a parameter of this {'physical' if physical else 'dimensionless'} sweep: {hint}"
+            )
     spec = {
         "kind": "physical" if physical else "dimensionless",
         "grid": grid,
