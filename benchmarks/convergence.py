@@ -2,7 +2,7 @@
 
 R_k at α = 45° and 60° (θ_f = 34°, both preparations) for ΔR in {0.02, 0.01,
 0.005} and δφ in {π/150, π/300, π/600} rad, run as one sweep
-(``sandspin.sweep``) on the local cores. Prints the table and, with
+(``sandspin.sweep``, :mod:`sandspin.sweeps`) on the local cores. Prints the table and, with
 ``--write``, puts it into docs/model.md.
 
     python benchmarks/convergence.py [--write] [--store convergence.zarr]
@@ -16,7 +16,7 @@ import tempfile
 
 from _common import ROOT, machine
 
-from sandspin.sweep import sweep
+from sandspin import sweep
 
 DRS = [0.02, 0.01, 0.005]
 DPHIS = {"π/150": 180 / 150, "π/300": 180 / 300, "π/600": 180 / 600}  # degrees

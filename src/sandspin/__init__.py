@@ -17,6 +17,7 @@ from .materials import MATERIALS, Material
 from .params import ExperimentParams, RunParams
 from .protocols import PROTOCOLS, Schedule, Segment
 from .simulate import kink_list, run, save, summary
+from .sweeps import sweep
 from .theory import (
     azimuthal_critical_radius,
     band_critical_radius,
@@ -38,6 +39,7 @@ __all__ = [
     "PROTOCOLS",
     "kink_list",
     "run",
+    "sweep",
     "save",
     "summary",
     "azimuthal_critical_radius",

@@ -280,7 +280,7 @@ def _hysteresis(args):
 
 
 def _sweep(args):
-    from .sweep import parse_values, sweep
+    from .sweeps import parse_values, sweep
 
     grid, fixed = {}, {}
     for name in _SWEEP_PARAMETERS:

@@ -13,7 +13,7 @@ import pytest
 import xarray as xr
 
 import sandspin
-from sandspin import sweep as sw
+from sandspin import sweeps as sw
 from sandspin.params import ExperimentParams, RunParams
 
 QUICK = RunParams(R_max=2.0, dR=0.02, dphi_deg=3.0)

@@ -23,7 +23,6 @@ Examples
 """
 
 import contextlib
-import fcntl
 import json
 import logging
 import math
@@ -252,6 +251,8 @@ def _locked(path):
     removed when the sweep ends; a sweep that locked a file removed meanwhile
     tries again on the new one.
     """
+    import fcntl
+
     lock = f"{path}.lock"
     while True:
         handle = open(lock, "a+")
