@@ -14,12 +14,14 @@ from dataclasses import fields
 
 from . import theory
 from ._version import __version__
+from .dem.params import DEMRun
 from .materials import material
 from .params import BACKWARD_CHOICES, INIT_CHOICES, ExperimentParams, RunParams
 from .theory import BETA_CHOICES
 
 _DEFAULTS = RunParams()
 _BUCKET = ExperimentParams()
+_DEM_DEFAULTS = DEMRun()
 #: Every parameter a sweep may vary: the run's, the bucket's and the rate.
 _SWEEP_PARAMETERS = list(
     dict.fromkeys([*(f.name for f in fields(RunParams)), *(f.name for f in fields(ExperimentParams)), "rpm"])
@@ -173,6 +175,26 @@ def build_parser():
     for name in _SWEEP_PARAMETERS:
         p.add_argument("--" + name.replace("_", "-"), dest=f"grid_{name}", metavar="VALUES", help=argparse.SUPPRESS)
 
+    p = sub.add_parser("dem", help="a particle simulation of the bucket on LAMMPS (needs sandspin[dem])")
+    dem = p.add_subparsers(dest="dem_command", required=True, parser_class=_Parser)
+    q = dem.add_parser("repose", help="the DEM material's angle of repose (lifted cylinder)")
+    q.add_argument("--out", required=True, help="folder for the run and repose.nc")
+    q.add_argument("--grains", type=int, default=2500, help="grains in the cylinder (default 2500)")
+    q.add_argument("--radius-cm", type=float, default=3.0, help="cylinder radius, cm (default 3)")
+    q.add_argument("--np", type=int, default=1, help="MPI ranks (default 1)")
+    q.add_argument("--json", action="store_true", help="print one JSON object")
+    q = dem.add_parser("run", help="the tilted spinning bucket, grain by grain, its kink beside the automaton's")
+    q.add_argument("--out", required=True, help="folder for restarts, dumps, snapshots.nc, figures, summary.json")
+    q.add_argument("--repose", help="folder of a 'sandspin dem repose' run: its angle is the automaton's theta_f")
+    q.add_argument("--theta-f", type=float, help="the DEM material's angle of repose, degrees (instead of --repose)")
+    for name in ("alpha", "rpm", "radius_cm", "grains", "rotations", "snapshots_per_rotation", "seed"):
+        kind = int if name in ("grains", "rotations", "snapshots_per_rotation", "seed") else float
+        default = getattr(_DEM_DEFAULTS, name)
+        q.add_argument("--" + name.replace("_", "-"), type=kind, default=default, help=f"default {default}")
+    q.add_argument("--np", type=int, default=1, help="MPI ranks (default 1)")
+    q.add_argument("--checkpoint-every", type=_rotation_count, default=1, help="rotations between restarts (default 1)")
+    q.add_argument("--json", action="store_true", help="print one JSON object")
+
     p = sub.add_parser("materials", help="the registered granular materials")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -311,6 +333,42 @@ def _sweep(args):
     return out, text
 
 
+def _dem(args):
+    if args.np < 1:
+        raise ValueError(f"np = {args.np} is out of range: allowed integer np >= 1")
+    if args.dem_command == "repose":
+        from .dem.repose import measure_repose
+
+        ds = measure_repose(args.out, grains=args.grains, radius_cm=args.radius_cm, ranks=args.np, progress=_tty(args))
+        out = {"theta_f": float(ds.theta_f), "theta_f_err": float(ds.theta_f_err), "out": args.out}
+        return out, f"angle of repose {out['theta_f']:.1f} ± {out['theta_f_err']:.1f}° ({args.out}/repose.nc)"
+    from .dem.compare import dem_experiment
+    from .dem.params import DEMRun
+
+    if (args.repose is None) == (args.theta_f is None):
+        raise ValueError("give either --repose DIR or --theta-f DEGREES: the automaton needs the DEM material's angle")
+    theta_f, theta_err = args.theta_f, 0.0
+    if args.repose is not None:
+        import xarray as xr
+
+        path = os.path.join(args.repose, "repose.nc")
+        if not os.path.exists(path):
+            raise ValueError(f"repose = {args.repose!r} holds no repose.nc: run 'sandspin dem repose --out DIR' first")
+        rep = xr.load_dataset(path)
+        theta_f, theta_err = float(rep.theta_f), float(rep.theta_f_err)
+    kw = {
+        k: getattr(args, k)
+        for k in ("alpha", "rpm", "radius_cm", "grains", "rotations", "snapshots_per_rotation", "seed")
+    }
+    run = DEMRun(**kw)
+    out = dem_experiment(run, args.out, theta_f, theta_err, args.np, args.checkpoint_every, progress=_tty(args))
+    text = (
+        f"DEM R_k = {_fmt(out['R_k_dem'])} ± {_fmt(out['R_k_dem_err'])}, automaton at theta_f = {theta_f:.1f}: "
+        f"{_fmt(out['R_k_automaton'])}, R_c = {out['R_c']:.3f}; free flight {out['free_flight_mean']:.1f} grains"
+    )
+    return out, text
+
+
 def _materials(args):
     from .materials import MATERIALS
 
@@ -346,6 +404,7 @@ COMMANDS = {
     "figure": _figure,
     "hysteresis": _hysteresis,
     "materials": _materials,
+    "dem": _dem,
     "reproduce": _reproduce,
 }
 

@@ -1,0 +1,171 @@
+"""The DEM material and the DEM experiment: validated, frozen, defaults in one place.
+
+Examples
+--------
+>>> run = DEMRun(alpha=45, rpm=210)
+>>> round(run.radius_m / run.material.grain_m, 1)
+15.0
+>>> DEMRun(grains=10)
+Traceback (most recent call last):
+...
+ValueError: grains = 10 is out of range: allowed integer grains >= 50
+"""
+
+import math
+from dataclasses import asdict, dataclass, field, replace
+
+from .._validate import check_int, check_number
+
+
+@dataclass(frozen=True)
+class DEMMaterial:
+    """Grains and their contacts (``pair_style granular`` of LAMMPS, SI units).
+
+    Parameters
+    ----------
+    grain_mm : float
+        Mean grain diameter, mm.
+    polydispersity : float
+        Diameters are uniform in ``grain (1 ± polydispersity)``.
+    density : float
+        Grain material density, kg/m³.
+    young_pa, poisson : float
+        Young's modulus (softened for a longer time step, as is usual in DEM:
+        overlaps stay below 1 % of a diameter) and Poisson's ratio.
+    restitution : float
+        Normal coefficient of restitution (Tsuji damping).
+    friction : float
+        Sliding friction coefficient, grain-grain and grain-wall (Mindlin).
+    rolling_friction : float
+        Rolling resistance coefficient (spring-dashpot-slider); without it
+        spheres roll and their angle of repose is far below sand's.
+    rolling_stiffness, rolling_damping : float
+        The rolling spring (N/m) and dashpot (N·s/m) of the ``sds`` model.
+    """
+
+    grain_mm: float = 3.0
+    polydispersity: float = 0.1
+    density: float = 2500.0
+    young_pa: float = 1.0e7
+    poisson: float = 0.3
+    restitution: float = 0.2
+    friction: float = 1.0
+    rolling_friction: float = 0.8
+    rolling_stiffness: float = 1.0e3
+    rolling_damping: float = 0.5
+
+    def __post_init__(self):
+        checks = {
+            "grain_mm": (0.0, math.inf, True),
+            "polydispersity": (0.0, 0.5, False),
+            "density": (0.0, math.inf, True),
+            "young_pa": (0.0, math.inf, True),
+            "poisson": (0.0, 0.5, False),
+            "restitution": (0.0, 1.0, True),
+            "friction": (0.0, math.inf, False),
+            "rolling_friction": (0.0, math.inf, False),
+            "rolling_stiffness": (0.0, math.inf, False),
+            "rolling_damping": (0.0, math.inf, False),
+        }
+        for name, (low, high, low_open) in checks.items():
+            object.__setattr__(self, name, check_number(name, getattr(self, name), low, high, low_open=low_open))
+
+    @property
+    def grain_m(self):
+        return self.grain_mm * 1e-3
+
+    def contact_model(self):
+        """The LAMMPS granular contact model, for grain pairs and walls alike."""
+        return (
+            f"hertz/material {self.young_pa:g} {self.restitution:g} {self.poisson:g} "
+            f"tangential mindlin NULL 1.0 {self.friction:g} damping tsuji "
+            f"rolling sds {self.rolling_stiffness:g} {self.rolling_damping:g} {self.rolling_friction:g} "
+            "twisting marshall"
+        )
+
+    def timestep(self):
+        """A fifth of the Rayleigh time of the smallest grain, s."""
+        shear = self.young_pa / (2.0 * (1.0 + self.poisson))
+        radius = 0.5 * self.grain_m * (1.0 - self.polydispersity)
+        rayleigh = math.pi * radius * math.sqrt(self.density / shear) / (0.1631 * self.poisson + 0.8766)
+        return 0.2 * rayleigh
+
+
+@dataclass(frozen=True)
+class DEMRun:
+    """The tilted spinning bucket, grain by grain.
+
+    Parameters
+    ----------
+    alpha : float
+        Tilt of the axis, degrees, ``0 <= alpha < 90``.
+    rpm : float
+        Rotation rate after the spin-up, rev/min.
+    radius_cm : float
+        Bucket radius, cm.
+    grains : int
+        Number of grains.
+    rotations : int
+        Rotations at full speed after the spin-up.
+    snapshots_per_rotation : int
+        Snapshots (positions, velocities, radii, contacts) per rotation.
+    settle_s, tilt_s, spinup_s : float
+        Time to settle after filling, to tilt gravity from 0 to α (the bucket
+        at rest), and to ramp ω from 0 (seconds of simulated time).
+    seed : int
+        Seed of the random filling and of the diameters.
+    material : DEMMaterial
+        Grains and contacts.
+    """
+
+    alpha: float = 45.0
+    rpm: float = 210.0
+    radius_cm: float = 4.5
+    grains: int = 14000
+    rotations: int = 6
+    snapshots_per_rotation: int = 8
+    settle_s: float = 0.5
+    tilt_s: float = 0.3
+    spinup_s: float = 0.5
+    seed: int = 12345
+    material: DEMMaterial = field(default_factory=DEMMaterial)
+
+    def __post_init__(self):
+        set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
+        set_("alpha", check_number("alpha", self.alpha, 0.0, 90.0, high_open=True, unit="degrees"))
+        set_("rpm", check_number("rpm", self.rpm, 0.0, math.inf, low_open=True, unit="rev/min"))
+        set_("radius_cm", check_number("radius_cm", self.radius_cm, 0.0, math.inf, low_open=True, unit="cm"))
+        check_int("grains", self.grains, 50)
+        check_int("rotations", self.rotations, 1)
+        check_int("snapshots_per_rotation", self.snapshots_per_rotation, 1)
+        for name in ("settle_s", "tilt_s", "spinup_s"):
+            set_(name, check_number(name, getattr(self, name), 0.0, math.inf, unit="s"))
+        check_int("seed", self.seed, 1)
+        if not isinstance(self.material, DEMMaterial):
+            raise ValueError(f"material = {self.material!r} is not allowed: give a DEMMaterial")
+        if self.radius_m < 4 * self.material.grain_m:
+            raise ValueError(
+                f"radius_cm = {self.radius_cm!r} is out of range: allowed at least 4 grain diameters "
+                f"({0.4 * self.material.grain_mm:g} cm)"
+            )
+
+    @property
+    def radius_m(self):
+        return self.radius_cm * 1e-2
+
+    @property
+    def omega(self):
+        """Rotation rate, rad/s."""
+        return 2.0 * math.pi * self.rpm / 60.0
+
+    @property
+    def period(self):
+        return 2.0 * math.pi / self.omega
+
+    def replace(self, **changes):
+        return replace(self, **changes)
+
+    def as_attrs(self):
+        attrs = {k: v for k, v in asdict(self).items() if k != "material"}
+        attrs.update({f"material_{k}": v for k, v in asdict(self.material).items()})
+        return attrs

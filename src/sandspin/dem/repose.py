@@ -1,0 +1,149 @@
+"""The angle of repose of the DEM material: the lifted-cylinder test, in the same engine.
+
+Grains fill a cylinder standing on a floor (both with the grains' own
+contact law); the cylinder is removed and the grains slump into a heap. The
+heap's flank angle, fitted sector by sector on the surface grains, is the
+material's angle of repose; the automaton is then run at that θ_f.
+
+Examples
+--------
+>>> import numpy as np
+>>> r = np.linspace(0, 0.05, 400)
+>>> round(fit_flank(r, np.clip(0.02 - np.tan(np.radians(30)) * r, 0, None), 0.001), 1)
+30.1
+"""
+
+import math
+import os
+
+import numpy as np
+import xarray as xr
+
+from .._io import atomic_path
+from .bucket import G, read_dump
+from .engine import run_script
+from .params import DEMMaterial
+
+
+def repose_script(material, grains, radius_m, seed, settle_s, slump_s):
+    m = material
+    height = 1.6 * grains * math.pi / 6 * m.grain_m**3 / 0.3 / (math.pi * radius_m**2) + 4 * m.grain_m
+    dt = m.timestep()
+    model = m.contact_model()
+    floor_size = 6 * radius_m + height
+    settle, slump = math.ceil(settle_s / dt), math.ceil(slump_s / dt)
+    return f"""units si
+atom_style sphere
+boundary f f f
+newton off
+comm_modify vel yes
+processors * * 1
+neighbor {0.3 * m.grain_m:g} bin
+neigh_modify delay 0 every 1 check yes
+timestep {dt:.9g}
+region domain block {-floor_size:g} {floor_size:g} {-floor_size:g} {floor_size:g} \
+{-m.grain_m:g} {height + m.grain_m:g} units box
+create_box 1 domain
+region fill cylinder z 0 0 {radius_m - 0.6 * m.grain_m:g} {0.5 * m.grain_m:g} {height - m.grain_m:g} units box
+create_atoms 1 random {grains} {seed} fill overlap {1.05 * m.grain_m * (1 + m.polydispersity):g} maxtry 500
+variable diameter atom {m.grain_m:g}*(1.0+{m.polydispersity:g}*(2.0*random(0,1,{seed + 1})-1.0))
+set type 1 diameter {m.grain_m:g}
+set group all diameter v_diameter
+set type 1 density {m.density:g}
+pair_style granular
+pair_coeff * * {model}
+region tube cylinder z 0 0 {radius_m:g} 0.0 {height:g} side in open 1 open 2 units box
+fix floor all wall/gran granular {model} zplane 0.0 NULL
+fix tube all wall/gran/region granular {model} region tube
+fix gravity all gravity {G} vector 0.0 0.0 -1.0
+fix integrate all nve/sphere
+compute ke all ke
+thermo_style custom step time c_ke
+thermo {max(1, settle // 20)}
+run {settle}
+unfix tube
+thermo {max(1, slump // 20)}
+run {slump}
+write_dump all custom heap.dump id radius x y z vx vy vz modify sort id
+"""
+
+
+def fit_flank(r, top, d, low=0.2, high=0.8):
+    """Angle (degrees) of a heap's flank: a line fitted to the surface where it is 20–80 % of its peak.
+
+    The surface is the highest grain top in each ring one diameter wide.
+    """
+    r, top = np.asarray(r, dtype=float), np.asarray(top, dtype=float)
+    bins = np.floor(r / d).astype(int)
+    n = bins.max() + 1
+    peak = np.full(n, -np.inf)
+    np.maximum.at(peak, bins, top)
+    centres = (np.arange(n) + 0.5) * d
+    have = np.isfinite(peak)
+    rows = have & (peak > low * peak[have].max()) & (peak < high * peak[have].max())
+    if rows.sum() < 3:
+        return float("nan")
+    slope = np.polyfit(centres[rows], peak[rows], 1)[0]
+    return round(float(np.degrees(np.arctan(-slope))), 6)
+
+
+def heap_angle(x, y, top, d, sectors=4):
+    """The heap's angle of repose over all azimuths, and its standard error from ``sectors`` separate fits.
+
+    Heights count from the top of one grain lying on the floor: the grains
+    that run out over the floor make a single layer that is not the heap's.
+    """
+    cx, cy = np.average(x, weights=top), np.average(y, weights=top)
+    r = np.hypot(x - cx, y - cy)
+    az = np.arctan2(y - cy, x - cx)
+    above = np.clip(top - d, 0.0, None)
+    whole = fit_flank(r, above, d)
+    sector = ((az + math.pi) / (2 * math.pi) * sectors).astype(int) % sectors
+    angles = np.array([fit_flank(r[sector == k], above[sector == k], d) for k in range(sectors)])
+    good = angles[np.isfinite(angles)]
+    return whole, float(good.std(ddof=1) / math.sqrt(good.size)), angles
+
+
+def measure_repose(
+    folder, material=None, grains=2000, radius_cm=2.5, seed=4321, settle_s=0.4, slump_s=1.0, ranks=1, progress=False
+):
+    """Run the lifted-cylinder test in ``folder`` and return its result (also written to ``repose.nc``)."""
+    from tqdm.auto import tqdm
+
+    material = material or DEMMaterial()
+    if not isinstance(material, DEMMaterial):
+        raise ValueError(f"material = {material!r} is not allowed: give a DEMMaterial")
+    os.makedirs(folder, exist_ok=True)
+    bar = tqdm(total=settle_s + slump_s, desc="simulated time (s)", disable=not progress)
+    text = repose_script(material, grains, radius_cm * 1e-2, seed, settle_s, slump_s)
+    run_script(text, folder, "repose", ranks, settle_s + slump_s, bar if progress else None)
+    bar.close()
+    return analyse_heap(folder, material, {"cylinder_radius_cm": radius_cm, "settle_s": settle_s, "slump_s": slump_s})
+
+
+def analyse_heap(folder, material=None, protocol=None):
+    """Fit the heap in ``folder/heap.dump``; write ``repose.nc`` there and return it."""
+    material = material or DEMMaterial()
+    ((_, data),) = read_dump(os.path.join(folder, "heap.dump"))
+    radius, x, y, z = data[:, 1], data[:, 2], data[:, 3], data[:, 4]
+    mean, err, sectors = heap_angle(x, y, z + radius, 2 * radius.mean())
+    ds = xr.Dataset(
+        {
+            "theta_f": ((), mean, {"long_name": "angle of repose of the heap", "units": "degree"}),
+            "theta_f_err": ((), err, {"long_name": "standard error over the sectors", "units": "degree"}),
+            "sector_angle": ("sector", sectors, {"units": "degree"}),
+            "x": ("grain", x, {"units": "m"}),
+            "y": ("grain", y, {"units": "m"}),
+            "z": ("grain", z, {"units": "m"}),
+            "radius": ("grain", radius, {"units": "m"}),
+        },
+        attrs={
+            "test": "lifted cylinder on a floor, both with the grains' contact law",
+            "grains": int(x.size),
+            **(protocol or {}),
+            **{f"material_{k}": v for k, v in vars(material).items()},
+        },
+    )
+    with atomic_path(os.path.join(folder, "repose.nc")) as tmp:
+        ds.to_netcdf(tmp)
+    return ds

@@ -1,0 +1,95 @@
+"""The DEM pipeline end to end on a few hundred grains (the validation runs are in docs/validation.md)."""
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from sandspin import theory
+from sandspin.dem import analysis
+from sandspin.dem.engine import available
+from sandspin.dem.params import DEMMaterial, DEMRun
+
+needs_lammps = pytest.mark.skipif(not available(), reason='LAMMPS is not installed: pip install "sandspin[dem]"')
+
+TINY = DEMRun(
+    grains=300, radius_cm=1.5, rotations=1, settle_s=0.15, tilt_s=0.05, spinup_s=0.05, snapshots_per_rotation=4
+)
+
+
+def test_bucket_frame_removes_the_rotation():
+    """A grain carried round with the bucket has no velocity relative to it, wherever it is."""
+    omega, theta = 20.0, 0.7
+    x, y = np.array([0.01, -0.02]), np.array([0.03, 0.005])
+    vx, vy = -omega * y, omega * x  # rigid rotation about +z
+    xb, yb, vxb, vyb = analysis.bucket_frame(x, y, vx, vy, theta, omega)
+    np.testing.assert_allclose(np.hypot(xb, yb), np.hypot(x, y))
+    np.testing.assert_allclose([vxb, vyb], 0.0, atol=1e-15)
+
+
+def test_border_of_the_mobile_region():
+    r = np.arange(10) + 0.5
+    assert analysis._border(r, np.array([1, 1, 0.8, 0.6, 0.4, 0.1, 0, 0, 0, 0.0])) == pytest.approx(4.0)  # 0.6 -> 0.4
+    assert analysis._border(r, np.zeros(10)) == 0.0
+    assert math.isnan(analysis._border(r, np.ones(10)))
+
+
+def test_bad_dem_parameters():
+    with pytest.raises(ValueError, match="radius_cm = 0.5 is out of range: allowed at least 4 grain diameters"):
+        DEMRun(radius_cm=0.5)
+    with pytest.raises(ValueError, match="friction = -1 is out of range"):
+        DEMMaterial(friction=-1)
+
+
+@needs_lammps
+def test_bucket_pipeline_runs_resumes_and_reports(tmp_path):
+    from sandspin.dem.compare import dem_experiment
+
+    out = dem_experiment(TINY, tmp_path, theta_f=30.0, theta_f_err=1.0)
+    for name in ("snapshots.nc", "dem_topview.png", "dem_profile.png", "summary.json", "timings.json"):
+        assert (tmp_path / name).stat().st_size > 0
+    snaps = xr.load_dataset(tmp_path / "snapshots.nc")
+    assert 290 <= snaps.sizes["grain"] <= 300 and snaps.sizes["snapshot"] >= 3  # a few may not fit in at filling
+    assert float(snaps.radius.min()) >= 0.5 * 0.003 * 0.9 - 1e-12
+    assert np.all(np.hypot(snaps.x, snaps.y) <= 0.015 + 1e-4)  # inside the bucket
+    assert out["R_c"] == pytest.approx(float(theory.critical_radius(45.0, 30.0)))
+    assert out["cost_us_per_grain_step"] > 0
+    assert out["R_k_automaton"] is None  # this bucket (R = 0.74 at 210 rpm) is smaller than the automaton's kink
+    assert json.loads((tmp_path / "summary.json").read_text())["grains"] == 300
+    timings = json.loads((tmp_path / "timings.json").read_text())
+    again = dem_experiment(TINY, tmp_path, theta_f=30.0)  # every chunk is there: nothing is run again
+    assert json.loads((tmp_path / "timings.json").read_text()) == timings
+    assert again["R_k_dem"] == out["R_k_dem"]
+
+
+@needs_lammps
+def test_repose_on_two_mpi_ranks(tmp_path):
+    from sandspin.dem.repose import measure_repose
+
+    ds = measure_repose(tmp_path, grains=300, radius_cm=1.2, settle_s=0.1, slump_s=0.15, ranks=2)
+    assert 290 <= ds.sizes["grain"] <= 300 and 0.0 < float(ds.theta_f) < 90.0
+
+
+@needs_lammps
+def test_dem_command_line(tmp_path):
+    args = ["--grains", "300", "--radius-cm", "1.5", "--rotations", "1", "--snapshots-per-rotation", "4"]
+    out = subprocess.run(
+        [sys.executable, "-m", "sandspin", "dem", "run", "--out", "run", "--theta-f", "30", "--json", *args],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    assert data["grains"] == 300 and "R_k_dem" in data and "free_flight_mean" in data
+    bad = subprocess.run(
+        [sys.executable, "-m", "sandspin", "dem", "run", "--out", "x", "--json"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
+    assert bad.returncode == 2 and "give either --repose DIR or --theta-f" in bad.stderr
