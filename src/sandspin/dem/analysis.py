@@ -6,12 +6,11 @@ Definitions (docs/validation.md):
   velocity relative to the bucket ``v − ω ẑ × r``;
 * **surface grains**: in every polar bin (one grain diameter in r, ``n_az``
   sectors), the grain whose top (z + radius) is highest;
-* **mobile**: a surface grain moving faster than ``speed_threshold ·
-  sqrt(g d)`` relative to the bucket;
+* **fluid-like**: a surface grain that has moved more than half a diameter
+  relative to the bucket over the last rotation;
 * **kink (border)**: walking out from the axis, the first radius where the
-  fraction of mobile surface grains (over sectors and snapshots) falls below
-  one half; its uncertainty is half a bin plus the spread of that radius over
-  the snapshots;
+  share of fluid-like surface grains (over sectors and snapshots of the last
+  rotation) falls below one half;
 * **kink (slope break)**: the largest change of the outward surface angle of
   the azimuthally averaged profile (:func:`sandspin.kinks.angle_jumps`);
 * **free flight**: grains touching nothing at all.
@@ -64,6 +63,7 @@ def surface(ds, snapshot, n_az=24):
     last = np.r_[cell[order][1:] != cell[order][:-1], True]
     grains = order[last]
     return {
+        "grain": grains,
         "cell": cell[grains],
         "r": r[grains],
         "azimuth": az[grains],
@@ -77,45 +77,69 @@ def surface(ds, snapshot, n_az=24):
     }
 
 
-def analyse(ds, speed_threshold=0.1, n_az=24, rotations=1):
-    """Kink, profile and free flight over the last ``rotations`` rotations of ``ds``, as a Dataset.
+def _positions(ds, snapshot):
+    """Bucket-frame positions of every grain at ``snapshot``, shape ``(grains, 3)``."""
+    snap = ds.isel(snapshot=snapshot)
+    omega = 2 * math.pi * float(ds.attrs["rpm"]) / 60.0
+    xb, yb, _, _ = bucket_frame(snap.x.values, snap.y.values, snap.vx.values, snap.vy.values, float(snap.theta), omega)
+    return np.stack([xb, yb, snap.z.values], axis=1)
 
-    ``speed_threshold`` is in units of ``sqrt(g d)``.
+
+def analyse(ds, step_threshold=0.5, speed_threshold=0.1, n_az=24):
+    """Kink, profile and free flight over the last rotation of ``ds``, as a Dataset.
+
+    A surface grain is fluid-like when it has moved more than
+    ``step_threshold`` grain diameters relative to the bucket since one
+    rotation before (the paper: grains outside the kink are "stationary with
+    respect to the bucket"); ``moving_now`` counts those faster than
+    ``speed_threshold · sqrt(g d)`` at the instant. The kink's uncertainty
+    is half a ring, plus the spread of the border over the snapshots, plus
+    half the change of the border between thresholds of 1/4 and 1 diameter.
     """
-    per_rotation = int(ds.attrs["snapshots_per_rotation"])
-    snaps = list(range(max(0, ds.sizes["snapshot"] - rotations * per_rotation), ds.sizes["snapshot"]))
+    per = int(ds.attrs["snapshots_per_rotation"])
+    n = ds.sizes["snapshot"]
+    snaps = list(range(max(0, n - per), n))
     d = 2.0 * float(ds.radius.mean())
-    threshold = speed_threshold * math.sqrt(G * d)
     omega = 2 * math.pi * float(ds.attrs["rpm"]) / 60.0
     w2g = omega**2 / G
     surfaces = [surface(ds, s, n_az) for s in snaps]
     nr = surfaces[0]["n_r"]
-    mobile = np.zeros((len(snaps), nr))
-    height = np.full((len(snaps), nr), np.nan)
-    for k, surf in enumerate(surfaces):
-        ir = surf["cell"] // n_az
-        counts = np.bincount(ir, minlength=nr)
-        moving = np.bincount(ir, weights=(surf["speed"] > threshold).astype(float), minlength=nr)
-        tops = np.bincount(ir, weights=surf["top"], minlength=nr)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            mobile[k] = moving / counts
-            height[k] = tops / counts
     r_mid = (np.arange(nr) + 0.5) * d
-    per_snapshot = np.array([_border(r_mid, m) for m in mobile])
-    with warnings.catch_warnings():  # rings that no grain reaches stay nan
+    shares = {t: np.full((len(snaps), nr), np.nan) for t in (0.25, step_threshold, 1.0)}
+    moving_now = np.full((len(snaps), nr), np.nan)
+    height = np.full((len(snaps), nr), np.nan)
+    for k, (s, surf) in enumerate(zip(snaps, surfaces, strict=True)):
+        ring = surf["cell"] // n_az
+        counts = np.bincount(ring, minlength=nr).astype(float)
+        counts[counts == 0] = np.nan
+        if s - per >= 0:
+            step = np.linalg.norm(_positions(ds, s)[surf["grain"]] - _positions(ds, s - per)[surf["grain"]], axis=1)
+            for t, share in shares.items():
+                share[k] = np.bincount(ring, weights=(step > t * d).astype(float), minlength=nr) / counts
+        moving_now[k] = (
+            np.bincount(ring, weights=(surf["speed"] > speed_threshold * math.sqrt(G * d)), minlength=nr) / counts
+        )
+        height[k] = np.bincount(ring, weights=surf["top"], minlength=nr) / counts
+    with warnings.catch_warnings():  # rings that no grain reaches, and snapshots without a rotation before, stay nan
         warnings.simplefilter("ignore", RuntimeWarning)
-        mean_mobile = np.nanmean(mobile, axis=0)
+        mean = {t: np.nanmean(share, axis=0) for t, share in shares.items()}
         profile = np.nanmean(height, axis=0)
-    r_k = _border(r_mid, mean_mobile)
-    spread = float(np.nanstd(per_snapshot)) if np.isfinite(per_snapshot).any() else float("nan")
-    r_k_err = 0.5 * d + (spread if math.isfinite(spread) else 0.0)
+        now = np.nanmean(moving_now, axis=0)
+    fluid = mean[step_threshold]
+    r_k = _border(r_mid, fluid)
+    per_snapshot = np.array([_border(r_mid, m) for m in shares[step_threshold] if np.isfinite(m).any()])
+    finite = per_snapshot[np.isfinite(per_snapshot)]
+    threshold_change = abs(_border(r_mid, mean[0.25]) - _border(r_mid, mean[1.0]))
+    r_k_err = 0.5 * d + (float(finite.std()) if finite.size > 1 else 0.0)
+    r_k_err += 0.5 * threshold_change if math.isfinite(threshold_change) else 0.0
     brk_r, brk_jump = _slope_break(r_mid, profile)
     free = (ds.contacts.isel(snapshot=snaps).values == 0).sum(axis=1)
     return xr.Dataset(
         {
-            "mobile_fraction": ("r", mean_mobile, {"long_name": "mobile share of the surface grains"}),
+            "mobile_fraction": ("r", fluid, {"long_name": "share of surface grains that moved over a rotation"}),
+            "moving_now": ("r", now, {"long_name": "share of surface grains moving at the instant"}),
             "profile": ("r", profile, {"long_name": "azimuthally averaged surface height", "units": "m"}),
-            "r_k": ((), r_k, {"long_name": "kink radius: border of the mobile region", "units": "m"}),
+            "r_k": ((), r_k, {"long_name": "kink radius: border of the fluid-like region", "units": "m"}),
             "r_k_err": ((), r_k_err, {"long_name": "its uncertainty", "units": "m"}),
             "R_k": ((), r_k * w2g, {"long_name": "r_k omega^2/g", "units": "1"}),
             "R_k_err": ((), r_k_err * w2g, {"units": "1"}),
@@ -126,7 +150,12 @@ def analyse(ds, speed_threshold=0.1, n_az=24, rotations=1):
             "free_flight_mean": ((), float(free.mean())),
         },
         coords={"r": ("r", r_mid, {"units": "m"}), "snapshot": np.asarray(snaps)},
-        attrs={**ds.attrs, "speed_threshold_sqrt_gd": speed_threshold, "speed_threshold_m_s": threshold, "n_az": n_az},
+        attrs={
+            **ds.attrs,
+            "step_threshold_diameters": step_threshold,
+            "speed_threshold_sqrt_gd": speed_threshold,
+            "n_az": n_az,
+        },
     )
 
 
