@@ -93,3 +93,12 @@ def test_dem_command_line(tmp_path):
         cwd=tmp_path,
     )
     assert bad.returncode == 2 and "give either --repose DIR or --theta-f" in bad.stderr
+
+
+@needs_lammps
+def test_tilted_bed_fails_at_a_finite_angle(tmp_path):
+    from sandspin.dem.repose import measure_failure
+
+    ds = measure_failure(tmp_path, grains=400, width_cm=1.5, settle_s=0.25, rate_deg_s=100.0)
+    assert 15.0 < float(ds.failure_angle) < 75.0
+    assert float(ds.kinetic_energy[-1]) > 100 * float(ds.kinetic_energy[0])

@@ -177,16 +177,24 @@ def build_parser():
 
     p = sub.add_parser("dem", help="a particle simulation of the bucket on LAMMPS (needs sandspin[dem])")
     dem = p.add_subparsers(dest="dem_command", required=True, parser_class=_Parser)
-    q = dem.add_parser("repose", help="the DEM material's angle of repose (lifted cylinder)")
-    q.add_argument("--out", required=True, help="folder for the run and repose.nc")
-    q.add_argument("--grains", type=int, default=2500, help="grains in the cylinder (default 2500)")
-    q.add_argument("--radius-cm", type=float, default=3.0, help="cylinder radius, cm (default 3)")
+    q = dem.add_parser("repose", help="the DEM material's angle: lifted cylinder (repose) or tilted bed (failure)")
+    q.add_argument("--out", required=True, help="folder for the run and repose.nc or failure.nc")
+    q.add_argument("--test", choices=("lifted-cylinder", "tilted-bed"), default="lifted-cylinder", help="which test")
+    q.add_argument("--grains", type=int, help="grains (default 2000 in the cylinder, 1500 in the bed)")
+    q.add_argument("--radius-cm", type=float, default=2.5, help="cylinder radius, cm (default 2.5)")
     q.add_argument("--np", type=int, default=1, help="MPI ranks (default 1)")
     q.add_argument("--json", action="store_true", help="print one JSON object")
     q = dem.add_parser("run", help="the tilted spinning bucket, grain by grain, its kink beside the automaton's")
     q.add_argument("--out", required=True, help="folder for restarts, dumps, snapshots.nc, figures, summary.json")
     q.add_argument("--repose", help="folder of a 'sandspin dem repose' run: its angle is the automaton's theta_f")
     q.add_argument("--theta-f", type=float, help="the DEM material's angle of repose, degrees (instead of --repose)")
+    q.add_argument(
+        "--also-theta-f",
+        type=float,
+        action="append",
+        default=[],
+        help="run the automaton at this angle too (repeatable)",
+    )
     for name in ("alpha", "rpm", "radius_cm", "grains", "rotations", "snapshots_per_rotation", "seed"):
         kind = int if name in ("grains", "rotations", "snapshots_per_rotation", "seed") else float
         default = getattr(_DEM_DEFAULTS, name)
@@ -337,9 +345,17 @@ def _dem(args):
     if args.np < 1:
         raise ValueError(f"np = {args.np} is out of range: allowed integer np >= 1")
     if args.dem_command == "repose":
-        from .dem.repose import measure_repose
+        from .dem.repose import measure_failure, measure_repose
 
-        ds = measure_repose(args.out, grains=args.grains, radius_cm=args.radius_cm, ranks=args.np, progress=_tty(args))
+        if args.grains is not None and args.grains < 50:
+            raise ValueError(f"grains = {args.grains} is out of range: allowed integer grains >= 50")
+        if args.test == "tilted-bed":
+            ds = measure_failure(args.out, grains=args.grains or 1500, ranks=args.np)
+            out = {"failure_angle": float(ds.failure_angle), "out": args.out}
+            return out, f"the bed starts to flow at a tilt of {out['failure_angle']:.1f}° ({args.out}/failure.nc)"
+        ds = measure_repose(
+            args.out, grains=args.grains or 2000, radius_cm=args.radius_cm, ranks=args.np, progress=_tty(args)
+        )
         out = {"theta_f": float(ds.theta_f), "theta_f_err": float(ds.theta_f_err), "out": args.out}
         return out, f"angle of repose {out['theta_f']:.1f} ± {out['theta_f_err']:.1f}° ({args.out}/repose.nc)"
     from .dem.compare import dem_experiment
@@ -361,7 +377,9 @@ def _dem(args):
         for k in ("alpha", "rpm", "radius_cm", "grains", "rotations", "snapshots_per_rotation", "seed")
     }
     run = DEMRun(**kw)
-    out = dem_experiment(run, args.out, theta_f, theta_err, args.np, args.checkpoint_every, progress=_tty(args))
+    out = dem_experiment(
+        run, args.out, theta_f, theta_err, args.np, args.checkpoint_every, progress=_tty(args), also=args.also_theta_f
+    )
     text = (
         f"DEM R_k = {_fmt(out['R_k_dem'])} ± {_fmt(out['R_k_dem_err'])}, automaton at theta_f = {theta_f:.1f}: "
         f"{_fmt(out['R_k_automaton'])}, R_c = {out['R_c']:.3f}; free flight {out['free_flight_mean']:.1f} grains"

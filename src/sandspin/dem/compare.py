@@ -34,12 +34,13 @@ def automaton_at(run, theta_f, dr_mm=0.3):
     }
 
 
-def dem_experiment(run, folder, theta_f, theta_f_err=0.0, ranks=1, checkpoint_every=1, progress=False):
+def dem_experiment(run, folder, theta_f, theta_f_err=0.0, ranks=1, checkpoint_every=1, progress=False, also=()):
     """Run (or finish) ``run`` in ``folder``, then write ``analysis.nc``, the two figures and ``summary.json``.
 
     ``theta_f`` (± ``theta_f_err``) is the DEM material's angle of repose
     (:func:`sandspin.dem.repose.measure_repose`), at which the automaton and
-    R_c are evaluated.
+    R_c are evaluated; ``also`` lists more angles to run the automaton at
+    (e.g. the bed's failure angle, :func:`sandspin.dem.repose.measure_failure`).
     """
     from ..figures import write_figure
     from ..figures.dem import plot_dem_profile, plot_dem_topview
@@ -64,6 +65,13 @@ def dem_experiment(run, folder, theta_f, theta_f_err=0.0, ranks=1, checkpoint_ev
         "break_R_dem": _num(result.break_R),
         "R_k_automaton": auto["R_k"] if math.isfinite(auto["R_k"]) else None,
         "R_c": R_c,
+        "automaton_at": {
+            f"{t:g}": {
+                "R_k": _num(automaton_at(run, t)["R_k"]),
+                "R_c": float(theory.critical_radius(run.alpha, t)),
+            }
+            for t in also
+        },
         "R_c_range": [min(spread), max(spread)],
         "free_flight_mean": float(result.free_flight_mean),
         "free_flight_max": int(result.free_flight.max()),

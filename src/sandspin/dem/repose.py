@@ -147,3 +147,115 @@ def analyse_heap(folder, material=None, protocol=None):
     with atomic_path(os.path.join(folder, "repose.nc")) as tmp:
         ds.to_netcdf(tmp)
     return ds
+
+
+def tilted_bed_script(material, grains, width_m, seed, settle_s, tilt_rate_deg_s, start_deg, stop_deg):
+    """A periodic bed of grains on a rough base, gravity tilted steadily from ``start_deg`` to ``stop_deg``.
+
+    The base is the bottom layer of the settled bed itself, frozen. Every
+    thermo line carries the tilt and the kinetic energy of the free grains.
+    """
+    m = material
+    height = 1.4 * grains * math.pi / 6 * m.grain_m**3 / 0.3 / width_m**2 + 4 * m.grain_m
+    dt = m.timestep()
+    model = m.contact_model()
+    settle = math.ceil(settle_s / dt)
+    tilt_s = (stop_deg - start_deg) / tilt_rate_deg_s
+    tilt = math.ceil(tilt_s / dt)
+    a0, rate = math.radians(start_deg), math.radians(tilt_rate_deg_s)
+    return f"""units si
+atom_style sphere
+boundary p p f
+newton off
+comm_modify vel yes
+processors * * 1
+neighbor {0.3 * m.grain_m:g} bin
+neigh_modify delay 0 every 1 check yes
+timestep {dt:.9g}
+region domain block 0 {width_m:g} 0 {width_m:g} {-m.grain_m:g} {height + m.grain_m:g} units box
+create_box 1 domain
+region fill block 0 {width_m:g} 0 {width_m:g} {0.5 * m.grain_m:g} {height - m.grain_m:g} units box
+create_atoms 1 random {grains} {seed} fill overlap {1.05 * m.grain_m * (1 + m.polydispersity):g} maxtry 500
+variable diameter atom {m.grain_m:g}*(1.0+{m.polydispersity:g}*(2.0*random(0,1,{seed + 1})-1.0))
+set type 1 diameter {m.grain_m:g}
+set group all diameter v_diameter
+set type 1 density {m.density:g}
+pair_style granular
+pair_coeff * * {model}
+fix floor all wall/gran granular {model} zplane 0.0 NULL
+fix gravity all gravity {G} vector 0.0 0.0 -1.0
+fix integrate all nve/sphere
+run {settle}
+region base block INF INF INF INF INF {1.1 * m.grain_m:g} units box
+group base region base
+group free subtract all base
+unfix integrate
+fix integrate free nve/sphere
+velocity base set 0.0 0.0 0.0
+fix hold base setforce 0.0 0.0 0.0
+variable t0 equal {settle * dt:.12g}
+variable tilt equal {a0:.12g}+{rate:.12g}*(time-v_t0)
+variable gx equal sin(v_tilt)
+variable gz equal -cos(v_tilt)
+unfix gravity
+fix gravity free gravity {G} vector v_gx 0.0 v_gz
+compute ke free ke
+variable tilt_deg equal v_tilt*180.0/PI
+thermo_style custom step time v_tilt_deg c_ke
+thermo_modify norm no flush yes
+thermo {max(1, tilt // 400)}
+run {tilt}
+"""
+
+
+def failure_angle(tilt_deg, kinetic, factor=100.0):
+    """The tilt at which the bed fails: where the kinetic energy first exceeds ``factor`` times its early level.
+
+    Examples
+    --------
+    >>> t = np.linspace(20, 60, 81)
+    >>> round(failure_angle(t, np.where(t < 41, 1e-9, 1e-5)), 1)
+    41.0
+    """
+    tilt_deg, kinetic = np.asarray(tilt_deg, dtype=float), np.asarray(kinetic, dtype=float)
+    early = np.median(kinetic[: max(3, kinetic.size // 10)])
+    over = np.nonzero(kinetic > factor * max(early, 1e-30))[0]
+    return float(tilt_deg[over[0]]) if over.size else float("nan")
+
+
+def measure_failure(folder, material=None, grains=1500, width_cm=3.0, seed=999, settle_s=0.3, rate_deg_s=20.0, ranks=1):
+    """Tilt a bed of the material until it flows: its angle of maximum stability (``failure.nc``)."""
+    material = material or DEMMaterial()
+    os.makedirs(folder, exist_ok=True)
+    start, stop = 15.0, 75.0
+    text = tilted_bed_script(material, grains, width_cm * 1e-2, seed, settle_s, rate_deg_s, start, stop)
+    run_script(text, folder, "tilted_bed", ranks)
+    rows = []
+    with open(os.path.join(folder, "tilted_bed.log")) as f:
+        for line in f:
+            parts = line.split()
+            if len(parts) == 4 and parts[0].isdigit():
+                try:
+                    rows.append([float(p) for p in parts])
+                except ValueError:
+                    continue
+    data = np.array(rows)
+    data = data[data[:, 2] >= start - 1e-9]  # the tilting run only
+    angle = failure_angle(data[:, 2], data[:, 3])
+    ds = xr.Dataset(
+        {
+            "failure_angle": ((), angle, {"long_name": "tilt at which the bed starts to flow", "units": "degree"}),
+            "kinetic_energy": ("sample", data[:, 3], {"units": "J"}),
+            "tilt": ("sample", data[:, 2], {"units": "degree"}),
+        },
+        attrs={
+            "test": "periodic bed on a frozen layer of its own grains, gravity tilted steadily",
+            "grains": grains,
+            "width_cm": width_cm,
+            "rate_deg_per_s": rate_deg_s,
+            **{f"material_{k}": v for k, v in vars(material).items()},
+        },
+    )
+    with atomic_path(os.path.join(folder, "failure.nc")) as tmp:
+        ds.to_netcdf(tmp)
+    return ds
