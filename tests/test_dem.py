@@ -36,6 +36,8 @@ def test_border_of_the_mobile_region():
     assert analysis._border(r, np.array([1, 1, 0.8, 0.6, 0.4, 0.1, 0, 0, 0, 0.0])) == pytest.approx(4.0)  # 0.6 -> 0.4
     assert analysis._border(r, np.zeros(10)) == 0.0
     assert math.isnan(analysis._border(r, np.ones(10)))
+    # the axis itself barely moves: a fluid ring next to it is enough
+    assert analysis._border(r, np.array([0.2, 0.4, 0.8, 0.9, 0.8, 0.3, 0, 0, 0, 0.0])) == pytest.approx(4.5 + 0.3 / 0.5)
 
 
 def test_bad_dem_parameters():

@@ -10,7 +10,8 @@ Definitions (docs/validation.md):
   relative to the bucket over the last rotation;
 * **kink (border)**: walking out from the axis, the first radius where the
   share of fluid-like surface grains (over sectors and snapshots of the last
-  rotation) falls below one half;
+  rotation) falls below one half, the centre being fluid-like when one of
+  the three innermost rings is;
 * **kink (slope break)**: the largest change of the outward surface angle of
   the azimuthally averaged profile (:func:`sandspin.kinks.angle_jumps`);
 * **free flight**: grains touching nothing at all.
@@ -159,15 +160,24 @@ def analyse(ds, step_threshold=0.5, speed_threshold=0.1, n_az=24):
     )
 
 
-def _border(r, mobile):
-    """The first radius, walking out, where the mobile share falls below 1/2 (0: the axis is still; nan: none)."""
+def _border(r, mobile, near_axis=3):
+    """Walking out from the axis, the first radius where the fluid-like share falls below 1/2.
+
+    The rings next to the axis hold a handful of grains, and a grain on the
+    axis cannot move far in a rotation: the centre counts as fluid-like when
+    any of the ``near_axis`` innermost rings is. Returns 0 when none is (no
+    kink), nan when the share never falls below 1/2 (the kink is outside the
+    bucket).
+    """
     m = np.nan_to_num(mobile, nan=0.0)
-    if m[0] < 0.5:
+    fluid = np.nonzero(m[:near_axis] >= 0.5)[0]
+    if fluid.size == 0:
         return 0.0
-    below = np.nonzero(m < 0.5)[0]
+    start = fluid[0]
+    below = np.nonzero(m[start:] < 0.5)[0]
     if below.size == 0:
         return float("nan")
-    i = below[0]
+    i = start + below[0]
     return float(r[i - 1] + (m[i - 1] - 0.5) / (m[i - 1] - m[i]) * (r[i] - r[i - 1]))
 
 

@@ -35,7 +35,7 @@ def automaton_at(run, theta_f, dr_mm=0.3):
 
 
 def dem_experiment(run, folder, theta_f, theta_f_err=0.0, ranks=1, checkpoint_every=1, progress=False, also=()):
-    """Run (or finish) ``run`` in ``folder``, then write ``analysis.nc``, the two figures and ``summary.json``.
+    """Run (or finish) ``run`` in ``folder``, then write the two figures (with their data) and ``summary.json``.
 
     ``theta_f`` (± ``theta_f_err``) is the DEM material's angle of repose
     (:func:`sandspin.dem.repose.measure_repose`), at which the automaton and
