@@ -7,7 +7,6 @@ import re
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-PERFORMANCE_MD = os.path.join(ROOT, "docs", "performance.md")
 sys.path.insert(0, os.path.join(ROOT, "tests"))  # the slow reference implementations
 
 
@@ -24,16 +23,16 @@ def machine():
     return f"{model}, {os.cpu_count()} cores, Python {platform.python_version()}, {today}"
 
 
-def write_section(name, text):
-    """Replace the text between ``<!-- name:start -->`` and ``<!-- name:end -->`` in docs/performance.md."""
-    with open(PERFORMANCE_MD) as f:
-        doc = f.read()
+def write_section(name, text, doc="performance.md"):
+    """Replace the text between ``<!-- name:start -->`` and ``<!-- name:end -->`` in ``docs/<doc>``."""
+    path = os.path.join(ROOT, "docs", doc)
+    with open(path) as f:
+        content = f.read()
     start, end = f"<!-- {name}:start -->", f"<!-- {name}:end -->"
     pattern = re.compile(re.escape(start) + ".*?" + re.escape(end), re.S)
-    if not pattern.search(doc):
-        raise SystemExit(f"docs/performance.md has no {start} … {end} section")
-    doc = pattern.sub(lambda _: f"{start}\n{text.rstrip()}\n{end}", doc)
-    tmp = PERFORMANCE_MD + ".part"
-    with open(tmp, "w") as f:
-        f.write(doc)
-    os.replace(tmp, PERFORMANCE_MD)
+    if not pattern.search(content):
+        raise SystemExit(f"docs/{doc} has no {start} … {end} section")
+    content = pattern.sub(lambda _: f"{start}\n{text.rstrip()}\n{end}", content)
+    with open(path + ".part", "w") as f:
+        f.write(content)
+    os.replace(path + ".part", path)

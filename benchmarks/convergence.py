@@ -11,10 +11,9 @@ R_k at α = 45° and 60° (θ_f = 34°, both preparations) for ΔR in {0.02, 0.0
 import argparse
 import math
 import os
-import re
 import tempfile
 
-from _common import ROOT, machine
+from _common import machine, write_section
 
 from sandspin import sweep
 
@@ -22,7 +21,6 @@ DRS = [0.02, 0.01, 0.005]
 DPHIS = {"π/150": 180 / 150, "π/300": 180 / 300, "π/600": 180 / 600}  # degrees
 ALPHAS = [45.0, 60.0]
 INITS = ["tilt", "spin-then-tilt"]
-MODEL_MD = os.path.join(ROOT, "docs", "model.md")
 
 
 def table(ds):
@@ -64,16 +62,7 @@ def main():
     text = f"{table(ds)}\n\n{verdict(ds)}\n\n(`python benchmarks/convergence.py --write`; {machine()}.)"
     print(text)
     if args.write:
-        with open(MODEL_MD) as f:
-            doc = f.read()
-        start, end = "<!-- convergence:start -->", "<!-- convergence:end -->"
-        pattern = re.compile(re.escape(start) + ".*?" + re.escape(end), re.S)
-        if not pattern.search(doc):
-            raise SystemExit("docs/model.md has no convergence section")
-        doc = pattern.sub(lambda _: f"{start}\n{text}\n{end}", doc)
-        with open(MODEL_MD + ".part", "w") as f:
-            f.write(doc)
-        os.replace(MODEL_MD + ".part", MODEL_MD)
+        write_section("convergence", text, "model.md")
     assert math.isfinite(float(ds.R_k.sum()))
 
 

@@ -16,7 +16,7 @@ import shutil
 import tempfile
 import time
 
-from _common import ROOT, machine
+from _common import machine, write_section
 
 from sandspin.dem.bucket import spin_script, timestep
 from sandspin.dem.engine import run_script
@@ -57,13 +57,7 @@ def main():
     )
     print(text)
     if args.write:
-        path = os.path.join(ROOT, "docs", "validation.md")
-        doc = open(path).read()
-        start, end = "<!-- dem-cost:start -->", "<!-- dem-cost:end -->"
-        i, j = doc.index(start), doc.index(end)
-        with open(path + ".part", "w") as f:
-            f.write(doc[: i + len(start)] + "\n" + text + "\n" + doc[j:])
-        os.replace(path + ".part", path)
+        write_section("dem-cost", text, "validation.md")
 
 
 if __name__ == "__main__":

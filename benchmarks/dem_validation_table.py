@@ -7,7 +7,7 @@ import argparse
 import json
 import os
 
-from _common import ROOT
+from _common import write_section
 
 
 def fmt(x, digits=2):
@@ -38,13 +38,7 @@ def main():
     text = "\n".join(rows)
     print(text)
     if args.write:
-        path = os.path.join(ROOT, "docs", "validation.md")
-        doc = open(path).read()
-        start, end = "<!-- dem-results:start -->", "<!-- dem-results:end -->"
-        i, j = doc.index(start), doc.index(end)
-        with open(path + ".part", "w") as f:
-            f.write(doc[: i + len(start)] + "\n" + text + "\n" + doc[j:])
-        os.replace(path + ".part", path)
+        write_section("dem-results", text, "validation.md")
 
 
 if __name__ == "__main__":

@@ -33,17 +33,30 @@ G = 9.81
 DUMP_COLUMNS = ("id", "radius", "x", "y", "z", "vx", "vy", "vz", "c_contacts")
 
 
-def _common(run, dt):
-    m = run.material
+def header(material, dt, boundary="f f f"):
+    """The start of every input: SI units, spheres, neighbour lists sized to the grains, the time step."""
+    m = material
     return f"""units si
 atom_style sphere
-boundary f f f
+boundary {boundary}
 newton off
 comm_modify vel yes
 processors * * 1
 neighbor {0.3 * m.grain_m:g} bin
 neigh_modify delay 0 every 1 check yes
 timestep {dt:.9g}
+"""
+
+
+def pour(material, grains, seed):
+    """Grains at random places in the region ``fill``, diameters uniform in ``d (1 ± polydispersity)``."""
+    m = material
+    spacing = 1.05 * m.grain_m * (1 + m.polydispersity)  # no two grains overlap when poured
+    return f"""create_atoms 1 random {grains} {seed} fill overlap {spacing:g} maxtry 500
+variable diameter atom {m.grain_m:g}*(1.0+{m.polydispersity:g}*(2.0*random(0,1,{seed + 1})-1.0))
+set type 1 diameter {m.grain_m:g}
+set group all diameter v_diameter
+set type 1 density {m.density:g}
 """
 
 
@@ -85,17 +98,13 @@ def prepare_script(run, dt):
     t1, t2 = t_settle, t_settle + max(t_tilt, 1e-12)
     tilt = f"{a:.12g}*ternary(time<{t1:g},0.0,ternary(time>{t2:g},1.0,(time-{t1:g})/{t2 - t1:g}))"
     return (
-        _common(run, dt)
+        header(run.material, dt)
         + f"""region domain block {-1.05 * run.radius_m:g} {1.05 * run.radius_m:g} {-1.05 * run.radius_m:g} \
 {1.05 * run.radius_m:g} {-m.grain_m:g} {_height(run) + m.grain_m:g} units box
 create_box 1 domain
 region fill cylinder z 0 0 {run.radius_m - 0.6 * m.grain_m:g} {lo:g} {hi:g} units box
-create_atoms 1 random {run.grains} {run.seed} fill overlap {1.05 * m.grain_m * (1 + m.polydispersity):g} maxtry 500
-variable diameter atom {m.grain_m:g}*(1.0+{m.polydispersity:g}*(2.0*random(0,1,{run.seed + 1})-1.0))
-set type 1 diameter {m.grain_m:g}
-set group all diameter v_diameter
-set type 1 density {m.density:g}
 """
+        + pour(m, run.grains, run.seed)
         + _physics(run, 0.0)
         + f"""variable tilt equal {tilt}
 variable gx equal -sin(v_tilt)
@@ -120,7 +129,7 @@ def spin_script(run, dt, restart_in, restart_out, dump, t0, theta0, steps, ramp,
         theta = f"{theta0:.15g}+{w:.15g}*(time-{t0:.15g})"
     columns = " ".join(DUMP_COLUMNS)
     return (
-        _common(run, dt)
+        header(run.material, dt)
         + f"read_restart {restart_in}\n"
         + _physics(run, theta)
         + f"""fix gravity all gravity {G} vector {-math.sin(a):.15g} 0.0 {-math.cos(a):.15g}

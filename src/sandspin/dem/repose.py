@@ -20,7 +20,7 @@ import numpy as np
 import xarray as xr
 
 from .._io import atomic_path
-from .bucket import G, read_dump
+from .bucket import G, header, pour, read_dump
 from .engine import run_script
 from .params import DEMMaterial
 
@@ -32,25 +32,15 @@ def repose_script(material, grains, radius_m, seed, settle_s, slump_s):
     model = m.contact_model()
     floor_size = 6 * radius_m + height
     settle, slump = math.ceil(settle_s / dt), math.ceil(slump_s / dt)
-    return f"""units si
-atom_style sphere
-boundary f f f
-newton off
-comm_modify vel yes
-processors * * 1
-neighbor {0.3 * m.grain_m:g} bin
-neigh_modify delay 0 every 1 check yes
-timestep {dt:.9g}
-region domain block {-floor_size:g} {floor_size:g} {-floor_size:g} {floor_size:g} \
+    return (
+        header(m, dt, "f f f")
+        + f"""region domain block {-floor_size:g} {floor_size:g} {-floor_size:g} {floor_size:g} \
 {-m.grain_m:g} {height + m.grain_m:g} units box
 create_box 1 domain
 region fill cylinder z 0 0 {radius_m - 0.6 * m.grain_m:g} {0.5 * m.grain_m:g} {height - m.grain_m:g} units box
-create_atoms 1 random {grains} {seed} fill overlap {1.05 * m.grain_m * (1 + m.polydispersity):g} maxtry 500
-variable diameter atom {m.grain_m:g}*(1.0+{m.polydispersity:g}*(2.0*random(0,1,{seed + 1})-1.0))
-set type 1 diameter {m.grain_m:g}
-set group all diameter v_diameter
-set type 1 density {m.density:g}
-pair_style granular
+"""
+        + pour(m, grains, seed)
+        + f"""pair_style granular
 pair_coeff * * {model}
 region tube cylinder z 0 0 {radius_m:g} 0.0 {height:g} side in open 1 open 2 units box
 fix floor all wall/gran granular {model} zplane 0.0 NULL
@@ -66,6 +56,7 @@ thermo {max(1, slump // 20)}
 run {slump}
 write_dump all custom heap.dump id radius x y z vx vy vz modify sort id
 """
+    )
 
 
 def fit_flank(r, top, d, low=0.2, high=0.8):
@@ -163,24 +154,14 @@ def tilted_bed_script(material, grains, width_m, seed, settle_s, tilt_rate_deg_s
     tilt_s = (stop_deg - start_deg) / tilt_rate_deg_s
     tilt = math.ceil(tilt_s / dt)
     a0, rate = math.radians(start_deg), math.radians(tilt_rate_deg_s)
-    return f"""units si
-atom_style sphere
-boundary p p f
-newton off
-comm_modify vel yes
-processors * * 1
-neighbor {0.3 * m.grain_m:g} bin
-neigh_modify delay 0 every 1 check yes
-timestep {dt:.9g}
-region domain block 0 {width_m:g} 0 {width_m:g} {-m.grain_m:g} {height + m.grain_m:g} units box
+    return (
+        header(m, dt, "p p f")
+        + f"""region domain block 0 {width_m:g} 0 {width_m:g} {-m.grain_m:g} {height + m.grain_m:g} units box
 create_box 1 domain
 region fill block 0 {width_m:g} 0 {width_m:g} {0.5 * m.grain_m:g} {height - m.grain_m:g} units box
-create_atoms 1 random {grains} {seed} fill overlap {1.05 * m.grain_m * (1 + m.polydispersity):g} maxtry 500
-variable diameter atom {m.grain_m:g}*(1.0+{m.polydispersity:g}*(2.0*random(0,1,{seed + 1})-1.0))
-set type 1 diameter {m.grain_m:g}
-set group all diameter v_diameter
-set type 1 density {m.density:g}
-pair_style granular
+"""
+        + pour(m, grains, seed)
+        + f"""pair_style granular
 pair_coeff * * {model}
 fix floor all wall/gran granular {model} zplane 0.0 NULL
 fix gravity all gravity {G} vector 0.0 0.0 -1.0
@@ -206,6 +187,7 @@ thermo_modify norm no flush yes
 thermo {max(1, tilt // 400)}
 run {tilt}
 """
+    )
 
 
 def failure_angle(tilt_deg, kinetic, factor=100.0):
