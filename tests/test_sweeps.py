@@ -77,6 +77,16 @@ def test_physical_sweep_with_profiles(tmp_path):
     assert not ds.kink_outside_container.any()
 
 
+def test_physical_sweep_over_materials_takes_each_materials_angle(tmp_path):
+    base = ExperimentParams(dr_mm=1.0, dphi_deg=6.0)
+    grid = {"material": ["sand", "silica-gel"]}
+    ds = sw.sweep(tmp_path / "m.zarr", grid, base, fixed={"alpha": 45.0, "rpm": 230.0}, workers=1, processes=False)
+    assert float(ds.R_c.sel(material="silica-gel")) == pytest.approx(0.7598, abs=1e-4)  # R_c(45°, 30°)
+    assert float(ds.R_c.sel(material="sand")) == pytest.approx(0.6356, abs=1e-4)  # R_c(45°, 34°)
+    with pytest.raises(ValueError, match="init = 'shake' is not allowed"):
+        sw.sweep(tmp_path / "x.zarr", {"rpm": [150.0, 200.0]}, base, fixed={"init": "shake"}, workers=1)
+
+
 def test_a_second_sweep_on_the_same_store_is_refused(tmp_path):
     grid = {"alpha": [40.0, 50.0]}
     path = tmp_path / "s.zarr"

@@ -36,8 +36,9 @@ import numpy as np
 import xarray as xr
 
 from . import protocols
+from ._validate import check_choice
 from ._version import __version__
-from .params import ExperimentParams, RunParams
+from .params import INIT_CHOICES, ExperimentParams, RunParams
 
 #: Parameters of a physical sweep that belong to the schedule, not to the bucket.
 SCHEDULE_KEYS = ("alpha", "rpm", "init", "max_rotations", "tilt_rotations")
@@ -163,7 +164,10 @@ def _build(spec, point):
     if spec["kind"] == "dimensionless":
         return RunParams.from_attrs({**spec["base"], **values}), None
     bucket = {k: v for k, v in values.items() if k not in SCHEDULE_KEYS}
+    if "material" in bucket and "theta_f" not in bucket:
+        bucket["theta_f"] = None  # each material brings its own angle
     params = ExperimentParams.from_attrs({**spec["base"], **bucket})
+    check_choice("init", values.get("init", "tilt"), INIT_CHOICES)
     alpha = float(values.get("alpha", RunParams().alpha))
     rotations = int(values.get("max_rotations", RunParams().max_rotations))
     if values.get("init", "tilt") == "spin-then-tilt":
