@@ -274,10 +274,10 @@ def summary(ds):
     so no kink radius can be given there). Every run lists ``kinks``: one entry
     per circle or one-sided kink at the end of the run, outermost first.
     """
-    out = {k: _num(ds[k]) for k in ("R_k", "R_k_left", "R_k_right", "R_c", "R_c_phi")}
+    out = {k: json_number(ds[k]) for k in ("R_k", "R_k_left", "R_k_right", "R_c", "R_c_phi")}
     out.update(
-        break_R_left=_num(ds.break_R_left),
-        break_R_right=_num(ds.break_R_right),
+        break_R_left=json_number(ds.break_R_left),
+        break_R_right=json_number(ds.break_R_right),
         rotations=int(ds.attrs["rotations"]),
         total_rotations=int(ds.attrs["total_rotations"]),
         steady=bool(ds.attrs["steady"]),
@@ -291,9 +291,9 @@ def summary(ds):
     if physical:
         cm = lambda x: None if x is None else 100.0 * x  # noqa: E731
         out.update(
-            r_k_cm=cm(_num(ds.r_k)),
-            r_k_left_cm=cm(_num(ds.r_k_left)),
-            r_k_right_cm=cm(_num(ds.r_k_right)),
+            r_k_cm=cm(json_number(ds.r_k)),
+            r_k_left_cm=cm(json_number(ds.r_k_left)),
+            r_k_right_cm=cm(json_number(ds.r_k_right)),
             rpm=float(ds.rpm.values[-1]),
             radius_cm=float(ds.attrs["radius_cm"]),
             dr_mm=float(ds.attrs["dr_mm"]),
@@ -323,7 +323,7 @@ def kink_list(ds, segment=None):
             "sides": c["sides"],
             names[1]: _scaled(c["radius_left"], scale),
             names[2]: _scaled(c["radius_right"], scale),
-            "jump_deg": _clean(c["jump_deg"]),
+            "jump_deg": json_number(c["jump_deg"]),
         }
         for c in concentric(ds, segment)
     ]
@@ -333,13 +333,12 @@ def _scaled(x, scale):
     return None if x is None else x * scale
 
 
-def _clean(x):
-    return None if x is None or math.isnan(x) else x
-
-
-def _num(da):
-    x = float(da)
-    return None if math.isnan(x) else x
+def json_number(x):
+    """``x`` as a float for JSON, ``None`` where it is missing (``None``, nan or ±inf)."""
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
 
 
 def save(ds, path):

@@ -1,16 +1,14 @@
 """A DEM run from end to end: simulate, analyse, set beside the automaton and R_c, draw, summarise."""
 
 import json
-import math
 import os
-
-import numpy as np
 
 from .. import theory
 from .._io import atomic_path
 from ..materials import Material
 from ..params import ExperimentParams
 from ..protocols import tilt_then_spin
+from ..simulate import json_number
 from ..simulate import run as run_automaton
 from .analysis import analyse
 from .bucket import cost, run_bucket
@@ -59,15 +57,15 @@ def dem_experiment(run, folder, theta_f, theta_f_err=0.0, ranks=1, checkpoint_ev
         "grains_simulated": int(snapshots.sizes["grain"]),
         "theta_f_dem": theta_f,
         "theta_f_dem_err": theta_f_err,
-        "R_k_dem": _num(result.R_k),
-        "R_k_dem_err": _num(result.R_k_err),
-        "r_k_dem_cm": _num(100 * result.r_k),
-        "break_R_dem": _num(result.break_R),
-        "R_k_automaton": auto["R_k"] if math.isfinite(auto["R_k"]) else None,
+        "R_k_dem": json_number(result.R_k),
+        "R_k_dem_err": json_number(result.R_k_err),
+        "r_k_dem_cm": json_number(100 * result.r_k),
+        "break_R_dem": json_number(result.break_R),
+        "R_k_automaton": json_number(auto["R_k"]),
         "R_c": R_c,
         "automaton_at": {
             f"{t:g}": {
-                "R_k": _num(automaton_at(run, t)["R_k"]),
+                "R_k": json_number(automaton_at(run, t)["R_k"]),
                 "R_c": float(theory.critical_radius(run.alpha, t)),
             }
             for t in also
@@ -81,11 +79,6 @@ def dem_experiment(run, folder, theta_f, theta_f_err=0.0, ranks=1, checkpoint_ev
     with atomic_path(os.path.join(folder, "summary.json")) as tmp, open(tmp, "w") as f:
         json.dump(summary, f, indent=2)
     return summary
-
-
-def _num(x):
-    x = float(x)
-    return None if not np.isfinite(x) else x
 
 
 def _table(result):

@@ -81,25 +81,6 @@ def _safe(h, k, lo_all, hi_all, tol):
 
 
 @njit(cache=True)
-def relax(h, lo, hi, tol, backward_code, max_sweeps):
-    """Topple ``h`` in place until every bond's step lies in ``[lo - tol, hi + tol]``.
-
-    The whole profile, every bond's band given. :func:`advance` runs the same
-    rules on the bonds that can move (:func:`_relax_range`); this form serves
-    callers that hold a band of their own.
-
-    Returns the number of sweeps that moved grains, or -1 when
-    ``max_sweeps`` were not enough.
-    """
-    bounds = np.array([0, lo.shape[0] - 1])
-    unused = np.empty(0)
-    no_counts = np.empty(0, dtype=np.int64)
-    return _relax_range(
-        h, lo, hi, bounds, tol, backward_code, max_sweeps, unused, 1.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0, False, no_counts
-    )
-
-
-@njit(cache=True)
 def _relax_range(
     h,
     lo,
@@ -116,7 +97,6 @@ def _relax_range(
     cos_a,
     tan_f,
     beta_code,
-    extend,
     counts,
 ):
     """The relaxation rules on the bonds ``bounds[0] … bounds[1]``, growing the range as grains move.
@@ -130,9 +110,9 @@ def _relax_range(
     the site two below the lowered one (``next-but-one``).
 
     Bonds outside the range are stable at every phase and need no look until
-    a site next to them moves; then (``extend``) the range grows to take them
-    in, with their band computed on the spot. The order of every topple is
-    that of a sweep over all bonds, so the result is the same to the bit.
+    a site next to them moves; then the range grows to take them in, with
+    their band computed on the spot. The order of every topple is that of a
+    sweep over all bonds, so the result is the same to the bit.
     Returns the sweeps that moved grains, or -1 after ``max_sweeps``.
 
     ``counts``, when it has 5 entries, accumulates the work done (for
@@ -156,7 +136,7 @@ def _relax_range(
                 moved = True
                 if counting:
                     counts[1] += 1
-                if extend and k + 1 < nb and k + 1 > bounds[1]:
+                if k + 1 < nb and k + 1 > bounds[1]:
                     bounds[1] = k + 1
                     lo[k + 1], hi[k + 1] = band_one(
                         r_bond[k + 1], w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code
@@ -167,7 +147,7 @@ def _relax_range(
                 front = h[k + 1]
                 j = k - 1
                 while j >= 0:
-                    if extend and j < bounds[0]:
+                    if j < bounds[0]:
                         bounds[0] = j
                         lo[j], hi[j] = band_one(r_bond[j], w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code)
                     lower = h[j]
@@ -198,7 +178,7 @@ def _relax_range(
                 moved = True
                 if counting:
                     counts[1] += 1
-                if extend and k - 1 >= 0 and k - 1 < bounds[0]:
+                if k - 1 >= 0 and k - 1 < bounds[0]:
                     bounds[0] = k - 1
                     lo[k - 1], hi[k - 1] = band_one(
                         r_bond[k - 1], w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code
@@ -207,7 +187,7 @@ def _relax_range(
                 front = h[k]
                 j = k + 1
                 while j < nb:
-                    if extend and j > bounds[1]:
+                    if j > bounds[1]:
                         bounds[1] = j
                         lo[j], hi[j] = band_one(r_bond[j], w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code)
                     upper = h[j + 1]
@@ -294,7 +274,6 @@ def advance(h, r_bond, dr, phases, alphas, w2gs, tan_f, beta_code, backward_code
             cos_a,
             tan_f,
             beta_code,
-            True,
             counts,
         )
         if sweeps < 0:
