@@ -42,9 +42,12 @@ def band_by_addition(R, phase, alpha, theta_f, beta="radial"):
 def relax(h, R_bonds, dR, phase, alpha, theta_f, beta="radial", backward="front", tol=1e-12, band=band):
     """Relax the list ``h`` in place at one phase; returns it."""
     bands = [band(R, phase, alpha, theta_f, beta) for R in R_bonds]
-    lo = [b[0] * dR for b in bands]
-    hi = [b[1] * dR for b in bands]
-    nb = len(R_bonds)
+    return relax_with_bands(h, [b[0] * dR for b in bands], [b[1] * dR for b in bands], backward, tol)
+
+
+def relax_with_bands(h, lo, hi, backward="front", tol=1e-12):
+    """Relax ``h`` (any mutable sequence) in place given each bond's allowed steps ``lo``/``hi``; returns it."""
+    nb = len(lo)
     while True:
         moved = False
         # uphill is -R for grains flowing towards +R

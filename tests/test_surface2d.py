@@ -1,0 +1,161 @@
+"""The 2D surface automaton against its references, the 1D model and conservation of mass."""
+
+import math
+
+import numpy as np
+import pytest
+
+from reference import automaton2d as ref
+from sandspin.models import _kernel1d, _kernel2d, automaton1d, automaton2d
+from sandspin.params import RunParams
+from sandspin.params2d import Container, SurfaceParams
+
+THETA_F = math.radians(34.0)
+TAN_F = math.tan(THETA_F)
+COS_F2 = 1.0 / (1.0 + TAN_F * TAN_F)
+
+
+def test_cone_band_matches_a_search_over_normals():
+    """Every bound the formula gives is where the normal leaves Coulomb's cone (no bound: no stable slope)."""
+    rng = np.random.default_rng(3)
+    checked = 0
+    for _ in range(300):
+        n_e, n_cross = rng.uniform(-1.5, 1.5, 2)
+        n_z = rng.uniform(0.2, 1.0)
+        q = rng.uniform(-1.5, 1.5)
+        lo, hi = _kernel2d.cone_band(-n_e, n_cross, n_z, q, TAN_F, COS_F2, 1.0, True)
+        if n_z - q * n_cross <= 0.0:
+            # By choice no bound where the plane's up direction faces away from n_h (docs/model.md).
+            assert (lo, hi) == (-math.inf, math.inf)
+            continue
+        lo_s, hi_s = ref.cone_band_by_search(n_e, n_cross, n_z, q, THETA_F)
+        for got, want in ((lo, lo_s), (hi, hi_s)):
+            if math.isinf(want) or abs(want) > 1e4:
+                assert math.isinf(got) or abs(got) > 1e4
+            else:
+                assert got == pytest.approx(want, rel=1e-5, abs=1e-6)
+                checked += 1
+    assert checked > 200  # most bounds are finite
+
+
+def test_cone_band_without_cross_slope_or_sideways_load_is_eq3_bit_for_bit():
+    """``sideways=False`` is the 1D band (Eq. 3 with the radial β), to the last bit."""
+    for r in np.linspace(-3, 3, 61):
+        for phase in np.radians([0, 37, 90, 180, 270, 301]):
+            up_x = math.sin(math.radians(50)) * math.sin(phase)
+            got = _kernel2d.cone_band(r - up_x, 0.7, math.cos(math.radians(50)), 0.4, TAN_F, COS_F2, 0.01, False)
+            want = _kernel1d.band_one(r, 1.0, 0.01, up_x, 0.3, math.cos(math.radians(50)), TAN_F, 0)
+            assert got == want
+
+
+def test_cone_band_with_no_cross_slope_is_the_cone_cut_by_the_bond_plane():
+    """With ``q = 0`` the cone is cut by the bond's own vertical plane: a band about the radial β,
+    narrower than Eq. 3 by the angle γ of ``n_h`` out of that plane (cos θ' = cos θ_f / cos γ)."""
+    n_e, n_cross, n_z = -0.3, 0.25, 0.8
+    lo, hi = _kernel2d.cone_band(-n_e, n_cross, n_z, 0.0, TAN_F, COS_F2, 1.0, True)
+    beta = math.atan2(-n_e, n_z)
+    gamma = math.asin(n_cross / math.sqrt(n_e**2 + n_cross**2 + n_z**2))
+    half = math.acos(math.cos(THETA_F) / math.cos(gamma))
+    assert (lo, hi) == pytest.approx((math.tan(beta - half), math.tan(beta + half)), rel=1e-12)
+    assert half < THETA_F
+
+
+def test_one_row_without_sideways_motion_is_the_1d_model():
+    """A one-cell-wide strip along a diameter with ``sideways=False`` gives the 1D profiles at every step."""
+    n, dR = 60, 0.02
+    p1 = RunParams(alpha=45, dR=dR, R_max=n * dR, fill=2.0)
+    p2 = SurfaceParams(alpha=45, dR=dR, container=Container.rectangle((2 * n + 1) * dR, dR), sideways=False)
+    grid = automaton2d.Grid.of(p2)
+    h1, h2 = automaton1d.initial_profile(p1), automaton2d.initial_surface(p2, grid)
+    np.testing.assert_array_equal(h2[1, 1:-1], h1)
+    steps = 900
+    phases = np.radians(90 + 0.6 * np.arange(1, steps + 1))
+    alphas = np.full(steps, np.radians(45))
+    record = automaton1d.advance(h1, p1, phases, alphas)
+    stats = automaton2d.advance(h2, p2, grid, phases, alphas, frame_steps=np.arange(steps))
+    assert np.abs(stats.frames[:, 1, 1:-1] - record).max() <= 1e-9
+    assert np.ptp(record[-300:], axis=0).max() > 0.05  # the strip really avalanched
+
+
+def _small_case(alpha=45.0, radius=0.3, dR=0.05):
+    p = SurfaceParams(alpha=alpha, dR=dR, container=Container.disk(radius))
+    grid = automaton2d.Grid.of(p)
+    return p, grid, automaton2d.initial_surface(p, grid)
+
+
+def test_kernel_matches_the_plain_reference_on_a_small_disk():
+    p, grid, h = _small_case()
+    p = p.replace(dphi_deg=6.0)
+    steps = 60
+    phases = np.radians(90 + 6.0 * np.arange(1, steps + 1))
+    stats = automaton2d.advance(h.copy(), p, grid, phases, np.full(steps, np.radians(45)), np.arange(steps))
+    slow = ref.run(
+        h.tolist(),
+        grid.mask.tolist(),
+        grid.x_off,
+        grid.y_off,
+        grid.dR,
+        phases,
+        math.radians(45),
+        THETA_F,
+        tol=p.slope_tol * grid.dR,
+    )
+    assert stats.rounds.max() > 1  # it avalanched
+    assert np.abs(stats.frames - np.array(slow)).max() <= 1e-12
+
+
+def test_mass_is_conserved_and_nothing_leaves_the_container():
+    p, grid, h = _small_case(radius=0.6)
+    m0 = h[grid.mask].sum()
+    steps = 20 * 60  # 20 rotations at 6° per step
+    p = p.replace(dphi_deg=6.0)
+    phases = np.radians(90 + 6.0 * np.arange(1, steps + 1))
+    stats = automaton2d.advance(h, p, grid, phases, np.full(steps, np.radians(45)))
+    assert abs(h[grid.mask].sum() - m0) / m0 <= 1e-12
+    assert np.all(h[~grid.mask] == 0.0)
+    assert np.ptp(stats.h_max - stats.h_min) > 0.01
+
+
+@pytest.mark.xfail(strict=True, reason="known defect of the 2D rules: the surface keeps creeping (docs/model.md)")
+@pytest.mark.parametrize("alpha", [10.0, 30.0])
+def test_surface_is_static_below_theta_f(alpha):
+    """For α ≤ 30° the surface stops moving after the first rotation: no fluid region, no kink."""
+    p, grid, h = _small_case(alpha=alpha, radius=1.0)
+    n = p.steps_per_rotation
+    phases = np.radians(90 + 0.6 * np.arange(1, 2 * n + 1))
+    automaton2d.advance(h, p, grid, phases[:n], np.full(n, np.radians(alpha)))
+    stats = automaton2d.advance(h, p, grid, phases[n:], np.full(n, np.radians(alpha)))
+    assert np.max(stats.h_max - stats.h_min) == 0.0
+
+
+def test_rectangle_with_the_axis_on_a_side_wall():
+    box = Container.rectangle(2.0, 4.0, axis_x=-1.0)
+    assert box.axis_on_wall
+    mask, x_off, y_off = box.cells(0.5)
+    assert mask.shape == (10, 6) and mask.sum() == 32
+    # The first column of cells is half a cell from the axis, on the wall's side x > 0.
+    assert (1 + x_off) * 0.5 == pytest.approx(0.25)
+    assert (1 + y_off) * 0.5 == pytest.approx(-1.75)
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (lambda: Container.disk(1.0, axis_x=1.5), "axis_x, axis_y = (1.5, 0) is out of range"),
+        (lambda: Container.rectangle(1.0, 1.0, axis_y=0.6), "axis_x, axis_y = (0, 0.6) is out of range"),
+        (lambda: Container("triangle"), "shape = 'triangle' is not allowed"),
+        (lambda: Container.disk(-1.0), "radius = -1.0 is out of range"),
+        (lambda: Container.rectangle(1.01, 1.0).cells(0.1), "width = 1.01 is not allowed"),
+        (lambda: SurfaceParams(alpha=90), "alpha = 90 is out of range"),
+        (lambda: SurfaceParams(dR=5.0), "dR = 5 is out of range"),
+        (lambda: SurfaceParams(rotations=0), "rotations = 0 is out of range"),
+    ],
+)
+def test_bad_containers_and_parameters_are_refused_with_the_parameter_named(make, message):
+    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        make()
+
+
+def test_parameters_survive_the_attribute_round_trip():
+    p = SurfaceParams(alpha=50, container=Container.rectangle(4, 2, axis_x=-2), sideways=False)
+    assert SurfaceParams.from_attrs(p.as_attrs()) == p
