@@ -64,7 +64,8 @@ def test_one_row_without_sideways_motion_is_the_1d_model():
     """A one-cell-wide strip along a diameter with ``sideways=False`` gives the 1D profiles at every step."""
     n, dR = 60, 0.02
     p1 = RunParams(alpha=45, dR=dR, R_max=n * dR, fill=2.0)
-    p2 = SurfaceParams(alpha=45, dR=dR, container=Container.rectangle((2 * n + 1) * dR, dR), sideways=False)
+    box = Container.rectangle((2 * n + 1) * dR, dR)
+    p2 = SurfaceParams(alpha=45, dR=dR, container=box, sideways=False, stop_margin_deg=0.0)
     grid = automaton2d.Grid.of(p2)
     h1, h2 = automaton1d.initial_profile(p1), automaton2d.initial_surface(p2, grid)
     np.testing.assert_array_equal(h2[1, 1:-1], h1)
@@ -98,6 +99,7 @@ def test_kernel_matches_the_plain_reference_on_a_small_disk():
         phases,
         math.radians(45),
         THETA_F,
+        theta_stop=math.radians(p.theta_f - p.stop_margin_deg),
         tol=p.slope_tol * grid.dR,
     )
     assert stats.rounds.max() > 1  # it avalanched
@@ -159,3 +161,41 @@ def test_bad_containers_and_parameters_are_refused_with_the_parameter_named(make
 def test_parameters_survive_the_attribute_round_trip():
     p = SurfaceParams(alpha=50, container=Container.rectangle(4, 2, axis_x=-2), sideways=False)
     assert SurfaceParams.from_attrs(p.as_attrs()) == p
+
+
+def _single_cell_motion(margin_deg, rotations=4, alpha=45.0, x=0.9, y=1.2):
+    """Motion per rotation of one cell's gradient ``(s_x, s_y)`` under the bond rule, with no lattice.
+
+    Each direction in turn is clipped to its cone band given the other (the
+    rule of the kernel): to the stopping band when it leaves the band of θ_f.
+    """
+    a = math.radians(alpha)
+    tan_s = math.tan(THETA_F - math.radians(margin_deg))
+    cos_s2 = 1.0 / (1.0 + tan_s * tan_s)
+    s = [0.0, 0.0]
+    motion = []
+    for rot in range(rotations):
+        moved = 0.0
+        for k in range(600):
+            phase = math.radians(90 + 0.6 * (rot * 600 + k + 1))
+            n = (math.sin(a) * math.sin(phase) - x, math.sin(a) * math.cos(phase) - y, math.cos(a))
+            for e, p in ((0, 1), (1, 0)):
+                lo, hi = _kernel2d.cone_band(-n[e], n[p], n[2], s[p], TAN_F, COS_F2, 1.0, True)
+                lo_s, hi_s = _kernel2d.cone_band(-n[e], n[p], n[2], s[p], tan_s, cos_s2, 1.0, True)
+                new = s[e]
+                if s[e] < lo:
+                    new = lo_s if lo < lo_s <= hi else lo
+                elif s[e] > hi:
+                    new = hi_s if lo <= hi_s < hi else hi
+                moved += abs(new - s[e])
+                s[e] = new
+        motion.append(moved)
+    return motion
+
+
+def test_bond_rule_cycles_without_a_stopping_margin_and_settles_with_one():
+    """Where slopes stable at every phase exist (α = 45°, R = 1.5 > R_c^φ = 0.93), clipping each
+    direction to exact marginality never settles; stopping 2° short of θ_f does (docs/model.md)."""
+    exact = _single_cell_motion(0.0)
+    assert exact[-1] > 0.05 and exact[-1] == pytest.approx(exact[-2], rel=1e-6)  # a limit cycle
+    assert _single_cell_motion(2.0)[1:] == [0.0, 0.0, 0.0]

@@ -155,6 +155,12 @@ class SurfaceParams:
         Mean height above the bucket's bottom plane.
     dphi_deg, phase0_deg, backward, slope_tol, fluid_threshold
         As in :class:`~sandspin.params.ModelOptions`.
+    stop_margin_deg : float
+        An avalanche stops at ``theta_f - stop_margin_deg``: a bond is unstable
+        outside the band of θ_f and is relaxed to the band of the stopping
+        angle, the gap between a pile's angle of maximum stability and its
+        angle of repose. ``0`` makes bonds exactly marginal, as in 1D; without
+        a gap the 2D rule cycles (docs/model.md).
     sideways : bool
         ``False`` lets each bond feel only the part of ``n_h`` in its own
         vertical plane, with no cross slope: along one row that is the 1D
@@ -178,6 +184,7 @@ class SurfaceParams:
     backward: str = "front"
     slope_tol: float = 1e-10
     fluid_threshold: float = 0.01
+    stop_margin_deg: float = 2.0
     sideways: bool = True
     max_rounds: int = 10_000
     max_sweeps: int = 100_000
@@ -202,6 +209,10 @@ class SurfaceParams:
         check_choice("backward", self.backward, BACKWARD_CHOICES)
         s("slope_tol", check_number("slope_tol", self.slope_tol, 0.0, math.inf))
         s("fluid_threshold", check_number("fluid_threshold", self.fluid_threshold, 0.0, 1.0, True, True))
+        s(
+            "stop_margin_deg",
+            check_number("stop_margin_deg", self.stop_margin_deg, 0.0, self.theta_f, high_open=True, unit="degrees"),
+        )
         if not isinstance(self.sideways, bool | np.bool_):
             raise ValueError(f"sideways = {self.sideways!r} is not allowed: choose True or False")
         s("sideways", bool(self.sideways))

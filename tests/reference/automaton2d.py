@@ -96,8 +96,20 @@ def _transpose(rows):
     return [list(col) for col in zip(*rows, strict=True)]
 
 
-def _relax_rows(h, mask, x_off, y_off, dr, up_x, up_y, n_z, tan_f, sideways, tol, backward, parity):
-    """Relax every run of cells in the rows of one parity; True if a cell moved."""
+def _bond_band(h, mask, j, k, x_off, y_off, dr, up_x, up_y, n_z, tan, sideways):
+    b = (k + x_off + 0.5) * dr - up_x
+    if not sideways:
+        return cone_band(b, 0.0, n_z, 0.0, tan, dr, sideways=False)
+    q = 0.5 * (slope_across(h, mask, j, k, dr) + slope_across(h, mask, j, k + 1, dr))
+    return cone_band(b, up_y - (j + y_off) * dr, n_z, q, tan, dr)
+
+
+def _relax_rows(h, mask, x_off, y_off, dr, up_x, up_y, n_z, tan_f, tan_s, sideways, tol, backward, parity):
+    """Relax every run of cells in the rows of one parity; True if a cell moved.
+
+    A bond outside the band of ``tan_f`` is unstable; its violated bound is
+    replaced by the stopping band's (``tan_s``), where that lies inside.
+    """
     moved = False
     for j in range(parity, len(h), 2):
         i = 0
@@ -110,19 +122,21 @@ def _relax_rows(h, mask, x_off, y_off, dr, up_x, up_y, n_z, tan_f, sideways, tol
                 i += 1
             stop = i
             i += 1
-            bands = []
-            for k in range(start, stop):
-                b = (k + x_off + 0.5) * dr - up_x
-                if sideways:
-                    q = 0.5 * (slope_across(h, mask, j, k, dr) + slope_across(h, mask, j, k + 1, dr))
-                    bands.append(cone_band(b, up_y - (j + y_off) * dr, n_z, q, tan_f, dr))
-                else:
-                    bands.append(cone_band(b, 0.0, n_z, 0.0, tan_f, dr, sideways=False))
             cells = h[j][start : stop + 1]
-            steps = [cells[k + 1] - cells[k] for k in range(len(bands))]
-            if all(lo - tol <= d <= hi + tol for d, (lo, hi) in zip(steps, bands, strict=True)):
+            los, his, unstable = [], [], False
+            for k in range(start, stop):
+                lo, hi = _bond_band(h, mask, j, k, x_off, y_off, dr, up_x, up_y, n_z, tan_f, sideways)
+                d = cells[k + 1 - start] - cells[k - start]
+                below, above = d < lo - tol, d > hi + tol
+                if (below or above) and tan_s < tan_f:
+                    lo_s, hi_s = _bond_band(h, mask, j, k, x_off, y_off, dr, up_x, up_y, n_z, tan_s, sideways)
+                    lo, hi = (lo_s if below and lo < lo_s <= hi else lo), (hi_s if above and lo <= hi_s < hi else hi)
+                unstable |= below or above
+                los.append(lo)
+                his.append(hi)
+            if not unstable:
                 continue
-            relax_with_bands(cells, [b[0] for b in bands], [b[1] for b in bands], backward, tol)
+            relax_with_bands(cells, los, his, backward, tol)
             if cells != h[j][start : stop + 1]:
                 moved = True
                 h[j][start : stop + 1] = cells
@@ -130,19 +144,39 @@ def _relax_rows(h, mask, x_off, y_off, dr, up_x, up_y, n_z, tan_f, sideways, tol
 
 
 def relax(
-    h, mask, x_off, y_off, dr, phase, alpha, theta_f, sideways=True, backward="front", tol=1e-12, max_rounds=100_000
+    h,
+    mask,
+    x_off,
+    y_off,
+    dr,
+    phase,
+    alpha,
+    theta_f,
+    theta_stop=None,
+    sideways=True,
+    backward="front",
+    tol=1e-12,
+    max_rounds=100_000,
 ):
-    """Relax the nested list ``h`` in place at one phase (radians); returns the number of rounds."""
+    """Relax the nested list ``h`` in place at one phase; returns the number of rounds.
+
+    Angles in radians; avalanches stop at ``theta_stop`` (default: ``theta_f``, exactly marginal).
+    """
     sin_a = math.sin(alpha)
     up_x, up_y, n_z = sin_a * math.sin(phase), sin_a * math.cos(phase), math.cos(alpha)
     tan_f = math.tan(theta_f)
+    tan_s = tan_f if theta_stop is None else math.tan(theta_stop)
     for rnd in range(max_rounds):
         moved = False
         for parity in (0, 1):
-            moved |= _relax_rows(h, mask, x_off, y_off, dr, up_x, up_y, n_z, tan_f, sideways, tol, backward, parity)
+            moved |= _relax_rows(
+                h, mask, x_off, y_off, dr, up_x, up_y, n_z, tan_f, tan_s, sideways, tol, backward, parity
+            )
         ht, mt = _transpose(h), _transpose(mask)
         for parity in (0, 1):
-            moved |= _relax_rows(ht, mt, y_off, x_off, dr, up_y, up_x, n_z, tan_f, sideways, tol, backward, parity)
+            moved |= _relax_rows(
+                ht, mt, y_off, x_off, dr, up_y, up_x, n_z, tan_f, tan_s, sideways, tol, backward, parity
+            )
         h[:] = _transpose(ht)
         if not moved:
             return rnd + 1

@@ -131,6 +131,7 @@ def _relax_line(
     up_y,
     n_z,
     tan_f,
+    tan_s,
     cos_f2,
     sideways,
     tol,
@@ -152,10 +153,21 @@ def _relax_line(
     """
     nb = stop - start
     unstable = False
+    cos_s2 = 1.0 / (1.0 + tan_s * tan_s)
     for k in range(nb):
         lo[k], hi[k] = _bond_band(h, mask, line, start + k, x_off, y_off, dr, up_x, up_y, n_z, tan_f, cos_f2, sideways)
         d = h[line, start + k + 1] - h[line, start + k]
-        unstable |= (d < lo[k] - tol) | (d > hi[k] + tol)
+        below, above = d < lo[k] - tol, d > hi[k] + tol
+        if (below or above) and tan_s < tan_f:
+            # An avalanche stops at θ_stop < θ_f: the violated bound moves to the stopping cone's.
+            lo_s, hi_s = _bond_band(
+                h, mask, line, start + k, x_off, y_off, dr, up_x, up_y, n_z, tan_s, cos_s2, sideways
+            )
+            if below and lo[k] < lo_s <= hi[k]:
+                lo[k] = lo_s
+            if above and lo[k] <= hi_s < hi[k]:
+                hi[k] = hi_s
+        unstable |= below | above
     counts[0] += nb
     if not unstable:
         return 0, -1
@@ -208,6 +220,7 @@ def _relax_colour(
     up_y,
     n_z,
     tan_f,
+    tan_s,
     cos_f2,
     sideways,
     tol,
@@ -253,6 +266,7 @@ def _relax_colour(
                 up_y,
                 n_z,
                 tan_f,
+                tan_s,
                 cos_f2,
                 sideways,
                 tol,
@@ -296,6 +310,7 @@ def relax(
     phase,
     alpha,
     tan_f,
+    tan_s,
     sideways,
     tol,
     backward_code,
@@ -307,6 +322,10 @@ def relax(
     col_counts,
 ):
     """Relax ``h`` at one phase until every bond in the mask is stable.
+
+    A bond is unstable outside the band of ``tan_f``; an unstable bond's
+    avalanche stops at the band of ``tan_s`` (``tan_s = tan_f``: exactly
+    marginal, the 1D rule).
 
     One round relaxes the dirty rows (even, then odd), then the dirty columns
     (even, then odd); every line starts dirty, and a round that moves nothing
@@ -337,6 +356,7 @@ def relax(
                 up_y,
                 n_z,
                 tan_f,
+                tan_s,
                 cos_f2,
                 sideways,
                 tol,
@@ -364,6 +384,7 @@ def relax(
                     up_x,
                     n_z,
                     tan_f,
+                    tan_s,
                     cos_f2,
                     sideways,
                     tol,
@@ -392,6 +413,7 @@ def advance(
     phases,
     alphas,
     tan_f,
+    tan_s,
     sideways,
     tol,
     backward_code,
@@ -428,6 +450,7 @@ def advance(
             phases[step],
             alphas[step],
             tan_f,
+            tan_s,
             sideways,
             tol,
             backward_code,

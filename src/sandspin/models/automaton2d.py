@@ -139,6 +139,7 @@ def advance(h, params, grid, phases, alphas, frame_steps=()):
         phases,
         alphas,
         math.tan(math.radians(params.theta_f)),
+        math.tan(math.radians(params.theta_f - params.stop_margin_deg)),
         params.sideways,
         params.slope_tol * grid.dR,
         _kernel1d.BACKWARD_CODES[params.backward],
