@@ -4,8 +4,10 @@ import math
 
 import numpy as np
 import pytest
+import xarray as xr
 
 from reference import automaton2d as ref
+from sandspin import theory
 from sandspin.models import _kernel1d, _kernel2d, automaton1d, automaton2d
 from sandspin.params import RunParams
 from sandspin.params2d import Container, SurfaceParams
@@ -84,9 +86,10 @@ def _small_case(alpha=45.0, radius=0.3, dR=0.05):
     return p, grid, automaton2d.initial_surface(p, grid)
 
 
-def test_kernel_matches_the_plain_reference_on_a_small_disk():
+@pytest.mark.parametrize("neighbours", [4, 8])
+def test_kernel_matches_the_plain_reference_on_a_small_disk(neighbours):
     p, grid, h = _small_case()
-    p = p.replace(dphi_deg=6.0)
+    p = p.replace(dphi_deg=6.0, neighbours=neighbours)
     steps = 60
     phases = np.radians(90 + 6.0 * np.arange(1, steps + 1))
     stats = automaton2d.advance(h.copy(), p, grid, phases, np.full(steps, np.radians(45)), np.arange(steps))
@@ -100,6 +103,7 @@ def test_kernel_matches_the_plain_reference_on_a_small_disk():
         math.radians(45),
         THETA_F,
         theta_stop=math.radians(p.theta_f - p.stop_margin_deg),
+        neighbours=neighbours,
         tol=p.slope_tol * grid.dR,
     )
     assert stats.rounds.max() > 1  # it avalanched
@@ -149,7 +153,7 @@ def test_rectangle_with_the_axis_on_a_side_wall():
         (lambda: Container.disk(-1.0), "radius = -1.0 is out of range"),
         (lambda: Container.rectangle(1.01, 1.0).cells(0.1), "width = 1.01 is not allowed"),
         (lambda: SurfaceParams(alpha=90), "alpha = 90 is out of range"),
-        (lambda: SurfaceParams(dR=5.0), "dR = 5 is out of range"),
+        (lambda: SurfaceParams(dR=8.0), "dR = 8 is out of range"),
         (lambda: SurfaceParams(rotations=0), "rotations = 0 is out of range"),
     ],
 )
@@ -199,3 +203,36 @@ def test_bond_rule_cycles_without_a_stopping_margin_and_settles_with_one():
     exact = _single_cell_motion(0.0)
     assert exact[-1] > 0.05 and exact[-1] == pytest.approx(exact[-2], rel=1e-6)  # a limit cycle
     assert _single_cell_motion(2.0)[1:] == [0.0, 0.0, 0.0]
+
+
+def test_run2d_dataset_carries_the_surface_the_kink_and_the_parameters(tmp_path):
+    from sandspin.simulate2d import run2d, save, summary2d
+
+    p = SurfaceParams(alpha=60, dR=0.1, container=Container.disk(2.5), rotations=3, dphi_deg=3.0)
+    ds = run2d(p, frames=4)
+    assert ds.h_frames.sizes["frame"] == 4
+    assert ds.attrs["kink"] == "circle" and 0 < ds.attrs["R_k"] < 2.5
+    assert ds.attrs["kink_residual"] >= 0 and abs(ds.attrs["mass_drift"]) <= 1e-12
+    assert int(ds.fluid.sum()) > 0 and np.isnan(ds.h.values[~ds["mask"].values.astype(bool)]).all()
+    save(ds, tmp_path / "r.nc")
+    back = xr.open_dataset(tmp_path / "r.nc")
+    assert SurfaceParams.from_attrs(back.attrs) == p
+    assert summary2d(back)["R_k"] == pytest.approx(ds.attrs["R_k"])
+
+
+def test_cli_run2d_writes_the_run_and_figure_1_and_refuses_bad_input(tmp_path, capsys):
+    import json
+
+    from sandspin.cli import main
+
+    args = ["run2d", "--alpha", "50", "--dR", "0.25", "--radius", "2", "--rotations", "2", "--dphi-deg", "6"]
+    assert main([*args, "--out", str(tmp_path), "--frames", "3", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("png", "pdf", "nc", "csv", "gif", "run"):
+        assert (tmp_path / out["paths"][key].split("/")[-1]).stat().st_size > 0
+    assert out["kink"] in ("circle", "none")
+    assert out["R_c_phi"] == pytest.approx(theory.azimuthal_critical_radius(50, 34))
+    assert main(["run2d", "--radius", "-1"]) == 2
+    assert "radius = -1.0 is out of range" in capsys.readouterr().err
+    assert main(["run2d", "--box", "2", "2", "--axis", "3", "0"]) == 2
+    assert "axis_x, axis_y = (3, 0) is out of range" in capsys.readouterr().err

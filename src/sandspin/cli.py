@@ -17,6 +17,7 @@ from ._version import __version__
 from .dem.params import DEMRun
 from .materials import material
 from .params import BACKWARD_CHOICES, INIT_CHOICES, ExperimentParams, RunParams
+from .params2d import Container, SurfaceParams
 from .theory import BETA_CHOICES
 
 _DEFAULTS = RunParams()
@@ -68,6 +69,42 @@ def _bucket_options(p):
     p.add_argument("--radius-cm", type=float, help=f"physical runs: container radius, cm (default {_BUCKET.radius_cm})")
     p.add_argument("--dr-mm", type=float, help=f"physical runs: grid spacing, mm (default {_BUCKET.dr_mm})")
     p.add_argument("--material", help="sand, silica-gel or sugar (see: sandspin materials; default sand)")
+
+
+def _surface_options(p):
+    """Options of a 2D run; unset ones keep :class:`~sandspin.params2d.SurfaceParams`' defaults."""
+    d = SurfaceParams()
+    p.add_argument("--alpha", type=float, help=f"tilt, degrees (default {d.alpha:g})")
+    p.add_argument("--theta-f", type=float, help=f"angle of internal friction, degrees (default {d.theta_f:g})")
+    p.add_argument("--dR", type=float, help=f"grid spacing in g/omega^2 (default {d.dR:g})")
+    p.add_argument("--radius", type=float, help=f"disk radius in g/omega^2 (default {d.container.radius:g})")
+    p.add_argument("--box", type=float, nargs=2, metavar=("WIDTH", "HEIGHT"), help="a rectangle instead of a disk")
+    p.add_argument("--axis", type=float, nargs=2, metavar=("X", "Y"), help="the axis from the container's centre")
+    p.add_argument("--init", choices=INIT_CHOICES, help="preparation (default tilt)")
+    p.add_argument("--rotations", type=_rotation_count, help=f"rotations at the tilt (default {d.rotations})")
+    p.add_argument("--neighbours", type=int, help=f"4 or 8 (default {d.neighbours})")
+    p.add_argument(
+        "--stop-margin-deg", type=float, help=f"avalanches stop this far below theta_f (default {d.stop_margin_deg:g})"
+    )
+    p.add_argument("--dphi-deg", type=float, help=f"rotation per step, degrees (default {d.dphi_deg:g})")
+    p.add_argument("--frames", type=int, default=24, help="frames of the last rotation for the animation (default 24)")
+    p.add_argument("--json", action="store_true", help="print one JSON object with the numbers")
+
+
+def _surface_params(args):
+    kw = _given(args, "alpha", "theta_f", "dR", "init", "rotations", "neighbours", "stop_margin_deg", "dphi_deg")
+    axis = dict(zip(("axis_x", "axis_y"), args.axis, strict=True)) if args.axis else {}
+    if args.box is not None and args.radius is not None:
+        raise ValueError("radius and box are not allowed together: give one container")
+    if args.box is not None:
+        kw["container"] = Container.rectangle(*args.box, **axis)
+    elif args.radius is not None or axis:
+        kw["container"] = Container.disk(
+            SurfaceParams().container.radius if args.radius is None else args.radius, **axis
+        )
+    if args.frames < 0:
+        raise ValueError(f"frames = {args.frames} is out of range: allowed integer frames >= 0")
+    return SurfaceParams(**kw)
 
 
 def _given(args, *names):
@@ -140,8 +177,12 @@ def build_parser():
     _grid_options(p)
     _model_options(p)
 
-    p = sub.add_parser("figure", help="make one of the paper's figures")
-    p.add_argument("number", type=int, choices=(2, 3, 5), help="figure number")
+    p = sub.add_parser("run2d", help="run the 2D surface automaton; its kink circle, top and side views, animation")
+    p.add_argument("--out", help="folder for the run (run2d.nc) and Figure 1 (PNG, PDF, CSV, NetCDF, GIF)")
+    _surface_options(p)
+
+    p = sub.add_parser("figure", help="make one of the paper's figures (1: the 2D surface, run2d's defaults)")
+    p.add_argument("number", type=int, choices=(1, 2, 3, 5), help="figure number")
     p.add_argument("--out", required=True, help="folder for PNG, PDF, CSV and NetCDF")
     _bucket_options(p)
     _grid_options(p)
@@ -274,10 +315,40 @@ def _run_text(out):
     return "\n".join(lines)
 
 
+def _run2d(args):
+    from .figures.fig1 import figure1
+    from .simulate2d import run2d, save, summary2d
+
+    params = _surface_params(args)
+    ds = run2d(params, frames=args.frames if args.out else 0, progress=_tty(args))
+    out = summary2d(ds)
+    if args.out:
+        os.makedirs(args.out, exist_ok=True)
+        save(ds, os.path.join(args.out, "run2d.nc"))
+        out["paths"] = figure1(ds, args.out) | {"run": os.path.join(args.out, "run2d.nc")}
+    return out, _run2d_text(out)
+
+
+def _run2d_text(out):
+    if out["kink"] == "none":
+        head = "no kink: the axis is solid-like"
+    else:
+        x0, y0 = out["kink_centre"]
+        head = (
+            f"kink circle R_k = {out['R_k']:.3f} centred at ({x0:.3f}, {y0:.3f}), "
+            f"residual {100 * out['kink_residual']:.1f} %"
+        )
+    lines = [f"{head}; R_c = {out['R_c']:.4f}, R_c_phi = {out['R_c_phi']:.4f}, mass drift {out['mass_drift']:.1e}"]
+    lines += list(out.get("paths", {}).values())
+    return "\n".join(lines)
+
+
 def _figure(args):
     from .reproduce import make_figure
 
-    if args.number == 2:
+    if args.number == 1:
+        result = make_figure(1, args.out, progress=_tty(args))
+    elif args.number == 2:
         result = make_figure(2, args.out, experiment=_experiment(args), progress=_tty(args), rotations=args.rotations)
     else:
         result = make_figure(args.number, args.out, _run_params(args), progress=_tty(args))
@@ -402,7 +473,9 @@ def _materials(args):
 def _reproduce(args):
     from .reproduce import reproduce
 
-    result = reproduce(args.out, _run_params(args, strict=False), _experiment(args, strict=False), progress=_tty(args))
+    params = _run_params(args, strict=False)
+    surface = SurfaceParams(theta_f=params.theta_f)
+    result = reproduce(args.out, params, _experiment(args, strict=False), progress=_tty(args), surface=surface)
     lines = [p for fig in result["figures"].values() for p in fig["paths"].values()]
     return result, "\n".join([*lines, result["claims_path"]])
 
@@ -424,6 +497,7 @@ COMMANDS = {
     "materials": _materials,
     "dem": _dem,
     "reproduce": _reproduce,
+    "run2d": _run2d,
 }
 
 

@@ -4,7 +4,7 @@ Examples
 --------
 >>> p = SurfaceParams(alpha=45)
 >>> p.container.shape, p.container.radius, p.steps_per_rotation
-('disk', 2.0, 600)
+('disk', 3.5, 600)
 >>> Container.rectangle(4, 2, axis_x=-2).axis_on_wall
 True
 >>> Container.disk(1.0, axis_x=1.5)
@@ -41,7 +41,7 @@ class Container:
     """
 
     shape: str = "disk"
-    radius: float = 2.0
+    radius: float = 3.5
     width: float = 4.0
     height: float = 4.0
     axis_x: float = 0.0
@@ -141,10 +141,11 @@ class SurfaceParams:
         Tilt and angle of internal friction, degrees, as in
         :class:`~sandspin.params.RunParams`.
     dR : float
-        Grid spacing of the square grid (default 0.02: a 201 × 201 grid over a
-        disk of radius 2).
+        Grid spacing of the square grid (default 0.05: 141 cells across the
+        default disk).
     container : Container
-        The container and the axis (default: a disk of radius 2 about its centre).
+        The container and the axis (default: a disk of radius 3.5 about its
+        centre, wide enough for the 2D kink at 45°, which lies near R = 1.9).
     init : {"tilt", "spin-then-tilt"}
         Preparation, as in 1D.
     rotations : int
@@ -161,6 +162,9 @@ class SurfaceParams:
         angle, the gap between a pile's angle of maximum stability and its
         angle of repose. ``0`` makes bonds exactly marginal, as in 1D; without
         a gap the 2D rule cycles (docs/model.md).
+    neighbours : {4, 8}
+        Bonds to the 4 cells beside a cell, or to the 8 around it (the
+        diagonals too).
     sideways : bool
         ``False`` lets each bond feel only the part of ``n_h`` in its own
         vertical plane, with no cross slope: along one row that is the 1D
@@ -173,10 +177,10 @@ class SurfaceParams:
 
     alpha: float = 45.0
     theta_f: float = 34.0
-    dR: float = 0.02
+    dR: float = 0.05
     container: Container = field(default_factory=Container)
     init: str = "tilt"
-    rotations: int = 10
+    rotations: int = 8
     tilt_rotations: int = 10
     fill: float = 2.0
     dphi_deg: float = 0.6
@@ -185,6 +189,7 @@ class SurfaceParams:
     slope_tol: float = 1e-10
     fluid_threshold: float = 0.01
     stop_margin_deg: float = 2.0
+    neighbours: int = 8
     sideways: bool = True
     max_rounds: int = 10_000
     max_sweeps: int = 100_000
@@ -213,6 +218,8 @@ class SurfaceParams:
             "stop_margin_deg",
             check_number("stop_margin_deg", self.stop_margin_deg, 0.0, self.theta_f, high_open=True, unit="degrees"),
         )
+        if self.neighbours not in (4, 8):
+            raise ValueError(f"neighbours = {self.neighbours!r} is not allowed: choose 4 or 8")
         if not isinstance(self.sideways, bool | np.bool_):
             raise ValueError(f"sideways = {self.sideways!r} is not allowed: choose True or False")
         s("sideways", bool(self.sideways))

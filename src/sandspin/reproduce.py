@@ -4,13 +4,15 @@ Examples
 --------
 >>> import tempfile
 >>> from sandspin.params import ExperimentParams, RunParams
+>>> from sandspin.params2d import Container, SurfaceParams
 >>> quick = RunParams(R_max=1.5, dR=0.05, dphi_deg=6.0)
 >>> bucket = ExperimentParams(dr_mm=1.5, dphi_deg=6.0)
+>>> surface = SurfaceParams(dR=0.25, container=Container.disk(2.0), rotations=2, dphi_deg=6.0)
 >>> with tempfile.TemporaryDirectory() as d:
-...     result = reproduce(d, params=quick, experiment=bucket, alphas=[0, 45], rpms=[200, 250, 300])
+...     result = reproduce(d, params=quick, experiment=bucket, alphas=[0, 45], rpms=[200, 250, 300], surface=surface)
 ...     names = sorted(result["figures"])
->>> names[:3], len(names)
-(['figure2', 'figure3', 'figure5'], 7)
+>>> names[:4], len(names)
+(['figure1', 'figure2', 'figure3', 'figure5'], 8)
 """
 
 import json
@@ -37,14 +39,25 @@ def make_figure(
     experiment=None,
     rpms=FIGURE2_RPMS,
     rotations=None,
+    surface=None,
 ):
-    """Compute and write Figure ``number`` (2, 3 or 5); returns its paths and numbers.
+    """Compute and write Figure ``number`` (1, 2, 3 or 5); returns its paths and numbers.
+
+    Figure 1 runs the 2D automaton with ``surface`` (default ``SurfaceParams()``).
 
     Figure 2 runs ``experiment`` (a bucket in physical units) at ``rpms``, each
     for at most ``rotations``;
     Figures 3 and 5 run the dimensionless ``params`` (Figure 3 at ``alphas``).
     """
-    if number == 2:
+    if number == 1:
+        from .figures.fig1 import figure1
+        from .params2d import SurfaceParams
+        from .simulate2d import run2d, summary2d
+
+        ds = run2d(surface or SurfaceParams(), frames=24, progress=progress)
+        paths = figure1(ds, folder)
+        numbers = summary2d(ds)
+    elif number == 2:
         ds = figures.figure2_data(experiment, rpms=rpms, progress=progress, rotations=rotations)
         paths = figures.write_figure(figures.plot_figure2(ds), ds, folder, "figure2", figures.figure2_table(ds))
         numbers = {
@@ -61,7 +74,7 @@ def make_figure(
         numbers = {str(i): float(ds.R_k.sel(init=i)) for i in ds.init.values}
         numbers = {"R_k": numbers, "R_c": float(ds.R_c)}
     else:
-        raise ValueError(f"figure = {number!r} is not allowed: choose one of 2, 3, 5")
+        raise ValueError(f"figure = {number!r} is not allowed: choose one of 1, 2, 3, 5")
     return {"paths": paths, "numbers": numbers}
 
 
@@ -87,8 +100,12 @@ def make_hysteresis(schedule, folder, experiment=None, progress=False):
     return {"name": name, "protocol": schedule.as_dict(), "paths": paths, "segments": segments}
 
 
-def reproduce(folder, params=None, experiment=None, alphas=FIGURE3_ALPHAS, rpms=FIGURE2_RPMS, progress=False):
-    """Write Figures 2, 3, 5, the hysteresis figures, ``claims.json`` and ``summary.json`` into ``folder``.
+def reproduce(
+    folder, params=None, experiment=None, alphas=FIGURE3_ALPHAS, rpms=FIGURE2_RPMS, progress=False, surface=None
+):
+    """Write Figures 1, 2, 3, 5, the hysteresis figures, ``claims.json`` and ``summary.json`` into ``folder``.
+
+    ``surface`` drives the 2D run of Figure 1 (default ``SurfaceParams()``).
 
     ``params`` (dimensionless) drives Figures 3 and 5, ``experiment`` (physical
     units) Figure 2, the hysteresis protocols and the claims of
@@ -96,6 +113,7 @@ def reproduce(folder, params=None, experiment=None, alphas=FIGURE3_ALPHAS, rpms=
     """
     experiment = experiment or ExperimentParams()
     result = {"sandspin_version": __version__, "folder": os.path.abspath(folder), "figures": {}}
+    result["figures"]["figure1"] = make_figure(1, folder, progress=progress, surface=surface)
     result["figures"]["figure2"] = make_figure(2, folder, progress=progress, experiment=experiment, rpms=rpms)
     for number in (3, 5):
         result["figures"][f"figure{number}"] = make_figure(number, folder, params, alphas, progress)

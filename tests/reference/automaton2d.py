@@ -6,10 +6,10 @@ Two references for ``sandspin.models._kernel2d``:
   surface normals against Coulomb's cone directly (angle between the normal
   and ``n_h`` at most θ_f), by bisection, with no formula of the kernel.
 - :func:`relax` and :func:`run` follow the kernel's rules with none of its
-  shortcuts: every row and every column is checked in every round, in the
-  order even rows, odd rows, even columns, odd columns; the band uses the
-  same arithmetic as the kernel, since a threshold automaton turns one-ulp
-  differences into different avalanches (see ``automaton1d.band_by_addition``).
+  shortcuts: every run of cells is checked in every round, direction by
+  direction and colour by colour; the band uses the same arithmetic as the
+  kernel, since a threshold automaton turns one-ulp differences into
+  different avalanches (see ``automaton1d.band_by_addition``).
 """
 
 import math
@@ -79,67 +79,85 @@ def cone_band(b, n_cross, n_z, q, tan_f, dr, sideways=True):
     return lo, hi
 
 
-def slope_across(h, mask, j, i, dr):
-    """``dh/dy`` at cell ``(j, i)``: minmod of the two one-sided differences, one-sided at a wall."""
-    up, down = mask[j + 1][i], mask[j - 1][i]
+def slope_across(h, mask, j, i, pj, pi, length):
+    """The slope at cell ``(j, i)`` towards ``(j + pj, i + pi)``: minmod of the one-sided differences."""
+    up, down = mask[j + pj][i + pi], mask[j - pj][i - pi]
     if up and down:
-        a, b = h[j + 1][i] - h[j][i], h[j][i] - h[j - 1][i]
-        return 0.0 if a * b <= 0.0 else (a if abs(a) < abs(b) else b) / dr
+        a, b = h[j + pj][i + pi] - h[j][i], h[j][i] - h[j - pj][i - pi]
+        return 0.0 if a * b <= 0.0 else (a if abs(a) < abs(b) else b) / length
     if up:
-        return (h[j + 1][i] - h[j][i]) / dr
+        return (h[j + pj][i + pi] - h[j][i]) / length
     if down:
-        return (h[j][i] - h[j - 1][i]) / dr
+        return (h[j][i] - h[j - pj][i - pi]) / length
     return 0.0
 
 
-def _transpose(rows):
-    return [list(col) for col in zip(*rows, strict=True)]
-
-
-def _bond_band(h, mask, j, k, x_off, y_off, dr, up_x, up_y, n_z, tan, sideways):
-    b = (k + x_off + 0.5) * dr - up_x
+def bond_band(h, mask, j, i, dj, di, x_off, y_off, dr, up_x, up_y, n_z, tan, sideways):
+    """The band of the bond from ``(j, i)`` to ``(j + dj, i + di)``, with the kernel's arithmetic."""
+    norm = math.sqrt(di * di + dj * dj)
+    e_x, e_y = di / norm, dj / norm
+    length = norm * dr
+    x_mid, y_mid = (i + x_off + 0.5 * di) * dr, (j + y_off + 0.5 * dj) * dr
+    b = (x_mid * e_x + y_mid * e_y) - (up_x * e_x + up_y * e_y)
     if not sideways:
-        return cone_band(b, 0.0, n_z, 0.0, tan, dr, sideways=False)
-    q = 0.5 * (slope_across(h, mask, j, k, dr) + slope_across(h, mask, j, k + 1, dr))
-    return cone_band(b, up_y - (j + y_off) * dr, n_z, q, tan, dr)
+        return cone_band(b, 0.0, n_z, 0.0, tan, length, sideways=False)
+    n_cross = (up_y * e_x - up_x * e_y) - (y_mid * e_x - x_mid * e_y)
+    # The cross direction ẑ × e, one cell: di rows up and dj columns back.
+    q = 0.5 * (slope_across(h, mask, j, i, di, -dj, length) + slope_across(h, mask, j + dj, i + di, di, -dj, length))
+    return cone_band(b, n_cross, n_z, q, tan, length)
 
 
-def _relax_rows(h, mask, x_off, y_off, dr, up_x, up_y, n_z, tan_f, tan_s, sideways, tol, backward, parity):
-    """Relax every run of cells in the rows of one parity; True if a cell moved.
+def _runs(mask, dj, di):
+    """Every run of two or more cells in the mask along ``(dj, di)``, as lists of ``(j, i)``."""
+    runs = []
+    for j in range(len(mask)):
+        for i in range(len(mask[0])):
+            if not mask[j][i] or mask[j - dj][i - di]:
+                continue
+            run, (y, x) = [], (j, i)
+            while mask[y][x]:
+                run.append((y, x))
+                y, x = y + dj, x + di
+            if len(run) > 1:
+                runs.append(run)
+    return runs
+
+
+def _colour(dj, di, j, i):
+    if (dj, di) == (0, 1):
+        return j % 2
+    if (dj, di) == (1, 0):
+        return i % 2
+    return ((i - j) // 2) % 2 if di == 1 else ((i + j) // 2) % 2
+
+
+def _relax_runs(h, mask, runs, dj, di, x_off, y_off, dr, up, n_z, tan_f, tan_s, sideways, tol, backward):
+    """Relax each run in turn; True if a cell moved.
 
     A bond outside the band of ``tan_f`` is unstable; its violated bound is
     replaced by the stopping band's (``tan_s``), where that lies inside.
     """
     moved = False
-    for j in range(parity, len(h), 2):
-        i = 0
-        while i < len(h[j]):
-            if not mask[j][i]:
-                i += 1
-                continue
-            start = i
-            while i + 1 < len(h[j]) and mask[j][i + 1]:
-                i += 1
-            stop = i
-            i += 1
-            cells = h[j][start : stop + 1]
-            los, his, unstable = [], [], False
-            for k in range(start, stop):
-                lo, hi = _bond_band(h, mask, j, k, x_off, y_off, dr, up_x, up_y, n_z, tan_f, sideways)
-                d = cells[k + 1 - start] - cells[k - start]
-                below, above = d < lo - tol, d > hi + tol
-                if (below or above) and tan_s < tan_f:
-                    lo_s, hi_s = _bond_band(h, mask, j, k, x_off, y_off, dr, up_x, up_y, n_z, tan_s, sideways)
-                    lo, hi = (lo_s if below and lo < lo_s <= hi else lo), (hi_s if above and lo <= hi_s < hi else hi)
-                unstable |= below or above
-                los.append(lo)
-                his.append(hi)
-            if not unstable:
-                continue
-            relax_with_bands(cells, los, his, backward, tol)
-            if cells != h[j][start : stop + 1]:
+    for run in runs:
+        cells = [h[j][i] for j, i in run]
+        los, his, unstable = [], [], False
+        for k, (j, i) in enumerate(run[:-1]):
+            lo, hi = bond_band(h, mask, j, i, dj, di, x_off, y_off, dr, *up, n_z, tan_f, sideways)
+            d = cells[k + 1] - cells[k]
+            below, above = d < lo - tol, d > hi + tol
+            if (below or above) and tan_s < tan_f:
+                lo_s, hi_s = bond_band(h, mask, j, i, dj, di, x_off, y_off, dr, *up, n_z, tan_s, sideways)
+                lo, hi = (lo_s if below and lo < lo_s <= hi else lo), (hi_s if above and lo <= hi_s < hi else hi)
+            unstable |= below or above
+            los.append(lo)
+            his.append(hi)
+        if not unstable:
+            continue
+        relax_with_bands(cells, los, his, backward, tol)
+        for (j, i), value in zip(run, cells, strict=True):
+            if value != h[j][i]:
                 moved = True
-                h[j][start : stop + 1] = cells
+                h[j][i] = value
     return moved
 
 
@@ -153,6 +171,7 @@ def relax(
     alpha,
     theta_f,
     theta_stop=None,
+    neighbours=4,
     sideways=True,
     backward="front",
     tol=1e-12,
@@ -160,24 +179,25 @@ def relax(
 ):
     """Relax the nested list ``h`` in place at one phase; returns the number of rounds.
 
-    Angles in radians; avalanches stop at ``theta_stop`` (default: ``theta_f``, exactly marginal).
+    Angles in radians; avalanches stop at ``theta_stop`` (default: ``theta_f``,
+    exactly marginal). Each round takes the directions x, y (and, with 8
+    neighbours, the two diagonals) in turn, and for each the runs of colour 0,
+    then of colour 1.
     """
     sin_a = math.sin(alpha)
-    up_x, up_y, n_z = sin_a * math.sin(phase), sin_a * math.cos(phase), math.cos(alpha)
+    up, n_z = (sin_a * math.sin(phase), sin_a * math.cos(phase)), math.cos(alpha)
     tan_f = math.tan(theta_f)
     tan_s = tan_f if theta_stop is None else math.tan(theta_stop)
+    directions = [(0, 1), (1, 0)] + ([(1, 1), (1, -1)] if neighbours == 8 else [])
     for rnd in range(max_rounds):
         moved = False
-        for parity in (0, 1):
-            moved |= _relax_rows(
-                h, mask, x_off, y_off, dr, up_x, up_y, n_z, tan_f, tan_s, sideways, tol, backward, parity
-            )
-        ht, mt = _transpose(h), _transpose(mask)
-        for parity in (0, 1):
-            moved |= _relax_rows(
-                ht, mt, y_off, x_off, dr, up_y, up_x, n_z, tan_f, tan_s, sideways, tol, backward, parity
-            )
-        h[:] = _transpose(ht)
+        for dj, di in directions:
+            runs = _runs(mask, dj, di)
+            for colour in (0, 1):
+                mine = [r for r in runs if _colour(dj, di, *r[0]) == colour]
+                moved |= _relax_runs(
+                    h, mask, mine, dj, di, x_off, y_off, dr, up, n_z, tan_f, tan_s, sideways, tol, backward
+                )
         if not moved:
             return rnd + 1
     raise RuntimeError("no convergence")

@@ -6,11 +6,13 @@ hold the two to 1e-12. Rules and choices: docs/model.md, "The 2D surface".
 Grid (docs/physics.md conventions): ``h[j, i]`` is the height of the cell
 centred at ``x = (i + x_off) Δ``, ``y = (j + y_off) Δ`` relative to the axis,
 in units of ``g/ω²``. Cells outside the container's ``mask`` are ignored, and
-the grid has a frame of such cells, so every cell in the mask has four
-neighbours in the array. An x-bond ``(j, i)`` joins cells ``(j, i)`` and
-``(j, i+1)``; a y-bond ``(j, i)`` joins ``(j, i)`` and ``(j+1, i)``. A bond's
-step is ``h[upper end] - h[lower end]`` and its band ``[lo, hi]`` the allowed
-steps.
+the grid has a frame of such cells, so every cell in the mask has all its
+neighbours in the array. Bonds join a cell to the next along one of the
+*directions* ``(dj, di)``: ``(0, 1)`` (x), ``(1, 0)`` (y) and, with 8
+neighbours, ``(1, 1)`` and ``(1, -1)``. A *segment* is a run of consecutive
+cells in the mask along one direction, held as flat indices ``j * nx + i``;
+the kernel relaxes segments one at a time with the 1D rules. A bond's step is
+``h[far end] - h[near end]`` and its band ``[lo, hi]`` the allowed steps.
 
 At phase Φ the frictionless normal (Eq. 5) in the bucket's Cartesian frame is
 ``n_h = (sin α sin Φ - X, sin α cos Φ - Y, cos α)``; along the +x axis this is
@@ -78,52 +80,61 @@ def cone_band(b, n_cross, n_z, q, tan_f, cos_f2, dr, sideways):
 
 
 @njit(cache=True, inline="always")
-def _slope_across(h, mask, j, i, dr):
-    """``dh/dy`` at cell ``(j, i)``: the smaller one-sided difference, 0 at a crest or trough or between two walls.
+def _slope_across(h, mask, c, off, length):
+    """The slope of the flat ``h`` at cell ``c`` towards ``c + off``: minmod of the one-sided differences.
 
-    A minmod estimate: a cliff or a one-cell spike on one side does not make a
-    steep cross slope for its neighbours; next to a wall the one side there is
-    counts alone.
+    The smaller one-sided difference, 0 at a crest or trough; next to a wall
+    the one side there counts alone, and between two walls the slope is 0.
+    A cliff or a one-cell spike on one side thus does not make a steep cross
+    slope for its neighbours.
     """
-    up = mask[j + 1, i]
-    down = mask[j - 1, i]
+    up = mask[c + off]
+    down = mask[c - off]
     if up and down:
-        a = h[j + 1, i] - h[j, i]
-        b = h[j, i] - h[j - 1, i]
+        a = h[c + off] - h[c]
+        b = h[c] - h[c - off]
         if a * b <= 0.0:
             return 0.0
-        return (a if abs(a) < abs(b) else b) / dr
+        return (a if abs(a) < abs(b) else b) / length
     if up:
-        return (h[j + 1, i] - h[j, i]) / dr
+        return (h[c + off] - h[c]) / length
     if down:
-        return (h[j, i] - h[j - 1, i]) / dr
+        return (h[c] - h[c - off]) / length
     return 0.0
 
 
 @njit(cache=True, inline="always")
-def _bond_band(h, mask, j, i, x_off, y_off, dr, up_x, up_y, n_z, tan_f, cos_f2, sideways):
-    """The band of the x-bond from cell ``(j, i)`` to ``(j, i+1)``.
+def _bond_band(h, mask, nx, c, dj, di, x_off, y_off, dr, up_x, up_y, n_z, tan_f, cos_f2, sideways):
+    """The band of the bond from flat cell ``c`` to ``c + dj * nx + di``.
 
-    Columns are relaxed as the rows of the transposed grid (x and y swapped
-    everywhere). That mirrors the frame, which flips the signs of both the
-    cross component of ``n_h`` and the cross slope; the band depends on
-    their product and squares only, so it is unchanged.
+    The bond's direction is ``e = (di, dj)/|.|`` and its cross direction
+    ``p = ẑ × e``; the cross slope is the mean of the two ends' slopes along
+    ``p`` (:func:`_slope_across`), and the band's steps are slopes times the
+    bond's length.
     """
-    b = (i + x_off + 0.5) * dr - up_x
+    j, i = c // nx, c % nx
+    norm = math.sqrt(di * di + dj * dj)
+    e_x, e_y = di / norm, dj / norm
+    length = norm * dr
+    b = ((i + x_off + 0.5 * di) * dr * e_x + (j + y_off + 0.5 * dj) * dr * e_y) - (up_x * e_x + up_y * e_y)
     if not sideways:
-        return cone_band(b, 0.0, n_z, 0.0, tan_f, cos_f2, dr, False)
-    n_cross = up_y - (j + y_off) * dr
-    q = 0.5 * (_slope_across(h, mask, j, i, dr) + _slope_across(h, mask, j, i + 1, dr))
-    return cone_band(b, n_cross, n_z, q, tan_f, cos_f2, dr, True)
+        return cone_band(b, 0.0, n_z, 0.0, tan_f, cos_f2, length, False)
+    # p = (-e_y, e_x): one cell along p is dj columns back and di rows up.
+    n_cross = (up_y * e_x - up_x * e_y) - ((j + y_off + 0.5 * dj) * dr * e_x - (i + x_off + 0.5 * di) * dr * e_y)
+    off = di * nx - dj
+    far = c + dj * nx + di
+    q = 0.5 * (_slope_across(h, mask, c, off, length) + _slope_across(h, mask, far, off, length))
+    return cone_band(b, n_cross, n_z, q, tan_f, cos_f2, length, True)
 
 
 @njit(cache=True)
-def _relax_line(
+def _relax_segment(
     h,
     mask,
-    line,
-    start,
-    stop,
+    nx,
+    cells,
+    dj,
+    di,
     x_off,
     y_off,
     dr,
@@ -132,59 +143,62 @@ def _relax_line(
     n_z,
     tan_f,
     tan_s,
-    cos_f2,
     sideways,
     tol,
     backward_code,
     max_sweeps,
+    buf,
     lo,
     hi,
     before,
-    counts,
 ):
-    """Check the bonds of the segment ``start … stop`` of row ``line`` and relax it if one is unstable.
+    """Check the bonds of one segment and relax it if one is unstable.
 
-    The segment's bands are computed once from the current neighbours, then
-    the 1D relaxation (``_kernel1d._relax_range`` over the whole segment: the
-    same topples and backward propagation) makes every bond of the segment
-    stable. Returns ``(first, last)`` of the cells that moved (``first >
-    last``: none), or ``(-1, -2)`` when the relaxation did not converge.
-    ``counts`` adds up bonds checked and segments relaxed.
+    The bands are computed once from the current neighbours. A bond outside
+    the band of ``tan_f`` is unstable, and its violated bound moves to the
+    stopping band's (``tan_s``) where that lies inside. Then the 1D relaxation
+    (``_kernel1d._relax_range`` over the whole segment: the same topples and
+    backward propagation) brings every bond into its band. Returns 1 if a
+    cell moved, 0 if none did, -1 if the relaxation did not converge.
     """
-    nb = stop - start
-    unstable = False
+    n = cells.shape[0]
+    nb = n - 1
+    cos_f2 = 1.0 / (1.0 + tan_f * tan_f)
     cos_s2 = 1.0 / (1.0 + tan_s * tan_s)
+    unstable = False
+    for k in range(n):
+        buf[k] = h[cells[k]]
     for k in range(nb):
-        lo[k], hi[k] = _bond_band(h, mask, line, start + k, x_off, y_off, dr, up_x, up_y, n_z, tan_f, cos_f2, sideways)
-        d = h[line, start + k + 1] - h[line, start + k]
+        lo[k], hi[k] = _bond_band(
+            h, mask, nx, cells[k], dj, di, x_off, y_off, dr, up_x, up_y, n_z, tan_f, cos_f2, sideways
+        )
+        d = buf[k + 1] - buf[k]
         below, above = d < lo[k] - tol, d > hi[k] + tol
         if (below or above) and tan_s < tan_f:
             # An avalanche stops at θ_stop < θ_f: the violated bound moves to the stopping cone's.
             lo_s, hi_s = _bond_band(
-                h, mask, line, start + k, x_off, y_off, dr, up_x, up_y, n_z, tan_s, cos_s2, sideways
+                h, mask, nx, cells[k], dj, di, x_off, y_off, dr, up_x, up_y, n_z, tan_s, cos_s2, sideways
             )
             if below and lo[k] < lo_s <= hi[k]:
                 lo[k] = lo_s
             if above and lo[k] <= hi_s < hi[k]:
                 hi[k] = hi_s
         unstable |= below | above
-    counts[0] += nb
     if not unstable:
-        return 0, -1
-    cells = h[line, start : stop + 1]
-    before[: nb + 1] = cells
+        return 0
+    before[:n] = buf[:n]
     bounds = np.empty(2, dtype=np.int64)
     bounds[0], bounds[1] = 0, nb - 1
     # The whole segment is in range, so _relax_range never computes a 1D band itself.
     sweeps = _relax_range(
-        cells,
-        lo,
-        hi,
+        buf[:n],
+        lo[:nb],
+        hi[:nb],
         bounds,
         tol,
         backward_code,
         max_sweeps,
-        lo,
+        lo[:nb],
         1.0,
         dr,
         0.0,
@@ -195,24 +209,25 @@ def _relax_line(
         np.empty(0, dtype=np.int64),
     )
     if sweeps < 0:
-        return -1, -2
-    counts[1] += 1
-    first, last = nb + 1, -1
-    for k in range(nb + 1):
-        if cells[k] != before[k]:
-            first = min(first, k)
-            last = k
-    return start + first, start + last
+        return -1
+    moved = 0
+    for k in range(n):
+        if buf[k] != before[k]:
+            h[cells[k]] = buf[k]
+            moved = 1
+    return moved
 
 
 @njit(cache=True, parallel=True)
-def _relax_colour(
+def _relax_group(
     h,
     mask,
-    segs,
-    colour,
-    dirty,
-    other_dirty,
+    nx,
+    seg_ptr,
+    seg_cells,
+    group,
+    dj,
+    di,
     x_off,
     y_off,
     dr,
@@ -221,80 +236,74 @@ def _relax_colour(
     n_z,
     tan_f,
     tan_s,
-    cos_f2,
     sideways,
     tol,
     backward_code,
     max_sweeps,
+    stamp,
+    done,
+    now,
     scratch,
-    counts,
 ):
-    """Process every dirty row of one colour (parity), in parallel.
+    """Relax, in parallel, the segments ``group`` of one direction that may have become unstable.
 
-    Lines of one parity never read each other's cells (a bond's cross slope
-    looks only at the lines on either side), so they relax independently and
-    the result does not depend on the number of threads. A line that moved
-    marks itself and its two neighbours dirty, and the crossing lines through
-    its moved cells and their neighbours. Returns the number of lines that
-    moved, or -1 when one did not converge.
+    The segments of a group never read each other's cells (a bond's cross
+    slope looks only one cell to either side), so they relax independently
+    and the result does not depend on the number of threads. A segment is
+    looked at only if a cell of it, or a cell beside it, changed (``stamp``)
+    since it was last looked at (``done``). Returns the number of segments
+    that moved, or -1 if one did not converge.
     """
-    n_lines = segs.shape[0]
-    moved = np.zeros(n_lines, dtype=np.int64)
-    for line in prange(n_lines):
-        if line % 2 != colour or not dirty[line] or segs[line, 0] < 0:
+    moved = np.zeros(group.shape[0], dtype=np.int64)
+    off = di * nx - dj
+    for g in prange(group.shape[0]):
+        s = group[g]
+        cells = seg_cells[seg_ptr[s] : seg_ptr[s + 1]]
+        latest = -1
+        for c in cells:
+            latest = max(latest, stamp[c])
+            if mask[c + off]:
+                latest = max(latest, stamp[c + off])
+            if mask[c - off]:
+                latest = max(latest, stamp[c - off])
+        if latest < done[s]:
             continue
-        dirty[line] = False
-        row = scratch[line]
-        n_seg = segs.shape[1] // 2
-        for s in range(n_seg):
-            start, stop = segs[line, 2 * s], segs[line, 2 * s + 1]
-            if start < 0:
-                break
-            if stop == start:
-                continue
-            nb = stop - start
-            first, last = _relax_line(
-                h,
-                mask,
-                line,
-                start,
-                stop,
-                x_off,
-                y_off,
-                dr,
-                up_x,
-                up_y,
-                n_z,
-                tan_f,
-                tan_s,
-                cos_f2,
-                sideways,
-                tol,
-                backward_code,
-                max_sweeps,
-                row[0:nb],
-                row[nb : 2 * nb],
-                row[2 * nb : 3 * nb + 1],
-                counts[line],
-            )
-            if first == -1 and last == -2:
-                moved[line] = -(n_lines + 1)
-                break
-            if first <= last:
-                moved[line] += 1
-                for other in range(max(first - 1, 0), min(last + 2, other_dirty.shape[0])):
-                    other_dirty[other] = True
-        if moved[line] > 0:
-            dirty[line] = True
-            if line > 0:
-                dirty[line - 1] = True
-            if line + 1 < n_lines:
-                dirty[line + 1] = True
+        done[s] = now
+        row = scratch[g]
+        n = cells.shape[0]
+        m = _relax_segment(
+            h,
+            mask,
+            nx,
+            cells,
+            dj,
+            di,
+            x_off,
+            y_off,
+            dr,
+            up_x,
+            up_y,
+            n_z,
+            tan_f,
+            tan_s,
+            sideways,
+            tol,
+            backward_code,
+            max_sweeps,
+            row[:n],
+            row[n : 2 * n],
+            row[2 * n : 3 * n],
+            row[3 * n : 4 * n],
+        )
+        moved[g] = m
+        if m > 0:
+            for c in cells:
+                stamp[c] = now
     total = 0
-    for line in range(n_lines):
-        if moved[line] < 0:
+    for g in range(group.shape[0]):
+        if moved[g] < 0:
             return -1
-        total += moved[line] > 0
+        total += moved[g]
     return total
 
 
@@ -302,8 +311,12 @@ def _relax_colour(
 def relax(
     h,
     mask,
-    row_segs,
-    col_segs,
+    nx,
+    directions,
+    seg_ptr,
+    seg_cells,
+    groups,
+    group_ptr,
     x_off,
     y_off,
     dr,
@@ -316,39 +329,40 @@ def relax(
     backward_code,
     max_rounds,
     max_sweeps,
-    row_scratch,
-    col_scratch,
-    row_counts,
-    col_counts,
+    stamp,
+    done,
+    scratch,
 ):
-    """Relax ``h`` at one phase until every bond in the mask is stable.
+    """Relax the flat ``h`` at one phase until no bond in the mask moves.
 
     A bond is unstable outside the band of ``tan_f``; an unstable bond's
     avalanche stops at the band of ``tan_s`` (``tan_s = tan_f``: exactly
-    marginal, the 1D rule).
-
-    One round relaxes the dirty rows (even, then odd), then the dirty columns
-    (even, then odd); every line starts dirty, and a round that moves nothing
-    ends the step. Returns the number of rounds, or -1 if ``max_rounds``
-    passed or a line did not converge.
+    marginal, the 1D rule). One round relaxes, direction by direction, the
+    two groups (colours) of segments of each direction; every segment starts
+    the step unseen, and a round that moves nothing ends the step. Returns the
+    number of rounds, or -1 if ``max_rounds`` passed or a segment did not
+    converge.
     """
     sin_a = math.sin(alpha)
     up_x = sin_a * math.sin(phase)
     up_y = sin_a * math.cos(phase)
     n_z = math.cos(alpha)
-    cos_f2 = 1.0 / (1.0 + tan_f * tan_f)
-    rows_dirty = np.ones(row_segs.shape[0], dtype=np.bool_)
-    cols_dirty = np.ones(col_segs.shape[0], dtype=np.bool_)
+    stamp[:] = 0
+    done[:] = 0
+    now = 1
     for rnd in range(max_rounds):
         moved = 0
-        for colour in range(2):
-            m = _relax_colour(
+        for g in range(group_ptr.shape[0] - 1):
+            dj, di = directions[g // 2, 0], directions[g // 2, 1]
+            m = _relax_group(
                 h,
                 mask,
-                row_segs,
-                colour,
-                rows_dirty,
-                cols_dirty,
+                nx,
+                seg_ptr,
+                seg_cells,
+                groups[group_ptr[g] : group_ptr[g + 1]],
+                dj,
+                di,
                 x_off,
                 y_off,
                 dr,
@@ -357,45 +371,19 @@ def relax(
                 n_z,
                 tan_f,
                 tan_s,
-                cos_f2,
                 sideways,
                 tol,
                 backward_code,
                 max_sweeps,
-                row_scratch,
-                row_counts,
+                stamp,
+                done,
+                now,
+                scratch,
             )
+            now += 1
             if m < 0:
                 return -1
             moved += m
-        if col_segs.shape[1] > 0:
-            for colour in range(2):
-                m = _relax_colour(
-                    h.T,
-                    mask.T,
-                    col_segs,
-                    colour,
-                    cols_dirty,
-                    rows_dirty,
-                    y_off,
-                    x_off,
-                    dr,
-                    up_y,
-                    up_x,
-                    n_z,
-                    tan_f,
-                    tan_s,
-                    cos_f2,
-                    sideways,
-                    tol,
-                    backward_code,
-                    max_sweeps,
-                    col_scratch,
-                    col_counts,
-                )
-                if m < 0:
-                    return -1
-                moved += m
         if moved == 0:
             return rnd + 1
     return -1
@@ -405,8 +393,12 @@ def relax(
 def advance(
     h,
     mask,
-    row_segs,
-    col_segs,
+    nx,
+    directions,
+    seg_ptr,
+    seg_cells,
+    groups,
+    group_ptr,
     x_off,
     y_off,
     dr,
@@ -425,7 +417,7 @@ def advance(
     frames,
     rounds,
 ):
-    """Relax ``h`` at each phase, tracking each cell's lowest and highest height and saving frames.
+    """Relax the flat ``h`` at each phase, tracking each cell's lowest and highest height and saving frames.
 
     ``frames[f]`` receives the surface after step ``frame_steps[f]``;
     ``rounds[step]`` the rounds that step took. Returns 0, or -1 as soon as
@@ -433,17 +425,26 @@ def advance(
     cache of a function is not refreshed when a function it calls, in
     another file, changes.)
     """
-    row_scratch = np.empty((row_segs.shape[0], 3 * h.shape[1] + 1))
-    col_scratch = np.empty((col_segs.shape[0], 3 * h.shape[0] + 1))
-    row_counts = np.zeros((row_segs.shape[0], 2), dtype=np.int64)
-    col_counts = np.zeros((col_segs.shape[0], 2), dtype=np.int64)
+    longest = 1
+    for s in range(seg_ptr.shape[0] - 1):
+        longest = max(longest, seg_ptr[s + 1] - seg_ptr[s])
+    widest = 1
+    for g in range(group_ptr.shape[0] - 1):
+        widest = max(widest, group_ptr[g + 1] - group_ptr[g])
+    scratch = np.empty((widest, 4 * longest))
+    stamp = np.zeros(h.shape[0], dtype=np.int64)
+    done = np.zeros(seg_ptr.shape[0] - 1, dtype=np.int64)
     f = 0
     for step in range(phases.shape[0]):
         r = relax(
             h,
             mask,
-            row_segs,
-            col_segs,
+            nx,
+            directions,
+            seg_ptr,
+            seg_cells,
+            groups,
+            group_ptr,
             x_off,
             y_off,
             dr,
@@ -456,10 +457,9 @@ def advance(
             backward_code,
             max_rounds,
             max_sweeps,
-            row_scratch,
-            col_scratch,
-            row_counts,
-            col_counts,
+            stamp,
+            done,
+            scratch,
         )
         rounds[step] = r
         if r < 0:

@@ -25,19 +25,59 @@ import numpy as np
 
 from . import _kernel1d, _kernel2d
 
+#: Bond directions ``(dj, di)`` for 4 and 8 neighbours.
+DIRECTIONS = {4: ((0, 1), (1, 0)), 8: ((0, 1), (1, 0), (1, 1), (1, -1))}
 
-def _segments(mask):
-    """The runs of consecutive cells in the mask, row by row: ``(rows, 2 × most runs)``, ``-1`` padded."""
-    runs = []
-    for row in mask:
-        padded = np.concatenate(([False], row, [False])).astype(np.int8)
-        edges = np.flatnonzero(np.diff(padded))
-        runs.append(np.column_stack((edges[::2], edges[1::2] - 1)).ravel())
-    width = max(2, max(r.size for r in runs))
-    segs = np.full((mask.shape[0], width), -1, dtype=np.int64)
-    for j, r in enumerate(runs):
-        segs[j, : r.size] = r
-    return segs
+
+def _colour(dj, di, j, i):
+    """The group of the line through ``(j, i)``: lines a cross slope reads (one cell aside) get the other."""
+    if (dj, di) == (0, 1):
+        return j % 2
+    if (dj, di) == (1, 0):
+        return i % 2
+    # Diagonals: one cell aside is two diagonals away.
+    return ((i - j) // 2) % 2 if di == 1 else ((i + j) // 2) % 2
+
+
+@dataclass(frozen=True, eq=False)
+class Segments:
+    """Every run of consecutive cells in the mask along each direction, as flat cell indices.
+
+    Segment ``s`` holds ``cells[ptr[s]:ptr[s+1]]``; ``groups[gptr[g]:gptr[g+1]]``
+    lists the segments of group ``g``: direction ``g // 2``, colour ``g % 2``.
+    """
+
+    directions: np.ndarray
+    ptr: np.ndarray
+    cells: np.ndarray
+    groups: np.ndarray
+    gptr: np.ndarray
+
+    @classmethod
+    def of(cls, mask, neighbours):
+        nx = mask.shape[1]
+        directions = DIRECTIONS[neighbours]
+        cells, ptr, members = [], [0], [[] for _ in range(2 * len(directions))]
+        for d, (dj, di) in enumerate(directions):
+            for j, i in zip(*np.nonzero(mask), strict=True):
+                if mask[j - dj, i - di]:
+                    continue  # not the first cell of its run
+                run = []
+                while mask[j, i]:
+                    run.append(j * nx + i)
+                    j, i = j + dj, i + di
+                if len(run) > 1:
+                    members[2 * d + _colour(dj, di, j, i)].append(len(ptr) - 1)
+                    cells.extend(run)
+                    ptr.append(len(cells))
+        gptr = np.cumsum([0] + [len(m) for m in members])
+        return cls(
+            np.array(directions, dtype=np.int64),
+            np.array(ptr, dtype=np.int64),
+            np.array(cells, dtype=np.int64),
+            np.array(sum(members, []), dtype=np.int64),
+            gptr.astype(np.int64),
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -70,17 +110,14 @@ class Grid:
         """Cell centres along y (rows)."""
         return (np.arange(self.mask.shape[0]) + self.y_off) * self.dR
 
-    @property
-    def n_bonds(self):
+    def n_bonds(self, neighbours=4):
         """Bonds between neighbouring cells that are both in the container."""
         m = self.mask
-        return int((m[:, 1:] & m[:, :-1]).sum() + (m[1:, :] & m[:-1, :]).sum())
+        return int(sum((m & np.roll(m, (-dj, -di), (0, 1))).sum() for dj, di in DIRECTIONS[neighbours]))
 
-    def row_segments(self):
-        return _segments(self.mask)
-
-    def column_segments(self):
-        return _segments(self.mask.T)
+    def segments(self, neighbours=4):
+        """The :class:`Segments` of this grid for 4 or 8 neighbours."""
+        return Segments.of(self.mask, neighbours)
 
 
 def initial_surface(params, grid, surface=None, alpha=None):
@@ -127,12 +164,19 @@ def advance(h, params, grid, phases, alphas, frame_steps=()):
     phases = np.ascontiguousarray(phases, dtype=float)
     alphas = np.ascontiguousarray(alphas, dtype=float)
     frame_steps = np.asarray(frame_steps, dtype=np.int64)
+    if not h.flags.c_contiguous:
+        raise ValueError("h must be C-contiguous: it is relaxed in place")
     stats = StepStats(h.copy(), h.copy(), np.empty((frame_steps.size, *h.shape)), np.empty(phases.size, np.int64))
+    segs = grid.segments(params.neighbours)
     status = _kernel2d.advance(
-        h,
-        grid.mask,
-        grid.row_segments(),
-        grid.column_segments(),
+        h.reshape(-1),
+        grid.mask.reshape(-1),
+        grid.mask.shape[1],
+        segs.directions,
+        segs.ptr,
+        segs.cells,
+        segs.groups,
+        segs.gptr,
         float(grid.x_off),
         float(grid.y_off),
         grid.dR,
@@ -145,10 +189,10 @@ def advance(h, params, grid, phases, alphas, frame_steps=()):
         _kernel1d.BACKWARD_CODES[params.backward],
         params.max_rounds,
         params.max_sweeps,
-        stats.h_min,
-        stats.h_max,
+        stats.h_min.reshape(-1),
+        stats.h_max.reshape(-1),
         frame_steps,
-        stats.frames,
+        stats.frames.reshape(frame_steps.size, h.size),
         stats.rounds,
     )
     if status < 0:
