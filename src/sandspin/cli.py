@@ -508,6 +508,9 @@ def main(argv=None):
     except ValueError as err:
         print(f"sandspin {args.command}: error: {err}", file=sys.stderr)
         return 2
+    except RuntimeError as err:  # the model itself failed (e.g. a relaxation that did not converge)
+        print(f"sandspin {args.command}: failed: {err}", file=sys.stderr)
+        return 1
     print(json.dumps(out) if args.json else text)
     return 0
 

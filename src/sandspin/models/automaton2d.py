@@ -196,5 +196,7 @@ def advance(h, params, grid, phases, alphas, frame_steps=()):
         stats.rounds,
     )
     if status < 0:
-        raise RuntimeError(f"relaxation did not converge within max_rounds = {params.max_rounds}")
+        raise RuntimeError(
+            f"relaxation did not converge (max_rounds = {params.max_rounds}, max_sweeps = {params.max_sweeps})"
+        )
     return stats
