@@ -18,7 +18,7 @@ COS_F2 = 1.0 / (1.0 + TAN_F * TAN_F)
 
 
 def test_cone_band_matches_a_search_over_normals():
-    """Every bound the formula gives is where the normal leaves Coulomb's cone (no bound: no stable slope)."""
+    """Every bound the formula gives is where the normal leaves Coulomb's cone, where the cross slope allows one."""
     rng = np.random.default_rng(3)
     checked = 0
     for _ in range(300):
@@ -26,11 +26,12 @@ def test_cone_band_matches_a_search_over_normals():
         n_z = rng.uniform(0.2, 1.0)
         q = rng.uniform(-1.5, 1.5)
         lo, hi = _kernel2d.cone_band(-n_e, n_cross, n_z, q, TAN_F, COS_F2, 1.0, True)
-        if n_z - q * n_cross <= 0.0:
-            # By choice no bound where the plane's up direction faces away from n_h (docs/model.md).
-            assert (lo, hi) == (-math.inf, math.inf)
-            continue
+        assert (lo, hi) == ref.cone_band(-n_e, n_cross, n_z, q, TAN_F, 1.0)
         lo_s, hi_s = ref.cone_band_by_search(n_e, n_cross, n_z, q, THETA_F)
+        if n_z - q * n_cross <= 0.0 or (lo_s, hi_s) == (-math.inf, math.inf):
+            # The cross slope itself is unstable: by choice the band of a cross slope the cone allows.
+            assert lo <= hi
+            continue
         for got, want in ((lo, lo_s), (hi, hi_s)):
             if math.isinf(want) or abs(want) > 1e4:
                 assert math.isinf(got) or abs(got) > 1e4
@@ -236,3 +237,16 @@ def test_cli_run2d_writes_the_run_and_figure_1_and_refuses_bad_input(tmp_path, c
     assert "radius = -1.0 is out of range" in capsys.readouterr().err
     assert main(["run2d", "--box", "2", "2", "--axis", "3", "0"]) == 2
     assert "axis_x, axis_y = (3, 0) is out of range" in capsys.readouterr().err
+
+
+def test_a_box_spun_about_an_axis_on_its_side_wall_has_a_kink_centred_on_that_wall():
+    """The paper's rectangular box: the fluid-like region is a half disc on the wall through the axis."""
+    from sandspin.simulate2d import run2d
+
+    box = Container.rectangle(3.5, 7.0, axis_x=-1.75)  # the axis on the wall x = 0, halfway along it
+    ds = run2d(SurfaceParams(alpha=45, dR=0.1, container=box, rotations=6))
+    a = ds.attrs
+    assert a["kink"] == "circle" and 1.0 < a["R_k"] < 2.5
+    assert abs(a["kink_x0"]) <= 3 * 0.1 and abs(a["kink_y0"]) <= 3 * 0.1  # centred on the wall
+    fluid = ds.fluid.values.astype(bool)
+    assert fluid[:, 1].any() and not fluid[:, -2].any()  # against the axis wall, not the far one

@@ -24,12 +24,16 @@ def fluid_map(height_range, mask, threshold=0.01):
     return mask & (height_range > threshold * top) if top > 0 else np.zeros_like(mask)
 
 
-def axis_region(fluid, x, y):
-    """The connected fluid-like region (4-neighbour) that holds the cell nearest the axis, holes filled.
+def axis_region(fluid, x, y, mask=None):
+    """The connected fluid-like region (4-neighbour) that holds the container's cell nearest the axis, holes filled.
 
-    Empty when that cell is solid-like.
+    Empty when that cell is solid-like. With the axis on a wall, that cell is
+    the one beside it.
     """
-    j0, i0 = int(np.argmin(np.abs(y))), int(np.argmin(np.abs(x)))
+    dist = np.hypot(*np.meshgrid(x, y))
+    if mask is not None:
+        dist = np.where(mask, dist, np.inf)
+    j0, i0 = np.unravel_index(int(np.argmin(dist)), dist.shape)
     labels, _ = ndimage.label(fluid)
     if labels[j0, i0] == 0:
         return np.zeros_like(fluid)
@@ -86,7 +90,7 @@ def find_kink(height_range, mask, x, y, threshold=0.01):
     ``None`` when the axis is solid-like (no kink) or when the fluid-like region
     has no border with solid sand (it fills the container).
     """
-    region = axis_region(fluid_map(height_range, mask, threshold), x, y)
+    region = axis_region(fluid_map(height_range, mask, threshold), x, y, mask)
     if not region.any():
         return None
     points = border_points(region, mask, x, y)

@@ -81,7 +81,7 @@ def run2d(params=None, frames=0, progress=False, **changes):
         radii.append(np.nan if kink is None else kink.radius)
         rounds.append(int(stats.rounds.max()))
     height_range = stats.h_max - stats.h_min
-    fluid = kinks2d.axis_region(kinks2d.fluid_map(height_range, grid.mask, params.fluid_threshold), x, y)
+    fluid = kinks2d.axis_region(kinks2d.fluid_map(height_range, grid.mask, params.fluid_threshold), x, y, grid.mask)
     outside = ~grid.mask
     ds = xr.Dataset(
         {

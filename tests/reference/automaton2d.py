@@ -65,12 +65,27 @@ def cone_band(b, n_cross, n_z, q, tan_f, dr, sideways=True):
         lo = (t - tan_f) / (1.0 + t * tan_f) * dr if 1.0 + t * tan_f > 0.0 else -math.inf
         return lo, hi
     cos_f2 = 1.0 / (1.0 + tan_f * tan_f)
-    c = math.sqrt(1.0 + q * q)
-    u = (n_z - q * n_cross) / c
     k2 = cos_f2 * (b * b + n_cross * n_cross + n_z * n_z)
-    gap = u * u + b * b - k2
+
+    def plane(q):
+        c = math.sqrt(1.0 + q * q)
+        u = (n_z - q * n_cross) / c
+        return c, u, u * u + b * b - k2
+
+    c, u, gap = plane(q)
     if u <= 0.0 or gap <= 0.0:
-        return -math.inf, math.inf
+        # The cross slope alone is unstable: the band at 9/10 of the way from n_h's own cross slope
+        # to the edge of those the cone allows (bisection, as the kernel).
+        good, bad = -n_cross / n_z, q
+        for _ in range(40):
+            mid = 0.5 * (good + bad)
+            _, um, gm = plane(mid)
+            good, bad = (mid, bad) if um > 0.0 and gm > 0.0 else (good, mid)
+        q_star = -n_cross / n_z
+        q = q_star + 0.9 * (good - q_star)
+        c, u, gap = plane(q)
+        if u <= 0.0 or gap <= 0.0:
+            return -math.inf, math.inf
     k, sq = math.sqrt(k2), math.sqrt(gap)
     cos_up, sin_up = u * k - b * sq, b * k + u * sq
     cos_lo, sin_lo = u * k + b * sq, b * k - u * sq

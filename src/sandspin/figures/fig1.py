@@ -119,7 +119,7 @@ def side_view(ds, ax=None):
     ax.text(top[0], top[1], f"axis (ω), tilted α = {a['alpha']:g}°", va="bottom", ha="right")
     ax.set_aspect("equal")
     ax.axis("off")
-    ax.set_title("side view: the bucket tilted by α, sand surface along y = 0 (kink: white dots)")
+    ax.set_title("side view: surface along y = 0, kink as white dots")
     return ax
 
 

@@ -41,13 +41,12 @@ def cone_band(b, n_cross, n_z, q, tan_f, cos_f2, dr, sideways):
     ``C = sqrt(1 + q²)``, from the cosines and sines of those angles (no
     trigonometric call); an angle past ±90° is no bound (a face steeper than
     vertical does not exist). Where the plane misses the cone
-    (``cos γ' < cos θ_f``), the cross slope alone is unstable: no slope along
-    the bond can help, and the bond sets no bound until the crossing bonds
-    have relaxed that cross slope. The same holds, by choice, where the
-    plane's own up direction faces away from ``n_h`` (``u <= 0``, a cross
-    slope steeper than the surface can stand under ``n_h``). There the true
-    cone can still allow a half-line of slopes, but bounding the bond by it
-    made the relaxation cycle (docs/model.md).
+    (``cos γ' < cos θ_f``) or faces away from ``n_h`` (``u <= 0``), the cross
+    slope alone is unstable and no slope along the bond can help. The band is
+    then that of a cross slope the cone allows: 9/10 of the way from the cross
+    slope of ``n_h`` itself to the edge of the allowed ones (found by
+    bisection). Without a bound there, the surface ran away where ``n_h`` is
+    steep (docs/model.md).
 
     ``sideways=False`` lets the bond feel only the part of ``n_h`` in its own
     vertical plane (the cross part carried by constraints, as in the 1D
@@ -62,13 +61,30 @@ def cone_band(b, n_cross, n_z, q, tan_f, cos_f2, dr, sideways):
         lo = (t - tan_f) / den * dr if den > 0.0 else -np.inf
         return lo, hi
     # In the plane's own axes: u along its up direction, v along -e; K = |n_h| cos θ_f, S = sqrt(ρ² - K²).
-    c = math.sqrt(1.0 + q * q)
-    u = (n_z - q * n_cross) / c
     n2 = b * b + n_cross * n_cross + n_z * n_z
     k2 = cos_f2 * n2
+    c = math.sqrt(1.0 + q * q)
+    u = (n_z - q * n_cross) / c
     gap = u * u + b * b - k2
     if u <= 0.0 or gap <= 0.0:
-        return -np.inf, np.inf
+        # The cross slope alone is unstable: take the band at a cross slope the cone allows, between
+        # n_h's own (q*) and q, 9/10 of the way to the edge found by bisection.
+        q_star = -n_cross / n_z
+        good, bad = q_star, q
+        for _ in range(40):
+            mid = 0.5 * (good + bad)
+            cm = math.sqrt(1.0 + mid * mid)
+            um = (n_z - mid * n_cross) / cm
+            if um > 0.0 and um * um + b * b - k2 > 0.0:
+                good = mid
+            else:
+                bad = mid
+        q = q_star + 0.9 * (good - q_star)
+        c = math.sqrt(1.0 + q * q)
+        u = (n_z - q * n_cross) / c
+        gap = u * u + b * b - k2
+        if u <= 0.0 or gap <= 0.0:
+            return -np.inf, np.inf
     k = math.sqrt(k2)
     sq = math.sqrt(gap)
     # cos and sin (times ρ²) of the upper and lower in-plane angles β' ± θ'.
