@@ -60,7 +60,7 @@ def run2d(params=None, frames=0, progress=False, **changes):
         ``kink_y0``, ``kink_residual``) or ``kink = "none"``, ``R_c`` (Eq. 7)
         and ``R_c_phi``.
     """
-    params = (params or SurfaceParams()).replace(**changes) if changes or params is None else params
+    params = (params or SurfaceParams()).replace(**changes)
     grid = automaton2d.Grid.of(params)
     h = automaton2d.initial_surface(params, grid)
     mass0 = h[grid.mask].sum()
