@@ -24,7 +24,15 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ._kernel1d import _relax_range
+from ._kernel1d import _relax_range, band_one
+
+
+@njit(cache=True, inline="always")
+def _plane(q, b, n_cross, n_z, k2):
+    """``(C, u, gap)`` of the plane of normals with cross slope ``q``: it meets the cone where ``u > 0 < gap``."""
+    c = math.sqrt(1.0 + q * q)
+    u = (n_z - q * n_cross) / c
+    return c, u, u * u + b * b - k2
 
 
 @njit(cache=True, inline="always")
@@ -54,18 +62,11 @@ def cone_band(b, n_cross, n_z, q, tan_f, cos_f2, dr, sideways):
     the radial β, computed with the same arithmetic as ``_kernel1d.band_one``.
     """
     if not sideways:
-        t = b / n_z
-        den = 1.0 - t * tan_f
-        hi = (t + tan_f) / den * dr if den > 0.0 else np.inf
-        den = 1.0 + t * tan_f
-        lo = (t - tan_f) / den * dr if den > 0.0 else -np.inf
-        return lo, hi
+        # Eq. 3 with the radial β: the 1D kernel's own band, x = b, t = b / cos α.
+        return band_one(b, 1.0, dr, 0.0, 0.0, n_z, tan_f, 0)
     # In the plane's own axes: u along its up direction, v along -e; K = |n_h| cos θ_f, S = sqrt(ρ² - K²).
-    n2 = b * b + n_cross * n_cross + n_z * n_z
-    k2 = cos_f2 * n2
-    c = math.sqrt(1.0 + q * q)
-    u = (n_z - q * n_cross) / c
-    gap = u * u + b * b - k2
+    k2 = cos_f2 * (b * b + n_cross * n_cross + n_z * n_z)
+    c, u, gap = _plane(q, b, n_cross, n_z, k2)
     if u <= 0.0 or gap <= 0.0:
         # The cross slope alone is unstable: take the band at a cross slope the cone allows, between
         # n_h's own (q*) and q, 9/10 of the way to the edge found by bisection.
@@ -73,16 +74,12 @@ def cone_band(b, n_cross, n_z, q, tan_f, cos_f2, dr, sideways):
         good, bad = q_star, q
         for _ in range(40):
             mid = 0.5 * (good + bad)
-            cm = math.sqrt(1.0 + mid * mid)
-            um = (n_z - mid * n_cross) / cm
-            if um > 0.0 and um * um + b * b - k2 > 0.0:
+            _, um, gm = _plane(mid, b, n_cross, n_z, k2)
+            if um > 0.0 and gm > 0.0:
                 good = mid
             else:
                 bad = mid
-        q = q_star + 0.9 * (good - q_star)
-        c = math.sqrt(1.0 + q * q)
-        u = (n_z - q * n_cross) / c
-        gap = u * u + b * b - k2
+        c, u, gap = _plane(q_star + 0.9 * (good - q_star), b, n_cross, n_z, k2)
         if u <= 0.0 or gap <= 0.0:
             return -np.inf, np.inf
     k = math.sqrt(k2)
