@@ -164,6 +164,8 @@ def _relax_segment(
     lo,
     hi,
     before,
+    stamp,
+    now,
 ):
     """Check the bonds of one segment and relax it if one is unstable.
 
@@ -171,8 +173,9 @@ def _relax_segment(
     the band of ``tan_f`` is unstable, and its violated bound moves to the
     stopping band's (``tan_s``) where that lies inside. Then the 1D relaxation
     (``_kernel1d._relax_range`` over the whole segment: the same topples and
-    backward propagation) brings every bond into its band. Returns 1 if a
-    cell moved, 0 if none did, -1 if the relaxation did not converge.
+    backward propagation) brings every bond into its band. The cells that
+    moved get ``stamp = now``. Returns 1 if a cell moved, 0 if none did, -1
+    if the relaxation did not converge.
     """
     n = cells.shape[0]
     nb = n - 1
@@ -227,6 +230,7 @@ def _relax_segment(
     for k in range(n):
         if buf[k] != before[k]:
             h[cells[k]] = buf[k]
+            stamp[cells[k]] = now
             moved = 1
     return moved
 
@@ -307,11 +311,10 @@ def _relax_group(
             row[n : 2 * n],
             row[2 * n : 3 * n],
             row[3 * n : 4 * n],
+            stamp,
+            now,
         )
         moved[g] = m
-        if m > 0:
-            for c in cells:
-                stamp[c] = now
     total = 0
     for g in range(group.shape[0]):
         if moved[g] < 0:
