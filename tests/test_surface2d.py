@@ -170,6 +170,33 @@ def test_parameters_survive_the_attribute_round_trip():
     assert SurfaceParams.from_attrs(p.as_attrs()) == p
 
 
+def test_stable_at_every_phase_passes_only_bonds_stable_at_every_phase():
+    """Near-marginal normals around the mean n_h: the test never passes one that leaves the cone at some
+    of 3600 phases, and passes nearly all that stay a degree inside it."""
+    rng = np.random.default_rng(7)
+    phases = np.radians(np.arange(3600) / 10)
+    passed = wrong = inside = missed = 0
+    for _ in range(1500):
+        alpha = math.radians(rng.uniform(35, 70))
+        sin_a, n_z = math.sin(alpha), math.cos(alpha)
+        m = rng.uniform(0.5, 4.0) * np.array([math.cos(t := rng.uniform(0, 2 * np.pi)), math.sin(t)])
+        e = np.array([math.cos(t := rng.uniform(0, 2 * np.pi)), math.sin(t)])
+        p = np.array([-e[1], e[0]])
+        normal = np.array([-m[0], -m[1], n_z]) + rng.normal(0, 0.3, 3)  # near n_h's mean over a rotation
+        s, q = -(normal[:2] @ e) / normal[2], -(normal[:2] @ p) / normal[2]
+        n_vec = np.array([*(-s * e - q * p), 1.0])
+        n_h = np.stack([sin_a * np.sin(phases) - m[0], sin_a * np.cos(phases) - m[1], np.full(phases.size, n_z)])
+        worst = math.acos(min(1.0, (n_vec @ n_h / np.linalg.norm(n_vec) / np.linalg.norm(n_h, axis=0)).min()))
+        ok = _kernel2d.stable_at_every_phase(s, q, m[0], m[1], e[0], e[1], sin_a, n_z, COS_F2)
+        passed += ok
+        wrong += ok and worst > THETA_F
+        if worst < THETA_F - math.radians(1.0):
+            inside += 1
+            missed += not ok
+    assert passed > 100 and wrong == 0
+    assert missed <= 0.02 * inside
+
+
 def _single_cell_motion(margin_deg, rotations=4, alpha=45.0, x=0.9, y=1.2):
     """Motion per rotation of one cell's gradient ``(s_x, s_y)`` under the bond rule, with no lattice.
 

@@ -17,7 +17,8 @@ metres and pass the current ``ω²/g``, so ω may change from step to step.
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 #: Codes of the model choices, as the kernels see them.
 BETA_CODES = {"radial": 0, "eq6": 1}
@@ -37,6 +38,30 @@ def band_one(r, w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code):
     den = 1.0 + t * tan_f
     lo = (t - tan_f) / den * dr if den > 0.0 else -np.inf
     return lo, hi
+
+
+def line_band(ctx, k):
+    """``(lo, hi)`` of bond ``k`` of the line that ``ctx`` describes, inside compiled code only.
+
+    Each kind of line registers an overload for its own ``ctx`` tuple: here the
+    1D diameter, ``(r_bond, w2g, dr, radial_pull, azimuthal, cos_a, tan_f,
+    beta_code)``; ``_kernel2d`` a segment of the 2D grid. (An overload, not a
+    function passed as an argument: Numba caches neither the caller of the
+    latter.)
+    """
+    raise NotImplementedError("line_band runs inside compiled code only")
+
+
+@overload(line_band)
+def _line_band_1d(ctx, k):
+    if isinstance(ctx, types.BaseTuple) and len(ctx) == 8:
+
+        def band(ctx, k):
+            r_bond, w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code = ctx
+            return band_one(r_bond[k], w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code)
+
+        return band
+    return None
 
 
 @njit(cache=True)
@@ -80,7 +105,9 @@ def _safe(h, k, lo_all, hi_all, tol):
     return d - lo_all[k] >= -guard + 1e-14 * abs(lo_all[k]) and hi_all[k] - d >= -guard + 1e-14 * abs(hi_all[k])
 
 
-@njit(cache=True)
+# Not cached itself: its callers' caches hold it, each compiled with the line_band of its own
+# lines, so no cache here can keep a 2D band that _kernel2d.py has since changed.
+@njit
 def _relax_range(
     h,
     lo,
@@ -89,14 +116,7 @@ def _relax_range(
     tol,
     backward_code,
     max_sweeps,
-    r_bond,
-    w2g,
-    dr,
-    radial_pull,
-    azimuthal,
-    cos_a,
-    tan_f,
-    beta_code,
+    ctx,
     counts,
 ):
     """The relaxation rules on the bonds ``bounds[0] … bounds[1]``, growing the range as grains move.
@@ -109,10 +129,11 @@ def _relax_range(
     propagation): to the site below the first toppled bond (``front``) or to
     the site two below the lowered one (``next-but-one``).
 
-    Bonds outside the range are stable at every phase and need no look until
-    a site next to them moves; then the range grows to take them in, with
-    their band computed on the spot. The order of every topple is that of a
-    sweep over all bonds, so the result is the same to the bit.
+    Bonds outside the range are stable and need no look until a site next to
+    them moves; then the range grows to take them in, with their band
+    (:func:`line_band` of ``ctx``) computed on the spot. The order of every
+    topple is that of a sweep over all bonds, so the result is the same to
+    the bit.
     Returns the sweeps that moved grains, or -1 after ``max_sweeps``.
 
     ``counts``, when it has 5 entries, accumulates the work done (for
@@ -138,9 +159,7 @@ def _relax_range(
                     counts[1] += 1
                 if k + 1 < nb and k + 1 > bounds[1]:
                     bounds[1] = k + 1
-                    lo[k + 1], hi[k + 1] = band_one(
-                        r_bond[k + 1], w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code
-                    )
+                    lo[k + 1], hi[k + 1] = line_band(ctx, k + 1)
                 # The cascade walks uphill; the site just lowered and the front's running
                 # sum stay in registers (the same additions, in the same order, as in memory).
                 upper = h[k]
@@ -149,7 +168,7 @@ def _relax_range(
                 while j >= 0:
                     if j < bounds[0]:
                         bounds[0] = j
-                        lo[j], hi[j] = band_one(r_bond[j], w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code)
+                        lo[j], hi[j] = line_band(ctx, j)
                     lower = h[j]
                     excess = lo[j] - (upper - lower)
                     if excess <= tol:
@@ -180,16 +199,14 @@ def _relax_range(
                     counts[1] += 1
                 if k - 1 >= 0 and k - 1 < bounds[0]:
                     bounds[0] = k - 1
-                    lo[k - 1], hi[k - 1] = band_one(
-                        r_bond[k - 1], w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code
-                    )
+                    lo[k - 1], hi[k - 1] = line_band(ctx, k - 1)
                 lower = h[k + 1]
                 front = h[k]
                 j = k + 1
                 while j < nb:
                     if j > bounds[1]:
                         bounds[1] = j
-                        lo[j], hi[j] = band_one(r_bond[j], w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code)
+                        lo[j], hi[j] = line_band(ctx, j)
                     upper = h[j + 1]
                     excess = (upper - lower) - hi[j]
                     if excess <= tol:
@@ -266,14 +283,7 @@ def advance(h, r_bond, dr, phases, alphas, w2gs, tan_f, beta_code, backward_code
             tol,
             backward_code,
             max_sweeps,
-            r_bond,
-            last_w2g,
-            dr,
-            radial_pull,
-            azimuthal,
-            cos_a,
-            tan_f,
-            beta_code,
+            (r_bond, last_w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code),
             counts,
         )
         if sweeps < 0:

@@ -22,9 +22,10 @@ the 1D model's diameter at phase Φ.
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, types
+from numba.extending import overload
 
-from ._kernel1d import _relax_range, band_one
+from ._kernel1d import _relax_range, band_one, line_band
 
 
 @njit(cache=True, inline="always")
@@ -118,12 +119,12 @@ def _slope_across(h, mask, c, off, length):
 
 @njit(cache=True, inline="always")
 def _bond_band(h, mask, nx, c, dj, di, x_off, y_off, dr, up_x, up_y, n_z, tan_f, cos_f2, sideways):
-    """The band of the bond from flat cell ``c`` to ``c + dj * nx + di``.
+    """``(lo, hi, q)``: the band of the bond from flat cell ``c`` to ``c + dj * nx + di``, and its cross slope.
 
     The bond's direction is ``e = (di, dj)/|.|`` and its cross direction
-    ``p = ẑ × e``; the cross slope is the mean of the two ends' slopes along
-    ``p`` (:func:`_slope_across`), and the band's steps are slopes times the
-    bond's length.
+    ``p = ẑ × e``; the cross slope ``q`` is the mean of the two ends' slopes
+    along ``p`` (:func:`_slope_across`; 0 without sideways motion), and the
+    band's steps are slopes times the bond's length.
     """
     j, i = c // nx, c % nx
     norm = math.sqrt(di * di + dj * dj)
@@ -131,13 +132,92 @@ def _bond_band(h, mask, nx, c, dj, di, x_off, y_off, dr, up_x, up_y, n_z, tan_f,
     length = norm * dr
     b = ((i + x_off + 0.5 * di) * dr * e_x + (j + y_off + 0.5 * dj) * dr * e_y) - (up_x * e_x + up_y * e_y)
     if not sideways:
-        return cone_band(b, 0.0, n_z, 0.0, tan_f, cos_f2, length, False)
+        lo, hi = cone_band(b, 0.0, n_z, 0.0, tan_f, cos_f2, length, False)
+        return lo, hi, 0.0
     # p = (-e_y, e_x): one cell along p is dj columns back and di rows up.
     n_cross = (up_y * e_x - up_x * e_y) - ((j + y_off + 0.5 * dj) * dr * e_x - (i + x_off + 0.5 * di) * dr * e_y)
     off = di * nx - dj
     far = c + dj * nx + di
     q = 0.5 * (_slope_across(h, mask, c, off, length) + _slope_across(h, mask, far, off, length))
-    return cone_band(b, n_cross, n_z, q, tan_f, cos_f2, length, True)
+    lo, hi = cone_band(b, n_cross, n_z, q, tan_f, cos_f2, length, True)
+    return lo, hi, q
+
+
+#: Phases at which :func:`stable_at_every_phase` samples its test, and the step between them.
+_N_SAMPLES = 16
+_SAMPLE_STEP = 2.0 * math.pi / _N_SAMPLES
+
+
+@njit(cache=True)
+def stable_at_every_phase(s, q, m_x, m_y, e_x, e_y, sin_a, n_z, cos_f2):
+    """True when the normal of slopes ``s`` along ``e`` and ``q`` across lies in Coulomb's cone at every phase.
+
+    The bond's midpoint is ``m``; at phase Φ, ``n_h = (up - m, n_z)`` with
+    ``up = sin α (sin Φ, cos Φ)``. With ``N = ẑ - s e - q p`` and
+    ``w = s e + q p``, ``N · n_h = a - up · w`` and ``|n_h|² = 1 + |m|² - 2 up · m``,
+    so the condition ``N · n_h >= cos θ_f |N| |n_h|`` at every phase is
+    ``N · n_h > 0`` and ``g(Φ) = (N · n_h)² - cos² θ_f |N|² |n_h|² >= 0``,
+    where ``g`` is a trigonometric polynomial of degree 2. Its minimum is
+    bounded below by its samples at 16 phases less ``|g''|_max δ²/8``
+    (``δ`` the spacing). The test is sufficient, not necessary; a small
+    guard keeps rounding from ever passing a marginal bond. A bond it passes
+    needs no look until its cells or their neighbours move.
+    """
+    a = n_z + s * (m_x * e_x + m_y * e_y) + q * (m_y * e_x - m_x * e_y)
+    p = sin_a * (s * e_x - q * e_y)  # sin α w
+    r = sin_a * (s * e_y + q * e_x)
+    w2 = p * p + r * r
+    if a <= 0.0 or a * a <= w2:
+        return False  # N · n_h <= 0 at some phase
+    k2 = cos_f2 * (1.0 + s * s + q * q)
+    # g(Φ) = g0 + b1 sin Φ + c1 cos Φ + b2 sin 2Φ + c2 cos 2Φ
+    g0 = a * a + 0.5 * w2 - k2 * (1.0 + m_x * m_x + m_y * m_y)
+    b1 = 2.0 * (k2 * sin_a * m_x - a * p)
+    c1 = 2.0 * (k2 * sin_a * m_y - a * r)
+    b2, c2 = p * r, 0.5 * (r * r - p * p)
+    amp1, amp2 = math.sqrt(b1 * b1 + c1 * c1), 0.5 * w2
+    guard = 1e-9 * (a * a + k2 * (1.0 + m_x * m_x + m_y * m_y))
+    if g0 - amp1 - amp2 >= guard:
+        return True
+    if amp1 > 0.0:
+        # At the minimum of the first harmonic g is at most g0 - amp1 + amp2: a cheap refusal.
+        sn, cs = -b1 / amp1, -c1 / amp1
+        if g0 - amp1 + b2 * 2.0 * sn * cs + c2 * (cs * cs - sn * sn) < guard:
+            return False
+    lowest = np.inf
+    step_s, step_c = math.sin(_SAMPLE_STEP), math.cos(_SAMPLE_STEP)
+    sn, cs = 0.0, 1.0
+    for _ in range(_N_SAMPLES):
+        lowest = min(lowest, g0 + b1 * sn + c1 * cs + b2 * 2.0 * sn * cs + c2 * (cs * cs - sn * sn))
+        sn, cs = sn * step_c + cs * step_s, cs * step_c - sn * step_s
+    return lowest - (amp1 + 4.0 * amp2) * _SAMPLE_STEP * _SAMPLE_STEP / 8.0 >= guard
+
+
+@overload(line_band)
+def _line_band_2d(ctx, k):
+    """:func:`_kernel1d.line_band` of bond ``k`` of a segment.
+
+    ``ctx = (h, mask, nx, cells, dj, di, x_off, y_off, dr, up_x, up_y, n_z,
+    tan_f, cos_f2, sideways)``: the arguments of :func:`_bond_band`, with the
+    segment's ``cells`` in place of one cell.
+    """
+    if isinstance(ctx, types.BaseTuple) and len(ctx) == 15:
+
+        def band(ctx, k):
+            h, mask, nx, cells, dj, di, x_off, y_off, dr, up_x, up_y, n_z, tan_f, cos_f2, sideways = ctx
+            lo, hi, _ = _bond_band(
+                h, mask, nx, cells[k], dj, di, x_off, y_off, dr, up_x, up_y, n_z, tan_f, cos_f2, sideways
+            )
+            return lo, hi
+
+        return band
+    return None
+
+
+@njit(cache=True, inline="always")
+def _last_change(stamp, c, far, off):
+    """The last time a cell that the band of the bond ``c → far`` reads moved (cells outside the mask never do)."""
+    return max(max(stamp[c], stamp[far]), max(stamp[c + off], stamp[c - off]), max(stamp[far + off], stamp[far - off]))
 
 
 @njit(cache=True)
@@ -146,6 +226,7 @@ def _relax_segment(
     mask,
     nx,
     cells,
+    slot0,
     dj,
     di,
     x_off,
@@ -153,6 +234,7 @@ def _relax_segment(
     dr,
     up_x,
     up_y,
+    sin_a,
     n_z,
     tan_f,
     tan_s,
@@ -165,66 +247,86 @@ def _relax_segment(
     hi,
     before,
     stamp,
+    checked,
+    safe,
     now,
+    step_start,
+    no_counts,
 ):
     """Check the bonds of one segment and relax it if one is unstable.
 
-    The bands are computed once from the current neighbours. A bond outside
-    the band of ``tan_f`` is unstable, and its violated bound moves to the
-    stopping band's (``tan_s``) where that lies inside. Then the 1D relaxation
-    (``_kernel1d._relax_range`` over the whole segment: the same topples and
-    backward propagation) brings every bond into its band. The cells that
-    moved get ``stamp = now``. Returns 1 if a cell moved, 0 if none did, -1
-    if the relaxation did not converge.
+    A bond is looked at only if it may have changed: not while it is stable
+    at every phase (``safe``, :func:`stable_at_every_phase`) or was found
+    stable in this step (``checked``, times of the clock that ``stamp``
+    keeps), until a cell its band reads moves. A bond outside the band of
+    ``tan_f`` is unstable, and its violated bound moves to the stopping band's
+    (``tan_s``) where that lies inside. Then the 1D relaxation
+    (``_kernel1d._relax_range``, from the first to the last unstable bond,
+    growing as grains move: the same topples and backward propagation, in
+    the order of a sweep over the whole segment) brings every bond into its
+    band, computed from the neighbours as they were. The cells that moved get
+    ``stamp = now``. Returns 1 if a cell moved, 0 if none did, 2 if none did
+    and every bond is safe, -1 if the relaxation did not converge.
     """
     n = cells.shape[0]
     nb = n - 1
+    off = di * nx - dj
     cos_f2 = 1.0 / (1.0 + tan_f * tan_f)
     cos_s2 = 1.0 / (1.0 + tan_s * tan_s)
-    unstable = False
+    norm = math.sqrt(di * di + dj * dj)
+    e_x, e_y = di / norm, dj / norm
+    length = norm * dr
+    first, last = nb, -1
+    all_safe = True
+    for k in range(nb):
+        c, far = cells[k], cells[k + 1]
+        slot = slot0 + k
+        lo[k] = np.nan  # no band yet
+        t = _last_change(stamp, c, far, off)
+        if safe[slot] > t:
+            continue
+        if checked[slot] > t and checked[slot] >= step_start:
+            all_safe = False
+            continue
+        lo_k, hi_k, q = _bond_band(h, mask, nx, c, dj, di, x_off, y_off, dr, up_x, up_y, n_z, tan_f, cos_f2, sideways)
+        d = h[far] - h[c]
+        below, above = d < lo_k - tol, d > hi_k + tol
+        if below or above:
+            if tan_s < tan_f:
+                # An avalanche stops at θ_stop < θ_f: the violated bound moves to the stopping cone's.
+                lo_s, hi_s, _ = _bond_band(
+                    h, mask, nx, c, dj, di, x_off, y_off, dr, up_x, up_y, n_z, tan_s, cos_s2, sideways
+                )
+                if below and lo_k < lo_s <= hi_k:
+                    lo_k = lo_s
+                if above and lo_k <= hi_s < hi_k:
+                    hi_k = hi_s
+            first, last = min(first, k), k
+            all_safe = False
+        else:
+            checked[slot] = now
+            j, i = c // nx, c % nx
+            m_x, m_y = (i + x_off + 0.5 * di) * dr, (j + y_off + 0.5 * dj) * dr
+            if sideways and stable_at_every_phase(d / length, q, m_x, m_y, e_x, e_y, sin_a, n_z, cos_f2):
+                safe[slot] = now
+            else:
+                all_safe = False
+        lo[k], hi[k] = lo_k, hi_k
+    if first > last:
+        return 2 if all_safe else 0
+    for k in range(first, last + 1):
+        if np.isnan(lo[k]):
+            lo[k], hi[k], _ = _bond_band(
+                h, mask, nx, cells[k], dj, di, x_off, y_off, dr, up_x, up_y, n_z, tan_f, cos_f2, sideways
+            )
     for k in range(n):
         buf[k] = h[cells[k]]
-    for k in range(nb):
-        lo[k], hi[k] = _bond_band(
-            h, mask, nx, cells[k], dj, di, x_off, y_off, dr, up_x, up_y, n_z, tan_f, cos_f2, sideways
-        )
-        d = buf[k + 1] - buf[k]
-        below, above = d < lo[k] - tol, d > hi[k] + tol
-        if (below or above) and tan_s < tan_f:
-            # An avalanche stops at θ_stop < θ_f: the violated bound moves to the stopping cone's.
-            lo_s, hi_s = _bond_band(
-                h, mask, nx, cells[k], dj, di, x_off, y_off, dr, up_x, up_y, n_z, tan_s, cos_s2, sideways
-            )
-            if below and lo[k] < lo_s <= hi[k]:
-                lo[k] = lo_s
-            if above and lo[k] <= hi_s < hi[k]:
-                hi[k] = hi_s
-        unstable |= below | above
-    if not unstable:
-        return 0
-    before[:n] = buf[:n]
+        before[k] = buf[k]
     bounds = np.empty(2, dtype=np.int64)
-    bounds[0], bounds[1] = 0, nb - 1
-    # The whole segment is in range, so _relax_range never computes a 1D band itself.
-    sweeps = _relax_range(
-        buf[:n],
-        lo[:nb],
-        hi[:nb],
-        bounds,
-        tol,
-        backward_code,
-        max_sweeps,
-        lo[:nb],
-        1.0,
-        dr,
-        0.0,
-        0.0,
-        1.0,
-        tan_f,
-        0,
-        np.empty(0, dtype=np.int64),
-    )
-    if sweeps < 0:
+    bounds[0], bounds[1] = first, last
+    ctx = (h, mask, nx, cells, dj, di, x_off, y_off, dr, up_x, up_y, n_z, tan_f, cos_f2, sideways)
+    # h itself changes only below, so the bands computed on the way read the neighbours as they were.
+    if _relax_range(buf[:n], lo[:nb], hi[:nb], bounds, tol, backward_code, max_sweeps, ctx, no_counts) < 0:
         return -1
     moved = 0
     for k in range(n):
@@ -250,6 +352,7 @@ def _relax_group(
     dr,
     up_x,
     up_y,
+    sin_a,
     n_z,
     tan_f,
     tan_s,
@@ -258,32 +361,34 @@ def _relax_group(
     backward_code,
     max_sweeps,
     stamp,
+    checked,
+    safe,
     done,
+    seg_safe,
     now,
+    step_start,
     scratch,
+    no_counts,
 ):
     """Relax, in parallel, the segments ``group`` of one direction that may have become unstable.
 
     The segments of a group never read each other's cells (a bond's cross
     slope looks only one cell to either side), so they relax independently
     and the result does not depend on the number of threads. A segment is
-    looked at only if a cell of it, or a cell beside it, changed (``stamp``)
-    since it was last looked at (``done``). Returns the number of segments
-    that moved, or -1 if one did not converge.
+    skipped if no cell of it, or beside it, moved since it was looked at in
+    this step (``done``) or since all its bonds were found stable at every
+    phase (``seg_safe``). Returns the number of segments that moved, or -1 if
+    one did not converge.
     """
     moved = np.zeros(group.shape[0], dtype=np.int64)
     off = di * nx - dj
     for g in prange(group.shape[0]):
         s = group[g]
         cells = seg_cells[seg_ptr[s] : seg_ptr[s + 1]]
-        latest = -1
+        latest = 0
         for c in cells:
-            latest = max(latest, stamp[c])
-            if mask[c + off]:
-                latest = max(latest, stamp[c + off])
-            if mask[c - off]:
-                latest = max(latest, stamp[c - off])
-        if latest < done[s]:
+            latest = max(latest, stamp[c], max(stamp[c + off], stamp[c - off]))
+        if latest < seg_safe[s] or (latest < done[s] and done[s] >= step_start):
             continue
         done[s] = now
         row = scratch[g]
@@ -293,6 +398,7 @@ def _relax_group(
             mask,
             nx,
             cells,
+            seg_ptr[s],
             dj,
             di,
             x_off,
@@ -300,6 +406,7 @@ def _relax_group(
             dr,
             up_x,
             up_y,
+            sin_a,
             n_z,
             tan_f,
             tan_s,
@@ -312,8 +419,15 @@ def _relax_group(
             row[2 * n : 3 * n],
             row[3 * n : 4 * n],
             stamp,
+            checked,
+            safe,
             now,
+            step_start,
+            no_counts,
         )
+        if m == 2:
+            seg_safe[s] = now
+            m = 0
         moved[g] = m
     total = 0
     for g in range(group.shape[0]):
@@ -345,8 +459,7 @@ def relax(
     backward_code,
     max_rounds,
     max_sweeps,
-    stamp,
-    done,
+    state,
     scratch,
 ):
     """Relax the flat ``h`` at one phase until no bond in the mask moves.
@@ -354,18 +467,19 @@ def relax(
     A bond is unstable outside the band of ``tan_f``; an unstable bond's
     avalanche stops at the band of ``tan_s`` (``tan_s = tan_f``: exactly
     marginal, the 1D rule). One round relaxes, direction by direction, the
-    two groups (colours) of segments of each direction; every segment starts
-    the step unseen, and a round that moves nothing ends the step. Returns the
-    number of rounds, or -1 if ``max_rounds`` passed or a segment did not
-    converge.
+    two groups (colours) of segments of each direction; a round that moves
+    nothing ends the step. ``state`` (:func:`new_state`) carries the clock and
+    the bookkeeping of what was looked at from step to step, for this tilt.
+    Returns the number of rounds, or -1 if ``max_rounds`` passed or a segment
+    did not converge.
     """
+    stamp, checked, safe, done, seg_safe, clock, no_counts = state
     sin_a = math.sin(alpha)
     up_x = sin_a * math.sin(phase)
     up_y = sin_a * math.cos(phase)
     n_z = math.cos(alpha)
-    stamp[:] = 0
-    done[:] = 0
-    now = 1
+    step_start = clock[0]
+    now = step_start
     for rnd in range(max_rounds):
         moved = 0
         for g in range(group_ptr.shape[0] - 1):
@@ -384,6 +498,7 @@ def relax(
                 dr,
                 up_x,
                 up_y,
+                sin_a,
                 n_z,
                 tan_f,
                 tan_s,
@@ -392,17 +507,48 @@ def relax(
                 backward_code,
                 max_sweeps,
                 stamp,
+                checked,
+                safe,
                 done,
+                seg_safe,
                 now,
+                step_start,
                 scratch,
+                no_counts,
             )
             now += 1
             if m < 0:
+                clock[0] = now
                 return -1
             moved += m
         if moved == 0:
+            clock[0] = now
             return rnd + 1
+    clock[0] = now
     return -1
+
+
+@njit(cache=True)
+def new_state(n_cells, seg_ptr):
+    """The bookkeeping :func:`relax` carries between steps: all cells and bonds unseen.
+
+    ``(stamp, checked, safe, done, seg_safe, clock, no_counts)``: when each
+    cell last moved, when each bond (one slot per cell of ``seg_cells``) was
+    last found stable and stable at every phase, when each segment was last
+    looked at and found stable at every phase, the clock, and an empty work
+    counter for ``_relax_range``.
+    """
+    n_slots = seg_ptr[-1]
+    n_segments = seg_ptr.shape[0] - 1
+    return (
+        np.zeros(n_cells, dtype=np.int64),
+        np.zeros(n_slots, dtype=np.int64),
+        np.zeros(n_slots, dtype=np.int64),
+        np.zeros(n_segments, dtype=np.int64),
+        np.zeros(n_segments, dtype=np.int64),
+        np.ones(1, dtype=np.int64),
+        np.empty(0, dtype=np.int64),
+    )
 
 
 @njit(cache=True)
@@ -448,10 +594,16 @@ def advance(
     for g in range(group_ptr.shape[0] - 1):
         widest = max(widest, group_ptr[g + 1] - group_ptr[g])
     scratch = np.empty((widest, 4 * longest))
-    stamp = np.zeros(h.shape[0], dtype=np.int64)
-    done = np.zeros(seg_ptr.shape[0] - 1, dtype=np.int64)
+    state = new_state(h.shape[0], seg_ptr)
+    safe, seg_safe = state[2], state[4]
+    last_alpha = np.nan
     f = 0
     for step in range(phases.shape[0]):
+        if alphas[step] != last_alpha:
+            # "Stable at every phase" holds for one tilt.
+            last_alpha = alphas[step]
+            safe[:] = 0
+            seg_safe[:] = 0
         r = relax(
             h,
             mask,
@@ -473,8 +625,7 @@ def advance(
             backward_code,
             max_rounds,
             max_sweeps,
-            stamp,
-            done,
+            state,
             scratch,
         )
         rounds[step] = r
