@@ -5,8 +5,9 @@ Case: the defaults of ``SurfaceParams`` (α = 45°, θ_f = 34°, a disk of radiu
 from the surface after ``--warm`` rotations, then ``--rotations`` more. Figure
 of merit: bond-steps per second = bonds × steps / wall time, on all cores. The
 reference (pure Python, ``tests/reference/automaton2d.py``) runs
-``--reference-steps`` steps of a small disk (radius 0.6, ΔR = 0.1), where both
-are compared, and the kernel the same steps.
+``--reference-steps`` steps of a small disk (radius 1.5, ΔR = 0.1), where both
+are compared, and the kernel the same steps. Last, a whole ``run2d`` of a
+201 × 201 disk (ΔR = 0.035) for 10 rotations, as issue 6 asks.
 
     python benchmarks/kernel_2d.py [--write]     # --write: update docs/performance.md
 """
@@ -20,6 +21,7 @@ from _common import machine, write_section
 
 from sandspin.models import automaton2d
 from sandspin.params2d import Container, SurfaceParams
+from sandspin.simulate2d import run2d
 
 
 def _phases(p, first, count):
@@ -48,7 +50,7 @@ def main():
     bonds = grid.n_bonds(p.neighbours)
     fast_rate = bonds * args.rotations * n / fast_time
 
-    small = p.replace(dR=0.1, container=Container.disk(0.6), dphi_deg=6.0)
+    small = p.replace(dR=0.1, container=Container.disk(1.5))
     sgrid = automaton2d.Grid.of(small)
     h0 = automaton2d.initial_surface(small, sgrid)
     steps = args.reference_steps
@@ -74,6 +76,12 @@ def main():
     sbonds = sgrid.n_bonds(small.neighbours)
     diff = float(np.abs(fast_small.frames - np.array(slow)).max())
 
+    big = p.replace(dR=0.035, rotations=10)
+    t = time.perf_counter()
+    big_run = run2d(big)
+    big_time = time.perf_counter() - t
+    big_cells = big_run.sizes["x"] - 2  # less the frame of cells outside
+
     lines = [
         f"Machine: {machine()}.",
         "",
@@ -88,6 +96,8 @@ def main():
         "bond-steps/s |",
         f"| ratio compiled / reference on the small disk | **{slow_time / small_time:.0f}×** |",
         f"| largest difference of the surfaces over those steps | {diff:.1e} |",
+        f"| `run2d`, disk {big_cells} × {big_cells} cells (ΔR = {big.dR}), {big.rotations} rotations "
+        f"| **{big_time:.1f} s** |",
     ]
     text = "\n".join(lines)
     print(text)

@@ -170,6 +170,21 @@ def test_parameters_survive_the_attribute_round_trip():
     assert SurfaceParams.from_attrs(p.as_attrs()) == p
 
 
+def test_inside_cone_passes_only_slopes_inside_the_band():
+    """The kernel's shortcut for a stable bond: whenever it holds, the cone band holds the slope too."""
+    rng = np.random.default_rng(11)
+    passed = 0
+    for _ in range(20000):
+        b, n_cross = rng.uniform(-2, 2, 2)
+        n_z = math.cos(math.radians(rng.uniform(0, 80)))
+        s, q = rng.normal(0, 1.5, 2)
+        if _kernel2d.inside_cone(s, q, b, n_cross, n_z, COS_F2):
+            passed += 1
+            lo, hi = _kernel2d.cone_band(b, n_cross, n_z, q, TAN_F, COS_F2, 1.0, True)
+            assert lo < s < hi
+    assert passed > 500
+
+
 def test_stable_at_every_phase_passes_only_bonds_stable_at_every_phase():
     """Near-marginal normals around the mean n_h: the test never passes one that leaves the cone at some
     of 3600 phases, and passes nearly all that stay a degree inside it."""

@@ -118,29 +118,62 @@ def _slope_across(h, mask, c, off, length):
 
 
 @njit(cache=True, inline="always")
-def _bond_band(h, mask, nx, c, dj, di, x_off, y_off, dr, up_x, up_y, n_z, tan_f, cos_f2, sideways):
-    """``(lo, hi, q)``: the band of the bond from flat cell ``c`` to ``c + dj * nx + di``, and its cross slope.
+def _bond_frame(h, mask, c, far, off, x_mid, y_mid, e_x, e_y, length, up_x, up_y, sideways):
+    """``(b, n_cross, q)`` of the bond from flat cell ``c`` to ``far``: ``n_h`` and the surface in its frame.
 
-    The bond's direction is ``e = (di, dj)/|.|`` and its cross direction
-    ``p = ẑ × e``; the cross slope ``q`` is the mean of the two ends' slopes
-    along ``p`` (:func:`_slope_across`; 0 without sideways motion), and the
-    band's steps are slopes times the bond's length.
+    The bond's midpoint is ``(x_mid, y_mid)``, its direction ``e`` and its
+    cross direction ``p = ẑ × e``, one cell along which is ``off`` in the
+    flat array. ``b = -n_e`` and ``n_cross`` are the components of ``n_h``
+    (less ``n_z``) along and across the bond; the cross slope ``q`` is the
+    mean of the two ends' slopes along ``p`` (:func:`_slope_across`). Without
+    sideways motion, ``n_cross`` and ``q`` are 0.
     """
-    j, i = c // nx, c % nx
-    norm = math.sqrt(di * di + dj * dj)
-    e_x, e_y = di / norm, dj / norm
-    length = norm * dr
-    b = ((i + x_off + 0.5 * di) * dr * e_x + (j + y_off + 0.5 * dj) * dr * e_y) - (up_x * e_x + up_y * e_y)
+    b = (x_mid * e_x + y_mid * e_y) - (up_x * e_x + up_y * e_y)
     if not sideways:
-        lo, hi = cone_band(b, 0.0, n_z, 0.0, tan_f, cos_f2, length, False)
-        return lo, hi, 0.0
-    # p = (-e_y, e_x): one cell along p is dj columns back and di rows up.
-    n_cross = (up_y * e_x - up_x * e_y) - ((j + y_off + 0.5 * dj) * dr * e_x - (i + x_off + 0.5 * di) * dr * e_y)
-    off = di * nx - dj
-    far = c + dj * nx + di
+        return b, 0.0, 0.0
+    n_cross = (up_y * e_x - up_x * e_y) - (y_mid * e_x - x_mid * e_y)
     q = 0.5 * (_slope_across(h, mask, c, off, length) + _slope_across(h, mask, far, off, length))
-    lo, hi = cone_band(b, n_cross, n_z, q, tan_f, cos_f2, length, True)
-    return lo, hi, q
+    return b, n_cross, q
+
+
+@njit(cache=True, inline="always")
+def _bond_band(h, mask, c, far, off, x_mid, y_mid, e_x, e_y, length, up_x, up_y, n_z, tan_f, cos_f2, sideways):
+    """``(lo, hi)``: the band of the bond from ``c`` to ``far`` (:func:`_bond_frame`, :func:`cone_band`).
+
+    Its steps are slopes times the bond's ``length``.
+    """
+    b, n_cross, q = _bond_frame(h, mask, c, far, off, x_mid, y_mid, e_x, e_y, length, up_x, up_y, sideways)
+    return cone_band(b, n_cross, n_z, q, tan_f, cos_f2, length, sideways)
+
+
+@njit(cache=True, inline="always")
+def inside_cone(s, q, b, n_cross, n_z, cos_f2):
+    """True when the normal of slopes ``s`` along a bond and ``q`` across lies well inside Coulomb's cone.
+
+    ``N = ẑ - s e - q p`` against ``n_h = (-b, n_cross, n_z)`` in the bond's
+    frame: ``N · n_h > 0`` and ``(N · n_h)² > cos² θ_f |N|² |n_h|²`` by a
+    relative 1e-9, so that the bond's band (:func:`cone_band`, which has no
+    cheaper way to say it) surely holds ``s``. Multiplications only: most
+    bonds pass it, and then no band is computed.
+    """
+    dot = n_z + s * b - q * n_cross
+    return dot > 0.0 and dot * dot > cos_f2 * (1.0 + s * s + q * q) * (b * b + n_cross * n_cross + n_z * n_z) * (
+        1.0 + 1e-9
+    )
+
+
+@njit(cache=True, inline="always")
+def _segment_geometry(cells, nx, dj, di, dr):
+    """``(e_x, e_y, length, off, j0, i0)`` of a segment along ``(dj, di)``: its bonds' direction and
+    length, the flat offset of one cell across, and the row and column of its first cell."""
+    norm = math.sqrt(di * di + dj * dj)
+    return di / norm, dj / norm, norm * dr, di * nx - dj, cells[0] // nx, cells[0] % nx
+
+
+@njit(cache=True, inline="always")
+def _midpoint(j0, i0, k, dj, di, x_off, y_off, dr):
+    """The midpoint of bond ``k`` of a segment that starts at cell ``(j0, i0)``."""
+    return (i0 + k * di + x_off + 0.5 * di) * dr, (j0 + k * dj + y_off + 0.5 * dj) * dr
 
 
 #: Phases at which :func:`stable_at_every_phase` samples its test, and the step between them.
@@ -197,233 +230,215 @@ def stable_at_every_phase(s, q, m_x, m_y, e_x, e_y, sin_a, n_z, cos_f2):
 def _line_band_2d(ctx, k):
     """:func:`_kernel1d.line_band` of bond ``k`` of a segment.
 
-    ``ctx = (h, mask, nx, cells, dj, di, x_off, y_off, dr, up_x, up_y, n_z,
-    tan_f, cos_f2, sideways)``: the arguments of :func:`_bond_band`, with the
-    segment's ``cells`` in place of one cell.
+    ``ctx = (h, mask, cells, off, j0, i0, dj, di, x_off, y_off, dr, e_x, e_y,
+    length, up_x, up_y, n_z, tan_f, cos_f2, sideways)``: the segment, its
+    geometry (:func:`_segment_geometry`) and the arguments of :func:`_bond_band`.
     """
-    if isinstance(ctx, types.BaseTuple) and len(ctx) == 15:
+    if isinstance(ctx, types.BaseTuple) and len(ctx) == 20:
 
         def band(ctx, k):
-            h, mask, nx, cells, dj, di, x_off, y_off, dr, up_x, up_y, n_z, tan_f, cos_f2, sideways = ctx
-            lo, hi, _ = _bond_band(
-                h, mask, nx, cells[k], dj, di, x_off, y_off, dr, up_x, up_y, n_z, tan_f, cos_f2, sideways
+            h, mask, cells, off, j0, i0, dj, di, x_off, y_off, dr = ctx[:11]
+            e_x, e_y, length, up_x, up_y, n_z, tan_f, cos_f2, sideways = ctx[11:]
+            x_mid, y_mid = _midpoint(j0, i0, k, dj, di, x_off, y_off, dr)
+            c, far = cells[k], cells[k + 1]
+            return _bond_band(
+                h, mask, c, far, off, x_mid, y_mid, e_x, e_y, length, up_x, up_y, n_z, tan_f, cos_f2, sideways
             )
-            return lo, hi
 
         return band
     return None
 
 
+#: Bonds per chunk. A chunk belongs to one segment; its time is the last time a cell that one of its bonds reads
+#: moved, so a look can pass over a chunk where nothing moved.
+_CHUNK = 16
+
+
 @njit(cache=True, inline="always")
-def _last_change(stamp, c, far, off):
-    """The last time a cell that the band of the bond ``c → far`` reads moved (cells outside the mask never do)."""
-    return max(max(stamp[c], stamp[far]), max(stamp[c + off], stamp[c - off]), max(stamp[far + off], stamp[far - off]))
+def _mark_moved(c, grid, state, now):
+    """Record that cell ``c`` moved at ``now``: every bond whose band reads it may have changed.
+
+    In each direction those are the two bonds of ``c``'s own segment that
+    end at ``c``, and the two of each neighbouring line (one cell aside)
+    whose ends' cross slopes read ``c``. A slot with no bond (the last cell
+    of a segment) may be marked too; nothing reads it. Threads relaxing one
+    group all store the same ``now``, so the order of their stores does not
+    matter.
+    """
+    slot_of, offs, chunk_of = grid[5], grid[6], grid[7]
+    bond_time, chunk_time = state[0], state[1]
+    for d in range(offs.shape[0]):
+        for x in (c, c + offs[d], c - offs[d]):
+            slot = slot_of[d, x]
+            if slot >= 0:
+                before = max(slot - 1, 0)
+                bond_time[slot] = now
+                bond_time[before] = now
+                chunk_time[chunk_of[slot]] = now
+                chunk_time[chunk_of[before]] = now
 
 
 @njit(cache=True)
-def _relax_segment(
-    h,
-    mask,
-    nx,
-    cells,
-    slot0,
-    dj,
-    di,
-    x_off,
-    y_off,
-    dr,
-    up_x,
-    up_y,
-    sin_a,
-    n_z,
-    tan_f,
-    tan_s,
-    sideways,
-    tol,
-    backward_code,
-    max_sweeps,
-    buf,
-    lo,
-    hi,
-    before,
-    stamp,
-    checked,
-    safe,
-    now,
-    step_start,
-    no_counts,
-):
+def _relax_segment(h, grid, cells, slot0, chunk0, dj, di, field, rule, row, state, now, step_start, since):
     """Check the bonds of one segment and relax it if one is unstable.
 
     A bond is looked at only if it may have changed: not while it is stable
     at every phase (``safe``, :func:`stable_at_every_phase`) or was found
-    stable in this step (``checked``, times of the clock that ``stamp``
-    keeps), until a cell its band reads moves. A bond outside the band of
-    ``tan_f`` is unstable, and its violated bound moves to the stopping band's
-    (``tan_s``) where that lies inside. Then the 1D relaxation
-    (``_kernel1d._relax_range``, from the first to the last unstable bond,
-    growing as grains move: the same topples and backward propagation, in
-    the order of a sweep over the whole segment) brings every bond into its
-    band, computed from the neighbours as they were. The cells that moved get
-    ``stamp = now``. Returns 1 if a cell moved, 0 if none did, 2 if none did
-    and every bond is safe, -1 if the relaxation did not converge.
+    stable in this step (``checked``), until a cell its band reads moves
+    (``bond_time``, :func:`_mark_moved`). A chunk of bonds (from ``chunk0``)
+    is passed over whole while nothing it reads moved since all its bonds
+    were found safe, or since the segment's last look in this step
+    (``since``; -1 in a new step). A bond outside the band of ``tan_f`` is
+    unstable, and its violated bound moves to the stopping band's (``tan_s``)
+    where that lies inside. Then the 1D relaxation (``_kernel1d._relax_range``,
+    from the first to the last unstable bond, growing as grains move: the
+    same topples and backward propagation, in the order of a sweep over the
+    whole segment) brings every bond into its band, computed from the
+    neighbours as they were. Returns 1 if a cell moved, 0 if none did, 2 if
+    none did and every bond is safe, -1 if the relaxation did not converge.
     """
+    mask, nx, x_off, y_off, dr = grid[0], grid[1], grid[2], grid[3], grid[4]
+    up_x, up_y, sin_a, n_z = field
+    tan_f, tan_s, sideways, tol, backward_code, max_sweeps = rule
+    bond_time, chunk_time, checked, safe, chunk_safe, no_counts = (
+        state[0],
+        state[1],
+        state[2],
+        state[3],
+        state[4],
+        state[8],
+    )
     n = cells.shape[0]
     nb = n - 1
-    off = di * nx - dj
+    buf, lo, hi, before = row[:n], row[n : 2 * n], row[2 * n : 3 * n], row[3 * n : 4 * n]
     cos_f2 = 1.0 / (1.0 + tan_f * tan_f)
     cos_s2 = 1.0 / (1.0 + tan_s * tan_s)
-    norm = math.sqrt(di * di + dj * dj)
-    e_x, e_y = di / norm, dj / norm
-    length = norm * dr
+    e_x, e_y, length, off, j0, i0 = _segment_geometry(cells, nx, dj, di, dr)
     first, last = nb, -1
     all_safe = True
-    for k in range(nb):
-        c, far = cells[k], cells[k + 1]
-        slot = slot0 + k
-        lo[k] = np.nan  # no band yet
-        t = _last_change(stamp, c, far, off)
-        if safe[slot] > t:
+    for start in range(0, nb, _CHUNK):
+        chunk = chunk0 + start // _CHUNK
+        stop = min(nb, start + _CHUNK)
+        lo[start:stop] = np.nan  # no band yet
+        latest = chunk_time[chunk]
+        if latest < chunk_safe[chunk]:
             continue
-        if checked[slot] > t and checked[slot] >= step_start:
-            all_safe = False
-            continue
-        lo_k, hi_k, q = _bond_band(h, mask, nx, c, dj, di, x_off, y_off, dr, up_x, up_y, n_z, tan_f, cos_f2, sideways)
-        d = h[far] - h[c]
-        below, above = d < lo_k - tol, d > hi_k + tol
-        if below or above:
-            if tan_s < tan_f:
-                # An avalanche stops at θ_stop < θ_f: the violated bound moves to the stopping cone's.
-                lo_s, hi_s, _ = _bond_band(
-                    h, mask, nx, c, dj, di, x_off, y_off, dr, up_x, up_y, n_z, tan_s, cos_s2, sideways
-                )
-                if below and lo_k < lo_s <= hi_k:
-                    lo_k = lo_s
-                if above and lo_k <= hi_s < hi_k:
-                    hi_k = hi_s
-            first, last = min(first, k), k
-            all_safe = False
-        else:
+        all_safe = False
+        if since >= 0 and latest < since:
+            continue  # nothing it reads moved since the last look
+        chunk_is_safe = True
+        for k in range(start, stop):
+            slot = slot0 + k
+            t = bond_time[slot]
+            if safe[slot] > t:
+                continue
+            so_far, chunk_is_safe = chunk_is_safe, False  # unless found safe below
+            if checked[slot] > t and checked[slot] >= step_start:
+                continue
+            c, far = cells[k], cells[k + 1]
+            x_mid, y_mid = _midpoint(j0, i0, k, dj, di, x_off, y_off, dr)
+            b, n_cross, q = _bond_frame(h, mask, c, far, off, x_mid, y_mid, e_x, e_y, length, up_x, up_y, sideways)
+            d = h[far] - h[c]
+            if not inside_cone(d / length, q, b, n_cross, n_z, cos_f2):
+                lo_k, hi_k = cone_band(b, n_cross, n_z, q, tan_f, cos_f2, length, sideways)
+                below, above = d < lo_k - tol, d > hi_k + tol
+                if below or above:
+                    if tan_s < tan_f:
+                        # An avalanche stops at θ_stop < θ_f: the violated bound moves to the stopping cone's.
+                        lo_s, hi_s = cone_band(b, n_cross, n_z, q, tan_s, cos_s2, length, sideways)
+                        if below and lo_k < lo_s <= hi_k:
+                            lo_k = lo_s
+                        if above and lo_k <= hi_s < hi_k:
+                            hi_k = hi_s
+                    first, last = min(first, k), k
+                    lo[k], hi[k] = lo_k, hi_k
+                    continue
+                lo[k], hi[k] = lo_k, hi_k
             checked[slot] = now
-            j, i = c // nx, c % nx
-            m_x, m_y = (i + x_off + 0.5 * di) * dr, (j + y_off + 0.5 * dj) * dr
-            if sideways and stable_at_every_phase(d / length, q, m_x, m_y, e_x, e_y, sin_a, n_z, cos_f2):
+            # A bond changing in this step is rarely stable at every phase: test only the others.
+            if (
+                sideways
+                and t < step_start
+                and stable_at_every_phase(d / length, q, x_mid, y_mid, e_x, e_y, sin_a, n_z, cos_f2)
+            ):
                 safe[slot] = now
-            else:
-                all_safe = False
-        lo[k], hi[k] = lo_k, hi_k
+                chunk_is_safe = so_far
+        if chunk_is_safe:
+            chunk_safe[chunk] = now
+        else:
+            all_safe = False
     if first > last:
         return 2 if all_safe else 0
+    ctx = (
+        h,
+        mask,
+        cells,
+        off,
+        j0,
+        i0,
+        dj,
+        di,
+        x_off,
+        y_off,
+        dr,
+        e_x,
+        e_y,
+        length,
+        up_x,
+        up_y,
+        n_z,
+        tan_f,
+        cos_f2,
+        sideways,
+    )
     for k in range(first, last + 1):
         if np.isnan(lo[k]):
-            lo[k], hi[k], _ = _bond_band(
-                h, mask, nx, cells[k], dj, di, x_off, y_off, dr, up_x, up_y, n_z, tan_f, cos_f2, sideways
-            )
+            lo[k], hi[k] = line_band(ctx, k)
     for k in range(n):
         buf[k] = h[cells[k]]
         before[k] = buf[k]
     bounds = np.empty(2, dtype=np.int64)
     bounds[0], bounds[1] = first, last
-    ctx = (h, mask, nx, cells, dj, di, x_off, y_off, dr, up_x, up_y, n_z, tan_f, cos_f2, sideways)
     # h itself changes only below, so the bands computed on the way read the neighbours as they were.
-    if _relax_range(buf[:n], lo[:nb], hi[:nb], bounds, tol, backward_code, max_sweeps, ctx, no_counts) < 0:
+    if _relax_range(buf, lo[:nb], hi[:nb], bounds, tol, backward_code, max_sweeps, ctx, no_counts) < 0:
         return -1
     moved = 0
     for k in range(n):
         if buf[k] != before[k]:
             h[cells[k]] = buf[k]
-            stamp[cells[k]] = now
+            _mark_moved(cells[k], grid, state, now)
             moved = 1
     return moved
 
 
 @njit(cache=True, parallel=True)
-def _relax_group(
-    h,
-    mask,
-    nx,
-    seg_ptr,
-    seg_cells,
-    group,
-    dj,
-    di,
-    x_off,
-    y_off,
-    dr,
-    up_x,
-    up_y,
-    sin_a,
-    n_z,
-    tan_f,
-    tan_s,
-    sideways,
-    tol,
-    backward_code,
-    max_sweeps,
-    stamp,
-    checked,
-    safe,
-    done,
-    seg_safe,
-    now,
-    step_start,
-    scratch,
-    no_counts,
-):
+def _relax_group(h, grid, seg_ptr, seg_cells, group, dj, di, field, rule, state, now, step_start, scratch):
     """Relax, in parallel, the segments ``group`` of one direction that may have become unstable.
 
     The segments of a group never read each other's cells (a bond's cross
     slope looks only one cell to either side), so they relax independently
     and the result does not depend on the number of threads. A segment is
-    skipped if no cell of it, or beside it, moved since it was looked at in
-    this step (``done``) or since all its bonds were found stable at every
+    skipped if nothing any of its bonds reads moved since it was looked at
+    in this step (``done``) or since all its bonds were found stable at every
     phase (``seg_safe``). Returns the number of segments that moved, or -1 if
     one did not converge.
     """
+    chunk_ptr = grid[8]
+    chunk_time, done, seg_safe = state[1], state[5], state[6]
     moved = np.zeros(group.shape[0], dtype=np.int64)
-    off = di * nx - dj
     for g in prange(group.shape[0]):
         s = group[g]
-        cells = seg_cells[seg_ptr[s] : seg_ptr[s + 1]]
         latest = 0
-        for c in cells:
-            latest = max(latest, stamp[c], max(stamp[c + off], stamp[c - off]))
-        if latest < seg_safe[s] or (latest < done[s] and done[s] >= step_start):
+        for chunk in range(chunk_ptr[s], chunk_ptr[s + 1]):
+            latest = max(latest, chunk_time[chunk])
+        looked = done[s] >= step_start
+        if latest < seg_safe[s] or (looked and latest < done[s]):
             continue
+        since = done[s] if looked else -1
         done[s] = now
-        row = scratch[g]
-        n = cells.shape[0]
+        a, b = seg_ptr[s], seg_ptr[s + 1]
         m = _relax_segment(
-            h,
-            mask,
-            nx,
-            cells,
-            seg_ptr[s],
-            dj,
-            di,
-            x_off,
-            y_off,
-            dr,
-            up_x,
-            up_y,
-            sin_a,
-            n_z,
-            tan_f,
-            tan_s,
-            sideways,
-            tol,
-            backward_code,
-            max_sweeps,
-            row[:n],
-            row[n : 2 * n],
-            row[2 * n : 3 * n],
-            row[3 * n : 4 * n],
-            stamp,
-            checked,
-            safe,
-            now,
-            step_start,
-            no_counts,
+            h, grid, seg_cells[a:b], a, chunk_ptr[s], dj, di, field, rule, scratch[g], state, now, step_start, since
         )
         if m == 2:
             seg_safe[s] = now
@@ -438,112 +453,68 @@ def _relax_group(
 
 
 @njit(cache=True)
-def relax(
-    h,
-    mask,
-    nx,
-    directions,
-    seg_ptr,
-    seg_cells,
-    groups,
-    group_ptr,
-    x_off,
-    y_off,
-    dr,
-    phase,
-    alpha,
-    tan_f,
-    tan_s,
-    sideways,
-    tol,
-    backward_code,
-    max_rounds,
-    max_sweeps,
-    state,
-    scratch,
-):
+def relax(h, grid, directions, seg_ptr, seg_cells, groups, group_ptr, phase, alpha, rule, max_rounds, state, scratch):
     """Relax the flat ``h`` at one phase until no bond in the mask moves.
 
     A bond is unstable outside the band of ``tan_f``; an unstable bond's
     avalanche stops at the band of ``tan_s`` (``tan_s = tan_f``: exactly
     marginal, the 1D rule). One round relaxes, direction by direction, the
     two groups (colours) of segments of each direction; a round that moves
-    nothing ends the step. ``state`` (:func:`new_state`) carries the clock and
-    the bookkeeping of what was looked at from step to step, for this tilt.
-    Returns the number of rounds, or -1 if ``max_rounds`` passed or a segment
-    did not converge.
+    nothing ends the step.
+
+    ``grid = (mask, nx, x_off, y_off, dr, slot_of, offs, chunk_of,
+    chunk_ptr)``: the container, the offsets of one cell across each
+    direction and the slot tables of ``automaton2d.Segments``. ``rule =
+    (tan_f, tan_s, sideways, tol, backward_code, max_sweeps)``. ``state``
+    (:func:`new_state`) carries the clock and the record of what was looked
+    at from step to step, for this tilt. Returns the number of rounds, or -1
+    if ``max_rounds`` passed or a segment did not converge.
     """
-    stamp, checked, safe, done, seg_safe, clock, no_counts = state
+    clock = state[7]
     sin_a = math.sin(alpha)
-    up_x = sin_a * math.sin(phase)
-    up_y = sin_a * math.cos(phase)
-    n_z = math.cos(alpha)
+    field = (sin_a * math.sin(phase), sin_a * math.cos(phase), sin_a, math.cos(alpha))
     step_start = clock[0]
     now = step_start
+    result = -1
     for rnd in range(max_rounds):
         moved = 0
         for g in range(group_ptr.shape[0] - 1):
             dj, di = directions[g // 2, 0], directions[g // 2, 1]
-            m = _relax_group(
-                h,
-                mask,
-                nx,
-                seg_ptr,
-                seg_cells,
-                groups[group_ptr[g] : group_ptr[g + 1]],
-                dj,
-                di,
-                x_off,
-                y_off,
-                dr,
-                up_x,
-                up_y,
-                sin_a,
-                n_z,
-                tan_f,
-                tan_s,
-                sideways,
-                tol,
-                backward_code,
-                max_sweeps,
-                stamp,
-                checked,
-                safe,
-                done,
-                seg_safe,
-                now,
-                step_start,
-                scratch,
-                no_counts,
-            )
+            group = groups[group_ptr[g] : group_ptr[g + 1]]
+            m = _relax_group(h, grid, seg_ptr, seg_cells, group, dj, di, field, rule, state, now, step_start, scratch)
             now += 1
             if m < 0:
                 clock[0] = now
                 return -1
             moved += m
         if moved == 0:
-            clock[0] = now
-            return rnd + 1
+            result = rnd + 1
+            break
     clock[0] = now
-    return -1
+    return result
 
 
 @njit(cache=True)
-def new_state(n_cells, seg_ptr):
-    """The bookkeeping :func:`relax` carries between steps: all cells and bonds unseen.
+def new_state(seg_ptr, chunk_ptr):
+    """The record :func:`relax` carries between steps, with every bond and segment unseen.
 
-    ``(stamp, checked, safe, done, seg_safe, clock, no_counts)``: when each
-    cell last moved, when each bond (one slot per cell of ``seg_cells``) was
-    last found stable and stable at every phase, when each segment was last
-    looked at and found stable at every phase, the clock, and an empty work
-    counter for ``_relax_range``.
+    ``(bond_time, chunk_time, checked, safe, chunk_safe, done, seg_safe,
+    clock, no_counts)``, times of ``clock``: when a cell that each bond (one
+    slot per cell of ``seg_cells``) or chunk of bonds reads last moved, when
+    each bond was last found stable and stable at every phase, when each
+    chunk's bonds were all found stable at every phase, when each segment was
+    last looked at and found stable at every phase; and an empty work counter
+    for ``_relax_range``.
     """
     n_slots = seg_ptr[-1]
+    n_chunks = chunk_ptr[-1]
     n_segments = seg_ptr.shape[0] - 1
     return (
-        np.zeros(n_cells, dtype=np.int64),
+        np.zeros(n_slots, dtype=np.int64),
+        np.zeros(n_chunks, dtype=np.int64),
         np.zeros(n_slots, dtype=np.int64),
         np.zeros(n_slots, dtype=np.int64),
+        np.zeros(n_chunks, dtype=np.int64),
         np.zeros(n_segments, dtype=np.int64),
         np.zeros(n_segments, dtype=np.int64),
         np.ones(1, dtype=np.int64),
@@ -553,40 +524,17 @@ def new_state(n_cells, seg_ptr):
 
 @njit(cache=True)
 def advance(
-    h,
-    mask,
-    nx,
-    directions,
-    seg_ptr,
-    seg_cells,
-    groups,
-    group_ptr,
-    x_off,
-    y_off,
-    dr,
-    phases,
-    alphas,
-    tan_f,
-    tan_s,
-    sideways,
-    tol,
-    backward_code,
-    max_rounds,
-    max_sweeps,
-    h_min,
-    h_max,
-    frame_steps,
-    frames,
-    rounds,
+    h, grid, directions, seg_ptr, seg_cells, groups, group_ptr, phases, alphas, rule, max_rounds, stats, frame_steps
 ):
     """Relax the flat ``h`` at each phase, tracking each cell's lowest and highest height and saving frames.
 
-    ``frames[f]`` receives the surface after step ``frame_steps[f]``;
-    ``rounds[step]`` the rounds that step took. Returns 0, or -1 as soon as
-    a step did not converge. (It lives beside :func:`relax` because Numba's
-    cache of a function is not refreshed when a function it calls, in
-    another file, changes.)
+    ``stats = (h_min, h_max, frames, rounds)``: ``frames[f]`` receives the
+    surface after step ``frame_steps[f]``, ``rounds[step]`` the rounds that
+    step took. Returns 0, or -1 as soon as a step did not converge. (It
+    lives beside :func:`relax` because Numba's cache of a function is not
+    refreshed when a function it calls, in another file, changes.)
     """
+    h_min, h_max, frames, rounds = stats
     longest = 1
     for s in range(seg_ptr.shape[0] - 1):
         longest = max(longest, seg_ptr[s + 1] - seg_ptr[s])
@@ -594,8 +542,8 @@ def advance(
     for g in range(group_ptr.shape[0] - 1):
         widest = max(widest, group_ptr[g + 1] - group_ptr[g])
     scratch = np.empty((widest, 4 * longest))
-    state = new_state(h.shape[0], seg_ptr)
-    safe, seg_safe = state[2], state[4]
+    state = new_state(seg_ptr, grid[8])
+    safe, chunk_safe, seg_safe = state[3], state[4], state[6]
     last_alpha = np.nan
     f = 0
     for step in range(phases.shape[0]):
@@ -603,28 +551,20 @@ def advance(
             # "Stable at every phase" holds for one tilt.
             last_alpha = alphas[step]
             safe[:] = 0
+            chunk_safe[:] = 0
             seg_safe[:] = 0
         r = relax(
             h,
-            mask,
-            nx,
+            grid,
             directions,
             seg_ptr,
             seg_cells,
             groups,
             group_ptr,
-            x_off,
-            y_off,
-            dr,
             phases[step],
             alphas[step],
-            tan_f,
-            tan_s,
-            sideways,
-            tol,
-            backward_code,
+            rule,
             max_rounds,
-            max_sweeps,
             state,
             scratch,
         )

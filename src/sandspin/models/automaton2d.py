@@ -45,6 +45,11 @@ class Segments:
 
     Segment ``s`` holds ``cells[ptr[s]:ptr[s+1]]``; ``groups[gptr[g]:gptr[g+1]]``
     lists the segments of group ``g``: direction ``g // 2``, colour ``g % 2``.
+    ``slots[d, c]`` is the index into ``cells`` of cell ``c`` in its segment of
+    direction ``d`` (-1 where it has none); bond ``k`` of a segment, from its
+    cell ``k`` to ``k + 1``, has the slot of cell ``k``. The bonds of segment
+    ``s`` fall into chunks ``chunk_ptr[s] … chunk_ptr[s+1]-1`` of
+    ``_kernel2d._CHUNK`` bonds; ``chunk_of[slot]`` is the chunk of a slot.
     """
 
     directions: np.ndarray
@@ -52,12 +57,16 @@ class Segments:
     cells: np.ndarray
     groups: np.ndarray
     gptr: np.ndarray
+    slots: np.ndarray
+    chunk_of: np.ndarray
+    chunk_ptr: np.ndarray
 
     @classmethod
     def of(cls, mask, neighbours):
         nx = mask.shape[1]
         directions = DIRECTIONS[neighbours]
         cells, ptr, members = [], [0], [[] for _ in range(2 * len(directions))]
+        slots = np.full((len(directions), mask.size), -1, dtype=np.int64)
         for d, (dj, di) in enumerate(directions):
             for j, i in zip(*np.nonzero(mask), strict=True):
                 if mask[j - dj, i - di]:
@@ -70,13 +79,25 @@ class Segments:
                     members[2 * d + _colour(dj, di, j, i)].append(len(ptr) - 1)
                     cells.extend(run)
                     ptr.append(len(cells))
+                    slots[d, run] = np.arange(len(cells) - len(run), len(cells))
         gptr = np.cumsum([0] + [len(m) for m in members])
+        ptr = np.array(ptr, dtype=np.int64)
+        lengths = np.diff(ptr)
+        per_segment = (lengths - 2) // _kernel2d._CHUNK + 1  # chunks of n - 1 bonds
+        chunk_ptr = np.concatenate(([0], np.cumsum(per_segment))).astype(np.int64)
+        position = np.arange(ptr[-1]) - np.repeat(ptr[:-1], lengths)
+        chunk_of = (
+            np.repeat(chunk_ptr[:-1], lengths) + np.minimum(position, lengths.repeat(lengths) - 2) // _kernel2d._CHUNK
+        )
         return cls(
             np.array(directions, dtype=np.int64),
-            np.array(ptr, dtype=np.int64),
+            ptr,
             np.array(cells, dtype=np.int64),
             np.array(sum(members, []), dtype=np.int64),
             gptr.astype(np.int64),
+            slots,
+            chunk_of.astype(np.int64),
+            chunk_ptr,
         )
 
 
@@ -168,32 +189,47 @@ def advance(h, params, grid, phases, alphas, frame_steps=()):
         raise ValueError("h must be C-contiguous: it is relaxed in place")
     stats = StepStats(h.copy(), h.copy(), np.empty((frame_steps.size, *h.shape)), np.empty(phases.size, np.int64))
     segs = grid.segments(params.neighbours)
-    status = _kernel2d.advance(
-        h.reshape(-1),
+    nx = grid.mask.shape[1]
+    offs = np.array([di * nx - dj for dj, di in segs.directions], dtype=np.int64)
+    lattice = (
         grid.mask.reshape(-1),
-        grid.mask.shape[1],
-        segs.directions,
-        segs.ptr,
-        segs.cells,
-        segs.groups,
-        segs.gptr,
+        nx,
         float(grid.x_off),
         float(grid.y_off),
         grid.dR,
-        phases,
-        alphas,
+        segs.slots,
+        offs,
+        segs.chunk_of,
+        segs.chunk_ptr,
+    )
+    rule = (
         math.tan(math.radians(params.theta_f)),
         math.tan(math.radians(params.theta_f - params.stop_margin_deg)),
         params.sideways,
         params.slope_tol * grid.dR,
         _kernel1d.BACKWARD_CODES[params.backward],
-        params.max_rounds,
         params.max_sweeps,
+    )
+    record = (
         stats.h_min.reshape(-1),
         stats.h_max.reshape(-1),
-        frame_steps,
         stats.frames.reshape(frame_steps.size, h.size),
         stats.rounds,
+    )
+    status = _kernel2d.advance(
+        h.reshape(-1),
+        lattice,
+        segs.directions,
+        segs.ptr,
+        segs.cells,
+        segs.groups,
+        segs.gptr,
+        phases,
+        alphas,
+        rule,
+        params.max_rounds,
+        record,
+        frame_steps,
     )
     if status < 0:
         raise RuntimeError(
