@@ -52,3 +52,18 @@ def test_no_kink_when_the_axis_is_solid_or_the_fluid_fills_the_container():
     ring = np.where((np.hypot(X, Y) > 1.0) & (np.hypot(X, Y) < 1.5), 0.3, 0.0)
     assert find_kink(ring, mask, x, y) is None  # the moving ring does not hold the axis
     assert find_kink(np.where(mask, 0.3, 0.0), mask, x, y) is None
+
+
+def test_the_kink_of_a_window_borders_the_sand_fluid_in_every_rotation():
+    """Intermittent avalanches beyond a steady fluid disc do not move the kink of the window."""
+    from sandspin.kinks2d import axis_region, persistent_region, region_kink
+
+    x, y, X, Y = _grid()
+    mask = np.hypot(X, Y) <= 1.98
+    rng = np.random.default_rng(5)
+    r = np.hypot(X, Y)
+    regions = [(r < 1.0) | ((r < 1.6) & (rng.random(r.shape) < 0.5)) for _ in range(10)]
+    k = region_kink(persistent_region(regions, x, y, mask), mask, x, y)
+    assert k.radius == pytest.approx(1.0, abs=DX) and k.centre_offset < DX and k.residual < 0.03
+    single = region_kink(axis_region(regions[0], x, y, mask), mask, x, y)
+    assert single.radius > 1.1  # one rotation alone sees the avalanches too

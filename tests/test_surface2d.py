@@ -259,6 +259,9 @@ def test_run2d_dataset_carries_the_surface_the_kink_and_the_parameters(tmp_path)
     assert ds.attrs["kink"] == "circle" and 0 < ds.attrs["R_k"] < 2.5
     assert ds.attrs["kink_residual"] >= 0 and abs(ds.attrs["mass_drift"]) <= 1e-12
     assert int(ds.fluid.sum()) > 0 and np.isnan(ds.h.values[~ds["mask"].values.astype(bool)]).all()
+    # The kink borders the sand fluid-like in every rotation of the window (here all 3).
+    assert ds.attrs["kink_window"] == 3 and int(ds.fluid_rotations.max()) == 3
+    assert (ds.fluid_rotations.values[ds.fluid.values == 1] == 3).all()
     save(ds, tmp_path / "r.nc")
     back = xr.open_dataset(tmp_path / "r.nc")
     assert SurfaceParams.from_attrs(back.attrs) == p

@@ -82,6 +82,11 @@ def _surface_options(p):
     p.add_argument("--axis", type=float, nargs=2, metavar=("X", "Y"), help="the axis from the container's centre")
     p.add_argument("--init", choices=INIT_CHOICES, help="preparation (default tilt)")
     p.add_argument("--rotations", type=_rotation_count, help=f"rotations at the tilt (default {d.rotations})")
+    p.add_argument(
+        "--kink-rotations",
+        type=_rotation_count,
+        help=f"the kink borders sand fluid-like in each of the last N rotations (default {d.kink_rotations})",
+    )
     p.add_argument("--neighbours", type=int, help=f"4 or 8 (default {d.neighbours})")
     p.add_argument(
         "--stop-margin-deg", type=float, help=f"avalanches stop this far below theta_f (default {d.stop_margin_deg:g})"
@@ -92,7 +97,10 @@ def _surface_options(p):
 
 
 def _surface_params(args):
-    kw = _given(args, "alpha", "theta_f", "dR", "init", "rotations", "neighbours", "stop_margin_deg", "dphi_deg")
+    kw = _given(
+        args,
+        *("alpha", "theta_f", "dR", "init", "rotations", "kink_rotations", "neighbours", "stop_margin_deg", "dphi_deg"),
+    )
     axis = dict(zip(("axis_x", "axis_y"), args.axis, strict=True)) if args.axis else {}
     if args.box is not None and args.radius is not None:
         raise ValueError("radius and box are not allowed together: give one container")
@@ -336,7 +344,8 @@ def _run2d_text(out):
         x0, y0 = out["kink_centre"]
         head = (
             f"kink circle R_k = {out['R_k']:.3f} centred at ({x0:.3f}, {y0:.3f}), "
-            f"residual {100 * out['kink_residual']:.1f} %"
+            f"residual {100 * out['kink_residual']:.1f} % (sand fluid-like in each of the last "
+            f"{out['kink_window']} rotations)"
         )
     lines = [f"{head}; R_c = {out['R_c']:.4f}, R_c_phi = {out['R_c_phi']:.4f}, mass drift {out['mass_drift']:.1e}"]
     lines += list(out.get("paths", {}).values())

@@ -84,14 +84,33 @@ def fit_circle(points):
     return KinkCircle(float(x0), float(y0), float(r), rms / float(r), len(p))
 
 
-def find_kink(height_range, mask, x, y, threshold=0.01):
-    """The kink circle of a surface from its height range over a rotation, or ``None``.
+def region_kink(region, mask, x, y):
+    """The circle fitted to the border of the fluid-like ``region`` around the axis, or ``None``.
 
-    ``None`` when the axis is solid-like (no kink) or when the fluid-like region
-    has no border with solid sand (it fills the container).
+    ``None`` when the region is empty (the axis is solid-like: no kink) or has
+    no border with solid sand (it fills the container).
     """
-    region = axis_region(fluid_map(height_range, mask, threshold), x, y, mask)
     if not region.any():
         return None
     points = border_points(region, mask, x, y)
     return fit_circle(points) if len(points) >= 3 else None
+
+
+def find_kink(height_range, mask, x, y, threshold=0.01):
+    """The kink circle of a surface from its height range over one rotation, or ``None`` (:func:`region_kink`)."""
+    return region_kink(axis_region(fluid_map(height_range, mask, threshold), x, y, mask), mask, x, y)
+
+
+def persistent_region(regions, x, y, mask):
+    """The cells fluid-like in every one of ``regions`` (one boolean map per rotation), around the axis.
+
+    Examples
+    --------
+    >>> x = y = np.arange(-3, 4) * 1.0
+    >>> r = np.hypot(*np.meshgrid(x, y))
+    >>> region = persistent_region([r <= 2, r <= 1], x, y, r <= 3)
+    >>> int(region.sum())
+    5
+    """
+    every = np.logical_and.reduce(np.asarray(regions, dtype=bool), axis=0)
+    return axis_region(every, x, y, mask)

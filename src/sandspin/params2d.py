@@ -145,11 +145,18 @@ class SurfaceParams:
         default disk).
     container : Container
         The container and the axis (default: a disk of radius 3.5 about its
-        centre, wide enough for the 2D kink at 45°, which lies near R = 1.9).
+        centre, wide enough for the 2D kink at 45°, which lies near R = 1.8).
     init : {"tilt", "spin-then-tilt"}
         Preparation, as in 1D.
     rotations : int
-        Rotations at the final tilt.
+        Rotations at the final tilt (default 20: the border of the fluid-like
+        region settles within about 10).
+    kink_rotations : int
+        The window of the kink: a cell is fluid-like if it moved (height range
+        above ``fluid_threshold`` of the largest) in each of the last
+        ``kink_rotations`` rotations (all of them if there are fewer). Avalanches
+        at the border reach out intermittently; sand that flows in every
+        rotation is what the 1D model calls fluid-like (docs/model.md).
     tilt_rotations : int
         Rotations spent tilting in preparation (b).
     fill : float
@@ -180,7 +187,8 @@ class SurfaceParams:
     dR: float = 0.05
     container: Container = field(default_factory=Container)
     init: str = "tilt"
-    rotations: int = 8
+    rotations: int = 20
+    kink_rotations: int = 10
     tilt_rotations: int = 10
     fill: float = 2.0
     dphi_deg: float = 0.6
@@ -207,6 +215,7 @@ class SurfaceParams:
             )
         check_choice("init", self.init, INIT_CHOICES)
         check_int("rotations", self.rotations, 1)
+        check_int("kink_rotations", self.kink_rotations, 1)
         check_int("tilt_rotations", self.tilt_rotations, 0)
         s("fill", check_number("fill", self.fill, -math.inf, math.inf))
         s("dphi_deg", check_number("dphi_deg", self.dphi_deg, 0.0, 90.0, low_open=True, unit="degrees"))

@@ -54,11 +54,14 @@ def run2d(params=None, frames=0, progress=False, **changes):
     -------
     xarray.Dataset
         ``h`` (the final surface, NaN outside the container), ``height_range``
-        and ``fluid`` over the last rotation, ``R_k_rotation`` (the kink
-        radius after each rotation), ``rounds_max``, optional ``h_frames``;
-        attributes: the parameters, the kink circle (``R_k``, ``kink_x0``,
-        ``kink_y0``, ``kink_residual``) or ``kink = "none"``, ``R_c`` (Eq. 7)
-        and ``R_c_phi``.
+        over the last rotation, ``fluid`` (fluid-like in each of the last
+        ``kink_rotations`` rotations, around the axis) and ``fluid_rotations``
+        (in how many of them), ``R_k_rotation`` and ``residual_rotation`` (the
+        circle of each rotation's fluid-like region alone), ``rounds_max``,
+        optional ``h_frames``; attributes: the parameters, the kink circle
+        fitted to the border of ``fluid`` (``R_k``, ``kink_x0``, ``kink_y0``,
+        ``kink_residual``) or ``kink = "none"``, ``kink_window``, ``R_c``
+        (Eq. 7) and ``R_c_phi``.
     """
     params = (params or SurfaceParams()).replace(**changes)
     grid = automaton2d.Grid.of(params)
@@ -70,18 +73,25 @@ def run2d(params=None, frames=0, progress=False, **changes):
     if prep:
         automaton2d.advance(h, params, grid, phases[:prep], alphas[:prep])
     x, y = grid.x, grid.y
-    radii, rounds = [], []
+    window = min(params.kink_rotations, params.rotations)
+    radii, residuals, rounds, regions = [], [], [], []
     frame_steps = np.unique(np.linspace(0, n - 1, frames).round().astype(int)) if frames else ()
     bar = tqdm(range(params.rotations), desc="rotations", unit="rot", disable=not progress)
     for r in bar:
         sl = slice(prep + r * n, prep + (r + 1) * n)
         last = r == params.rotations - 1
         stats = automaton2d.advance(h, params, grid, phases[sl], alphas[sl], frame_steps if last else ())
-        kink = kinks2d.find_kink(stats.h_max - stats.h_min, grid.mask, x, y, params.fluid_threshold)
+        region = kinks2d.axis_region(
+            kinks2d.fluid_map(stats.h_max - stats.h_min, grid.mask, params.fluid_threshold), x, y, grid.mask
+        )
+        regions = [*regions[-(window - 1) :], region] if window > 1 else [region]
+        kink = kinks2d.region_kink(region, grid.mask, x, y)
         radii.append(np.nan if kink is None else kink.radius)
+        residuals.append(np.nan if kink is None else kink.residual)
         rounds.append(int(stats.rounds.max()))
     height_range = stats.h_max - stats.h_min
-    fluid = kinks2d.axis_region(kinks2d.fluid_map(height_range, grid.mask, params.fluid_threshold), x, y, grid.mask)
+    fluid = kinks2d.persistent_region(regions, x, y, grid.mask)
+    kink = kinks2d.region_kink(fluid, grid.mask, x, y)
     outside = ~grid.mask
     ds = xr.Dataset(
         {
@@ -91,9 +101,27 @@ def run2d(params=None, frames=0, progress=False, **changes):
                 np.where(outside, np.nan, height_range),
                 {"long_name": "height range over the last rotation", "units": "g/omega^2"},
             ),
-            "fluid": (("y", "x"), fluid.astype(np.int8), {"long_name": "fluid-like region holding the axis"}),
+            "fluid": (
+                ("y", "x"),
+                fluid.astype(np.int8),
+                {"long_name": f"fluid-like in each of the last {window} rotations, around the axis"},
+            ),
+            "fluid_rotations": (
+                ("y", "x"),
+                np.sum(regions, axis=0).astype(np.int16),
+                {"long_name": f"rotations of the last {window} in which the cell was fluid-like"},
+            ),
             "mask": (("y", "x"), grid.mask.astype(np.int8), {"long_name": "inside the container"}),
-            "R_k_rotation": ("rotation", np.array(radii), {"long_name": "fitted kink radius after each rotation"}),
+            "R_k_rotation": (
+                "rotation",
+                np.array(radii),
+                {"long_name": "radius of the circle fitted to the fluid-like region of each rotation alone"},
+            ),
+            "residual_rotation": (
+                "rotation",
+                np.array(residuals),
+                {"long_name": "relative rms residual of that circle"},
+            ),
             "rounds_max": ("rotation", np.array(rounds), {"long_name": "most relaxation rounds of one step"}),
         },
         coords={
@@ -118,6 +146,7 @@ def run2d(params=None, frames=0, progress=False, **changes):
         R_c=float(theory.critical_radius(params.alpha, params.theta_f)),
         R_c_phi=float(theory.azimuthal_critical_radius(params.alpha, params.theta_f)),
         mass_drift=float((h[grid.mask].sum() - mass0) / mass0) if mass0 else 0.0,
+        kink_window=window,
         conventions="phase 90 deg puts +x highest; the bucket turns anticlockwise seen from above",
     )
     if kink is None:
@@ -148,6 +177,7 @@ def summary2d(ds):
         "kink_residual": json_number(a.get("kink_residual")),
         "R_c": json_number(a["R_c"]),
         "R_c_phi": json_number(a["R_c_phi"]),
+        "kink_window": int(a["kink_window"]),
         "R_k_rotation": [json_number(v) for v in ds.R_k_rotation.values],
         "mass_drift": json_number(a["mass_drift"]),
         "fluid_fraction": json_number(ds.fluid.sum() / ds["mask"].sum()),
