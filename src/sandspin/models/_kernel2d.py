@@ -300,14 +300,8 @@ def _relax_segment(h, grid, cells, slot0, chunk0, dj, di, field, rule, row, stat
     mask, nx, x_off, y_off, dr = grid[0], grid[1], grid[2], grid[3], grid[4]
     up_x, up_y, sin_a, n_z = field
     tan_f, tan_s, sideways, tol, backward_code, max_sweeps = rule
-    bond_time, chunk_time, checked, safe, chunk_safe, no_counts = (
-        state[0],
-        state[1],
-        state[2],
-        state[3],
-        state[4],
-        state[8],
-    )
+    bond_time, chunk_time, checked, safe, chunk_safe = state[:5]
+    no_counts = state[8]
     n = cells.shape[0]
     nb = n - 1
     buf, lo, hi, before = row[:n], row[n : 2 * n], row[2 * n : 3 * n], row[3 * n : 4 * n]
