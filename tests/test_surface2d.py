@@ -284,6 +284,10 @@ def test_cli_run2d_writes_the_run_and_figure_1_and_refuses_bad_input(tmp_path, c
     assert "radius = -1.0 is out of range" in capsys.readouterr().err
     assert main(["run2d", "--box", "2", "2", "--axis", "3", "0"]) == 2
     assert "axis_x, axis_y = (3, 0) is out of range" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as stop:
+        main(["run2d", "--kink-rotations", "0"])
+    assert stop.value.code == 2
+    assert "kink_rotations = 0 is out of range: allowed integer kink_rotations >= 1" in capsys.readouterr().err
 
 
 def test_a_box_spun_about_an_axis_on_its_side_wall_has_a_kink_centred_on_that_wall():

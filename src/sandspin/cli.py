@@ -34,15 +34,22 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def _rotation_count(text):
-    """``--rotations``: an integer >= 1, checked here so the message names the flag."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"rotations = {text!r} is not an integer") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"rotations = {value} is out of range: allowed integer rotations >= 1")
-    return value
+def _count(name):
+    """The parser of an option that takes an integer >= 1, checked here so the message names it."""
+
+    def parse(text):
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} = {text!r} is not an integer") from None
+        if value < 1:
+            raise argparse.ArgumentTypeError(f"{name} = {value} is out of range: allowed integer {name} >= 1")
+        return value
+
+    return parse
+
+
+_rotation_count = _count("rotations")
 
 
 def _model_options(p):
@@ -84,7 +91,7 @@ def _surface_options(p):
     p.add_argument("--rotations", type=_rotation_count, help=f"rotations at the tilt (default {d.rotations})")
     p.add_argument(
         "--kink-rotations",
-        type=_rotation_count,
+        type=_count("kink_rotations"),
         help=f"the kink borders sand fluid-like in each of the last N rotations (default {d.kink_rotations})",
     )
     p.add_argument("--neighbours", type=int, help=f"4 or 8 (default {d.neighbours})")
@@ -179,7 +186,10 @@ def build_parser():
     p.add_argument("--out", help="write the run to this NetCDF file")
     p.add_argument("--checkpoint", help="save the run's state to this file (.npz) and resume from it when it exists")
     p.add_argument(
-        "--checkpoint-every", type=_rotation_count, default=10, help="rotations between checkpoints (default 10)"
+        "--checkpoint-every",
+        type=_count("checkpoint_every"),
+        default=10,
+        help="rotations between checkpoints (default 10)",
     )
     _bucket_options(p)
     _grid_options(p)
@@ -249,7 +259,9 @@ def build_parser():
         default = getattr(_DEM_DEFAULTS, name)
         q.add_argument("--" + name.replace("_", "-"), type=kind, default=default, help=f"default {default}")
     q.add_argument("--np", type=int, default=1, help="MPI ranks (default 1)")
-    q.add_argument("--checkpoint-every", type=_rotation_count, default=1, help="rotations between restarts (default 1)")
+    q.add_argument(
+        "--checkpoint-every", type=_count("checkpoint_every"), default=1, help="rotations between restarts (default 1)"
+    )
     q.add_argument("--json", action="store_true", help="print one JSON object")
 
     p = sub.add_parser("materials", help="the registered granular materials")
