@@ -5,7 +5,7 @@ import os
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import LightSource
-from matplotlib.patches import FancyArrowPatch
+from matplotlib.patches import FancyArrowPatch, Patch
 from PIL import Image
 
 from .._io import atomic_path
@@ -13,13 +13,19 @@ from ._write import write_figure
 
 
 def _relief(ax, ds, h):
-    """The surface as shaded relief, the fluid-like region tinted, the container outside grey."""
+    """The surface as shaded relief, the fluid-like region tinted, the container outside grey.
+
+    Blue: fluid-like in every rotation of the kink's window; pale blue: in some of them.
+    """
     x, y = ds.x.values, ds.y.values
     extent = (x[0], x[-1], y[0], y[-1])
     filled = np.where(np.isnan(h), np.nanmean(h), h)
     shade = LightSource(azdeg=315, altdeg=35).hillshade(filled, vert_exag=2.0, dx=x[1] - x[0], dy=y[1] - y[0])
     ax.imshow(np.where(np.isnan(h), np.nan, shade), origin="lower", extent=extent, cmap="copper", vmin=0, vmax=1)
     tint = np.where(ds.fluid.values == 1, 1.0, np.nan)
+    if "fluid_rotations" in ds:
+        # Reached by avalanches in some rotations of the kink's window, not in all: paler.
+        tint = np.where((ds.fluid_rotations.values > 0) & np.isnan(tint), 0.35, tint)
     ax.imshow(tint, origin="lower", extent=extent, cmap="Blues", vmin=0, vmax=1.6, alpha=0.45)
     ax.set_facecolor("0.85")
     ax.set_aspect("equal")
@@ -50,6 +56,13 @@ def top_view(ds, ax=None):
             label=f"fitted kink, R_k = {a['R_k']:.2f} (residual {100 * a['kink_residual']:.1f} %)",
         )
     _circle(ax, 0, 0, a["R_c_phi"], color="tab:orange", ls="--", lw=1, label=f"R_c^φ = {a['R_c_phi']:.2f}")
+    handles = ax.get_legend_handles_labels()[0]
+    if "kink_window" in a:
+        blue = plt.get_cmap("Blues")
+        handles += [
+            Patch(color=blue(1 / 1.6), alpha=0.45, label=f"fluid-like in all of the last {a['kink_window']} rotations"),
+            Patch(color=blue(0.35 / 1.6), alpha=0.45, label="… in some of them"),
+        ]
     ax.plot(0, 0, "w+", ms=10, mew=2)
     span = min(xlim[1] - xlim[0], ylim[1] - ylim[0])
     cx, cy = xlim[1] - 0.12 * span, ylim[1] - 0.12 * span
@@ -66,7 +79,7 @@ def top_view(ds, ax=None):
     ax.text(cx + 0.02 * span, cy - 0.04 * span, "ω", ha="center")
     ax.set_xlim(xlim)
     ax.set_ylim(ylim)
-    ax.legend(loc="lower left", fontsize=8, framealpha=0.8)
+    ax.legend(handles=handles, loc="lower left", fontsize=8, framealpha=0.8)
     ax.set_title(f"top view, α = {a['alpha']:g}°, θ_f = {a['theta_f']:g}°, {a['rotations']} rotations")
     return ax
 
