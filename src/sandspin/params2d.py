@@ -149,8 +149,9 @@ class SurfaceParams:
     init : {"tilt", "spin-then-tilt"}
         Preparation, as in 1D.
     rotations : int
-        Rotations at the final tilt (default 20: the border of the fluid-like
-        region settles within about 10).
+        Rotations at the final tilt (default 30: at α = 45° the kink's radius
+        settles within about 5, the shape of its border within 20;
+        docs/model.md).
     kink_rotations : int
         The window of the kink: a cell is fluid-like if it moved (height range
         above ``fluid_threshold`` of the largest) in each of the last
@@ -187,7 +188,7 @@ class SurfaceParams:
     dR: float = 0.05
     container: Container = field(default_factory=Container)
     init: str = "tilt"
-    rotations: int = 20
+    rotations: int = 30
     kink_rotations: int = 10
     tilt_rotations: int = 10
     fill: float = 2.0
