@@ -8,6 +8,8 @@ Examples
 (['x', 'y'], 'none')
 """
 
+from collections import deque
+
 import numpy as np
 import xarray as xr
 from tqdm.auto import tqdm
@@ -74,7 +76,8 @@ def run2d(params=None, frames=0, progress=False, **changes):
         automaton2d.advance(h, params, grid, phases[:prep], alphas[:prep])
     x, y = grid.x, grid.y
     window = min(params.kink_rotations, params.rotations)
-    radii, residuals, rounds, regions = [], [], [], []
+    radii, residuals, rounds = [], [], []
+    regions = deque(maxlen=window)  # the fluid-like region of each rotation in the kink's window
     frame_steps = np.unique(np.linspace(0, n - 1, frames).round().astype(int)) if frames else ()
     bar = tqdm(range(params.rotations), desc="rotations", unit="rot", disable=not progress)
     for r in bar:
@@ -84,7 +87,7 @@ def run2d(params=None, frames=0, progress=False, **changes):
         region = kinks2d.axis_region(
             kinks2d.fluid_map(stats.h_max - stats.h_min, grid.mask, params.fluid_threshold), x, y, grid.mask
         )
-        regions = [*regions[-(window - 1) :], region] if window > 1 else [region]
+        regions.append(region)
         kink = kinks2d.region_kink(region, grid.mask, x, y)
         radii.append(np.nan if kink is None else kink.radius)
         residuals.append(np.nan if kink is None else kink.residual)
@@ -108,7 +111,7 @@ def run2d(params=None, frames=0, progress=False, **changes):
             ),
             "fluid_rotations": (
                 ("y", "x"),
-                np.sum(regions, axis=0).astype(np.int16),
+                np.sum(list(regions), axis=0).astype(np.int16),
                 {"long_name": f"rotations of the last {window} in which the cell was fluid-like"},
             ),
             "mask": (("y", "x"), grid.mask.astype(np.int8), {"long_name": "inside the container"}),
