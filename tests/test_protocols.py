@@ -1,9 +1,12 @@
 """Schedules as data: validation, the values each segment gives, TOML files and the ready-made protocols."""
 
+import json
+
 import numpy as np
 import pytest
 
 from sandspin import protocols
+from sandspin._validate import ParameterError
 from sandspin.protocols import Schedule, Segment
 
 
@@ -121,3 +124,151 @@ def test_ready_made_refuses_options_it_does_not_take():
 
 def test_omega_squared_over_g():
     assert protocols.omega_squared_over_g(60.0, 9.81) == pytest.approx((2 * np.pi) ** 2 / 9.81)
+
+
+@pytest.mark.parametrize(
+    "text,message,parameter",
+    [
+        (
+            'rpm = "fast"\n[[segment]]\nrotations = 1\n',
+            "rpm = 'fast' is not a number: allowed 0 < rpm (rev/min)",
+            "rpm",
+        ),
+        ("rpm = 150\nsegment = 5\n", "segment = 5 is not allowed: give one or more [[segment]] tables", "segment"),
+        (
+            "rpm = 150\n[segment]\nrotations = 1\n",
+            "segment = {'rotations': 1} is not allowed: give one or more [[segment]] tables",
+            "segment",
+        ),
+        ("rpm = 150\nsegment = []\n", "segment = [] is not allowed", "segment"),
+        (
+            "rpm = 150\nsegment = [1]\n",
+            "segment 1 = 1 is not allowed: give a table of segment keys (rotations, alpha, rpm, change, until_steady)",
+            "segment[1]",
+        ),
+        (
+            "rpm = 150\n[[segment]]\nrotations = [1]\n",
+            "segment 1: rotations = [1] is not a number: allowed 0 < rotations (rotations)",
+            "segment[1].rotations",
+        ),
+        (
+            'rpm = 150\n[[segment]]\nrotations = "3"\n',
+            "segment 1: rotations = '3' is not a number",
+            "segment[1].rotations",
+        ),
+        (
+            'rpm = 150\n[[segment]]\nrotations = 1\n[[segment]]\nrotations = 1\nrpm = "up"\n',
+            "segment 2: rpm = 'up' is not a number: allowed 0 < rpm (rev/min)",
+            "segment[2].rpm",
+        ),
+        (
+            'rpm = 150\n[[segment]]\nrotations = 1\nuntil_steady = "yes"\n',
+            "segment 1: until_steady = 'yes' is not allowed: choose true or false",
+            "segment[1].until_steady",
+        ),
+        (
+            "rpm = 150\n[[segment]]\nrotations = 1\nrpm = 200\nchange = 3\n",
+            "segment 1: change = 3 is not allowed: choose one of hold, ramp, jump",
+            "segment[1].change",
+        ),
+        (
+            "alpha = true\nrpm = 150\n[[segment]]\nrotations = 1\n",
+            "alpha = True is not a number: allowed 0 <= alpha < 90 (degrees)",
+            "alpha",
+        ),
+        ("name = 3\nrpm = 150\n[[segment]]\nrotations = 1\n", "name = 3 is not allowed: give a string", "name"),
+        (
+            "surface = 2\nrpm = 150\n[[segment]]\nrotations = 1\n",
+            "surface = 2 is not allowed: choose one of level, cone",
+            "surface",
+        ),
+        (
+            "rpm = 1979-05-27\n[[segment]]\nrotations = 1\n",
+            "rpm = datetime.date(1979, 5, 27) is not a number",
+            "rpm",
+        ),
+    ],
+)
+def test_toml_of_the_wrong_type_gives_one_line_naming_the_parameter(tmp_path, text, message, parameter):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(ParameterError) as err:
+        protocols.read_toml(path)
+    assert str(err.value).startswith(message) and "\n" not in str(err.value)
+    assert err.value.parameter == parameter
+    json.dumps(err.value.as_dict())
+
+
+def test_invalid_toml_is_one_line(tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text("rpm = 150\n[[segment\n")
+    with pytest.raises(ValueError) as err:
+        protocols.read_toml(path)
+    assert "is not valid TOML" in str(err.value) and "\n" not in str(err.value)
+
+
+def test_schedule_in_python_refuses_wrong_types():
+    with pytest.raises(ValueError, match="segments = 5 is not allowed: give a non-empty list of segments"):
+        Schedule(5)
+    with pytest.raises(ValueError, match="segments = 'abc' is not allowed"):
+        Schedule("abc")
+    with pytest.raises(ValueError, match=r"alpha = None is not allowed: give the tilt at the start"):
+        Schedule([Segment(1)], alpha=None)
+    assert Schedule((Segment(1), {"rotations": 2})).segments[1] == Segment(2)
+
+
+@pytest.mark.parametrize(
+    "kwargs,message",
+    [
+        ({"changes": -1}, "changes = -1 is out of range: allowed integer changes >= 0"),
+        ({"changes": 2.5}, "changes = 2.5 is not an integer: allowed integer changes >= 0"),
+        ({"low": 300, "high": 150}, "high = 150 is out of range: allowed high >= low = 300 (rev/min)"),
+        ({"low": "slow"}, "low = 'slow' is not a number: allowed 0 < low (rev/min)"),
+        ({"high": 0}, "high = 0 is out of range: allowed 0 < high (rev/min)"),
+        ({"rng": 2.5}, "rng = 2.5 is not an integer: allowed a numpy.random.Generator or an integer seed rng >= 0"),
+        ({"rng": "7"}, "rng = '7' is not an integer"),
+        ({"rng": -1}, "rng = -1 is out of range: allowed a numpy.random.Generator or an integer seed rng >= 0"),
+        ({"rng": None}, "rng = None is not an integer"),
+        ({"rpm_to": "x"}, "rpm_to = 'x' is not a number: allowed 0 < rpm_to (rev/min)"),
+        ({"rotations": 0}, "rotations = 0 is out of range: allowed 0 < rotations (rotations)"),
+        ({"alpha": 95}, "alpha = 95 is out of range: allowed 0 <= alpha < 90 (degrees)"),
+    ],
+)
+def test_random_omega_refuses_bad_options(kwargs, message):
+    with pytest.raises(ParameterError) as err:
+        protocols.omega_random(**kwargs)
+    assert str(err.value).startswith(message) and "\n" not in str(err.value)
+
+
+def test_random_omega_takes_numpy_integers_and_no_changes():
+    assert protocols.omega_random(np.int64(4), changes=np.int64(5)) == protocols.omega_random(4, changes=5)
+    assert len(protocols.omega_random(changes=0).segments) == 1
+
+
+@pytest.mark.parametrize(
+    "name,options,message",
+    [
+        ("omega-up", {"rpm_from": "x"}, "rpm_from = 'x' is not a number: allowed 0 < rpm_from (rev/min)"),
+        ("omega-down", {"rpm_to": -5}, "rpm_to = -5 is out of range"),
+        ("alpha-jump", {"alpha_to": 90}, "alpha_to = 90 is out of range: allowed 0 <= alpha_to < 90 (degrees)"),
+        ("alpha-jump", {"rotations": "many"}, "rotations = 'many' is not a number"),
+        ("spin-then-tilt", {"tilt_rotations": -1}, "tilt_rotations = -1 is out of range: allowed 0 <= tilt_rotations"),
+        ("omega-random", {"changes": -1}, "changes = -1 is out of range"),
+        ("omega-random", {"seed": 1}, "seed is not allowed for protocol 'omega-random': allowed rng, rpm_to"),
+        ("tilt-then-spin", {"alpha_to": 50}, "alpha_to is not allowed for protocol 'tilt-then-spin'"),
+        (3, {}, "protocol = 3 is not allowed: choose one of tilt-then-spin"),
+    ],
+)
+def test_ready_made_names_the_bad_option(name, options, message):
+    with pytest.raises(ParameterError) as err:
+        protocols.ready_made(name, **options)
+    assert str(err.value).startswith(message) and "\n" not in str(err.value)
+
+
+def test_omega_steps_refuses_bad_rates():
+    with pytest.raises(ValueError, match=r"rpms\[1\] = 'x' is not a number"):
+        protocols.omega_steps([150, "x"])
+    with pytest.raises(ValueError, match="rpms = 150 is not allowed: give a list of rates"):
+        protocols.omega_steps(150)
+    with pytest.raises(ValueError, match=r"rpms = \[\] is not allowed"):
+        protocols.omega_steps([])

@@ -32,21 +32,34 @@ Examples
 >>> Segment(rotations=-1)
 Traceback (most recent call last):
 ...
-ValueError: rotations = -1 is out of range: allowed 0 < rotations (rotations)
+sandspin._validate.ParameterError: rotations = -1 is out of range: allowed 0 < rotations (rotations)
 >>> Schedule([{"rotations": 2, "rpm": 0}], rpm=100)
 Traceback (most recent call last):
 ...
-ValueError: segment 1: rpm = 0 is out of range: allowed 0 < rpm (rev/min)
+sandspin._validate.ParameterError: segment 1: rpm = 0 is out of range: allowed 0 < rpm (rev/min)
+
+Every bad value raises :class:`~sandspin._validate.ParameterError` (a
+``ValueError``) with one line naming it; inside a segment its ``parameter``
+says where, e.g. ``segment[1].rpm``.
 """
 
 import math
+import numbers
 import os
 import tomllib
 from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
-from ._validate import check_choice, check_number, check_optional_number
+from ._validate import (
+    ParameterError,
+    check_bool,
+    check_choice,
+    check_int,
+    check_number,
+    check_optional_number,
+    check_string,
+)
 
 CHANGES = ("hold", "ramp", "jump")
 SURFACES = ("level", "cone")
@@ -58,6 +71,10 @@ def _check_alpha(name, value):
 
 def _check_rpm(name, value):
     return check_optional_number(name, value, 0.0, math.inf, low_open=True, unit="rev/min")
+
+
+def _check_rotations(name, value, low_open=True):
+    return check_number(name, value, 0.0, math.inf, low_open=low_open, unit="rotations")
 
 
 def omega_squared_over_g(rpm, g):
@@ -94,20 +111,31 @@ class Segment:
 
     def __post_init__(self):
         set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
-        set_("rotations", check_number("rotations", self.rotations, 0.0, math.inf, low_open=True, unit="rotations"))
+        set_("rotations", _check_rotations("rotations", self.rotations))
         set_("alpha", _check_alpha("alpha", self.alpha))
         set_("rpm", _check_rpm("rpm", self.rpm))
         targets = self.alpha is not None or self.rpm is not None
         change = self.change if self.change is not None else ("jump" if targets else "hold")
         set_("change", check_choice("change", change, CHANGES))
         if change == "hold" and targets:
-            raise ValueError("change = 'hold' is not allowed with a target alpha or rpm: use 'jump' or 'ramp'")
+            raise ParameterError(
+                "change = 'hold' is not allowed with a target alpha or rpm: use 'jump' or 'ramp'",
+                "change",
+                change,
+                ["jump", "ramp"],
+            )
         if change != "hold" and not targets:
-            raise ValueError(f"change = {change!r} needs a target: give alpha or rpm")
-        if not isinstance(self.until_steady, bool):
-            raise ValueError(f"until_steady = {self.until_steady!r} is not allowed: choose true or false")
+            raise ParameterError(
+                f"change = {change!r} needs a target: give alpha or rpm", "change", change, "a target alpha or rpm"
+            )
+        check_bool("until_steady", self.until_steady)
         if self.until_steady and change == "ramp":
-            raise ValueError("until_steady = true is not allowed for a ramp: a ramp ends when it reaches its target")
+            raise ParameterError(
+                "until_steady = true is not allowed for a ramp: a ramp ends when it reaches its target",
+                "until_steady",
+                True,
+                "false for a ramp",
+            )
 
     def steps(self, steps_per_rotation):
         """Number of steps, ``round(rotations · steps_per_rotation)`` (at least one)."""
@@ -152,20 +180,35 @@ class Schedule:
     name: str = "custom"
 
     def __post_init__(self):
+        if self.alpha is None:  # a schedule starts somewhere
+            raise ParameterError(
+                "alpha = None is not allowed: give the tilt at the start", "alpha", None, "0 <= alpha < 90 (degrees)"
+            )
         object.__setattr__(self, "alpha", _check_alpha("alpha", self.alpha))
         object.__setattr__(self, "rpm", _check_rpm("rpm", self.rpm))
         check_choice("surface", self.surface, SURFACES)
-        if isinstance(self.segments, Segment | dict) or not self.segments:
-            raise ValueError(f"segments = {self.segments!r} is not allowed: give a non-empty list of segments")
+        check_string("name", self.name)
+        _check_segment_list("segments", self.segments)
         segments = []
         for i, seg in enumerate(self.segments, start=1):
+            if not isinstance(seg, Segment | dict):
+                what = f"a table of segment keys ({', '.join(f.name for f in fields(Segment))})"
+                raise ParameterError(
+                    f"segment {i} = {seg!r} is not allowed: give {what}",
+                    f"segment[{i}]",
+                    seg,
+                    "a table of segment keys",
+                )
             try:
                 segments.append(_segment(seg))
-            except ValueError as err:
-                raise ValueError(f"segment {i}: {err}") from None
+            except ParameterError as err:
+                raise err.within(f"segment {i}", f"segment[{i}].{err.parameter}") from None
             if self.rpm is None and segments[-1].rpm is not None:
-                raise ValueError(
-                    f"segment {i}: rpm is not allowed in a dimensionless schedule (give the schedule an rpm)"
+                raise ParameterError(
+                    f"segment {i}: rpm is not allowed in a dimensionless schedule (give the schedule an rpm)",
+                    f"segment[{i}].rpm",
+                    segments[-1].rpm,
+                    "no rpm in a dimensionless schedule",
                 )
         object.__setattr__(self, "segments", tuple(segments))
 
@@ -188,30 +231,53 @@ class Schedule:
         return out
 
 
+def _check_segment_list(name, segments):
+    """A non-empty list (or tuple) of segments, not one segment, a number or a string."""
+    if not isinstance(segments, list | tuple) or not segments:
+        what = "one or more [[segment]] tables" if name == "segment" else "a non-empty list of segments"
+        raise ParameterError(f"{name} = {segments!r} is not allowed: give {what}", name, segments, what)
+
+
 def _segment(seg):
     if isinstance(seg, Segment):
         return seg
-    if not isinstance(seg, dict):
-        raise ValueError(f"segment = {seg!r} is not allowed: give a table of segment keys")
     allowed = [f.name for f in fields(Segment)]
-    unknown = sorted(set(seg) - set(allowed))
+    unknown = sorted(set(seg) - set(allowed), key=str)
     if unknown:
-        raise ValueError(f"unknown key {unknown[0]!r}: allowed keys are {', '.join(allowed)}")
+        raise ParameterError(
+            f"unknown key {unknown[0]!r}: allowed keys are {', '.join(allowed)}",
+            str(unknown[0]),
+            seg[unknown[0]],
+            allowed,
+        )
     if "rotations" not in seg:
-        raise ValueError("rotations is missing: give the segment's duration in rotations")
+        raise ParameterError(
+            "rotations is missing: give the segment's duration in rotations", "rotations", None, "0 < rotations"
+        )
     return Segment(**seg)
 
 
 def from_dict(data):
     """A :class:`Schedule` from plain data: top-level keys and a ``segment`` list."""
     if not isinstance(data, dict):
-        raise ValueError(f"protocol = {data!r} is not allowed: give a table")
-    allowed = ("name", "alpha", "rpm", "surface", "segment")
-    unknown = sorted(set(data) - set(allowed))
+        raise ParameterError(f"protocol = {data!r} is not allowed: give a table", "protocol", data, "a table")
+    allowed = ["name", "alpha", "rpm", "surface", "segment"]
+    unknown = sorted(set(data) - set(allowed), key=str)
     if unknown:
-        raise ValueError(f"unknown key {unknown[0]!r} in the protocol: allowed keys are {', '.join(allowed)}")
+        raise ParameterError(
+            f"unknown key {unknown[0]!r} in the protocol: allowed keys are {', '.join(allowed)}",
+            str(unknown[0]),
+            data[unknown[0]],
+            allowed,
+        )
     if "segment" not in data:
-        raise ValueError("segment is missing: give at least one [[segment]] table")
+        raise ParameterError(
+            "segment is missing: give at least one [[segment]] table",
+            "segment",
+            None,
+            "one or more [[segment]] tables",
+        )
+    _check_segment_list("segment", data["segment"])
     return Schedule(
         data["segment"],
         **{k: data[k] for k in ("alpha", "rpm", "surface", "name") if k in data},
@@ -224,9 +290,14 @@ def read_toml(path):
         with open(path, "rb") as f:
             data = tomllib.load(f)
     except OSError as err:
-        raise ValueError(f"protocol = {str(path)!r} cannot be read: {err.strerror}") from None
+        raise ParameterError(
+            f"protocol = {str(path)!r} cannot be read: {err.strerror}", "protocol", str(path), "a readable TOML file"
+        ) from None
     except tomllib.TOMLDecodeError as err:
-        raise ValueError(f"protocol = {str(path)!r} is not valid TOML: {err}") from None
+        message = " ".join(str(err).split())  # one line
+        raise ParameterError(
+            f"protocol = {str(path)!r} is not valid TOML: {message}", "protocol", str(path), "a TOML file"
+        ) from None
     data.setdefault("name", os.path.splitext(os.path.basename(str(path)))[0])
     return from_dict(data)
 
@@ -239,11 +310,15 @@ STEADY_ROTATIONS_MAX = 60
 
 def tilt_then_spin(alpha=45.0, rpm=None, rotations=STEADY_ROTATIONS_MAX):
     """Fig. 5(a): tilt the bucket at rest (level surface), then spin until the kink is steady."""
+    rotations = _check_rotations("rotations", rotations)
     return Schedule([Segment(rotations, until_steady=True)], alpha=alpha, rpm=rpm, name="tilt-then-spin")
 
 
 def spin_then_tilt(alpha=45.0, rpm=None, tilt_rotations=10, rotations=STEADY_ROTATIONS_MAX):
     """Fig. 5(b): a conical heap spun upright for one rotation, tilted linearly over ``tilt_rotations``."""
+    alpha = _check_alpha("alpha", alpha)
+    tilt_rotations = _check_rotations("tilt_rotations", tilt_rotations, low_open=False)
+    rotations = _check_rotations("rotations", rotations)
     if tilt_rotations:
         tilt = [Segment(tilt_rotations, alpha=alpha, change="ramp"), Segment(rotations, until_steady=True)]
     else:
@@ -253,6 +328,8 @@ def spin_then_tilt(alpha=45.0, rpm=None, tilt_rotations=10, rotations=STEADY_ROT
 
 def alpha_jump(alpha_from=40.0, alpha_to=65.0, rpm=230.0, rotations=STEADY_ROTATIONS_MAX):
     """The paper's hysteresis run: a steady kink at ``alpha_from``, then α jumps to ``alpha_to`` at fixed ω."""
+    alpha_from, alpha_to = _check_alpha("alpha_from", alpha_from), _check_alpha("alpha_to", alpha_to)
+    rotations = _check_rotations("rotations", rotations)
     steady = Segment(rotations, until_steady=True)
     jump = Segment(rotations, alpha=alpha_to, until_steady=True)
     return Schedule([steady, jump], alpha=alpha_from, rpm=rpm, name="alpha-jump")
@@ -260,9 +337,15 @@ def alpha_jump(alpha_from=40.0, alpha_to=65.0, rpm=230.0, rotations=STEADY_ROTAT
 
 def omega_steps(rpms, alpha=45.0, rotations=STEADY_ROTATIONS_MAX, name="omega-steps"):
     """Tilt then spin at ``rpms[0]``; then jump to each next rate, each held until the kink is steady."""
-    rpms = [float(r) for r in rpms]
+    if isinstance(rpms, str) or not hasattr(rpms, "__iter__"):
+        raise ParameterError(
+            f"rpms = {rpms!r} is not allowed: give a list of rates (rev/min)", "rpms", rpms, "a list of rates"
+        )
+    rpms = list(rpms)
     if not rpms:
-        raise ValueError("rpms = [] is not allowed: give at least one rate")
+        raise ParameterError("rpms = [] is not allowed: give at least one rate", "rpms", [], "at least one rate")
+    rpms = [_check_rpm(f"rpms[{i}]", r) for i, r in enumerate(rpms)]
+    rotations = _check_rotations("rotations", rotations)
     segments = [Segment(rotations, until_steady=True)]
     segments += [Segment(rotations, rpm=r, until_steady=True) for r in rpms[1:]]
     return Schedule(segments, alpha=alpha, rpm=rpms[0], name=name)
@@ -270,24 +353,50 @@ def omega_steps(rpms, alpha=45.0, rotations=STEADY_ROTATIONS_MAX, name="omega-st
 
 def omega_up(rpm_from=150.0, rpm_to=250.0, alpha=45.0, rotations=STEADY_ROTATIONS_MAX):
     """ω raised in one step."""
+    rpm_from, rpm_to = _check_rpm("rpm_from", rpm_from), _check_rpm("rpm_to", rpm_to)
     return omega_steps([rpm_from, rpm_to], alpha, rotations, name="omega-up")
 
 
 def omega_down(rpm_from=250.0, rpm_to=150.0, alpha=45.0, rotations=STEADY_ROTATIONS_MAX):
     """ω lowered in one step."""
+    rpm_from, rpm_to = _check_rpm("rpm_from", rpm_from), _check_rpm("rpm_to", rpm_to)
     return omega_steps([rpm_from, rpm_to], alpha, rotations, name="omega-down")
 
 
 def omega_random(rng=0, rpm_to=200.0, alpha=45.0, changes=4, low=150.0, high=300.0, rotations=STEADY_ROTATIONS_MAX):
     """``changes`` rates drawn uniformly from ``[low, high]`` (seeded), then ``rpm_to``.
 
-    ``rng`` is a :class:`numpy.random.Generator` or a seed.
+    ``rng`` is a :class:`numpy.random.Generator` or a seed (an integer >= 0).
+
+    Examples
+    --------
+    >>> omega_random(changes=-1)
+    Traceback (most recent call last):
+    ...
+    sandspin._validate.ParameterError: changes = -1 is out of range: allowed integer changes >= 0
     """
-    rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+    if not isinstance(rng, np.random.Generator):
+        allowed = "a numpy.random.Generator or an integer seed rng >= 0"
+        integer = isinstance(rng, numbers.Integral) and not isinstance(rng, bool)
+        if not integer or rng < 0:
+            why = "is out of range" if integer else "is not an integer"
+            raise ParameterError(f"rng = {rng!r} {why}: allowed {allowed}", "rng", rng, allowed)
+        rng = np.random.default_rng(int(rng))
+    changes = check_int("changes", changes, 0)
+    rpm_to = _check_rpm("rpm_to", rpm_to)
+    given_high = high
     low, high = _check_rpm("low", low), _check_rpm("high", high)
+    if low is None or high is None:
+        raise ParameterError(
+            f"low, high = {low!r}, {high!r} is not allowed: give both rates (rev/min)",
+            "low" if low is None else "high",
+            None,
+            "0 < rate (rev/min)",
+        )
     if high < low:
-        raise ValueError(f"high = {high!r} is out of range: allowed high >= low = {low!r}")
-    rates = rng.uniform(low, high, size=int(changes)).round(1).tolist()
+        allowed = f"high >= low = {low:g} (rev/min)"
+        raise ParameterError(f"high = {given_high!r} is out of range: allowed {allowed}", "high", given_high, allowed)
+    rates = rng.uniform(low, high, size=changes).round(1).tolist()
     return omega_steps([*rates, rpm_to], alpha, rotations, name="omega-random")
 
 
@@ -316,19 +425,27 @@ def ready_made(name, **options):
     --------
     >>> ready_made("omega-up", rpm_to=300).segments[-1].rpm
     300.0
-    >>> ready_made("alpha-jump", rpm_from=100)
-    Traceback (most recent call last):
-    ...
-    ValueError: rpm_from is not allowed for protocol 'alpha-jump': allowed alpha_from, alpha_to, rpm, rotations
+    >>> try:
+    ...     ready_made("alpha-jump", rpm_from=100)
+    ... except ValueError as err:
+    ...     print(err)
+    rpm_from is not allowed for protocol 'alpha-jump': allowed alpha_from, alpha_to, rpm, rotations
     """
     import inspect
 
-    build = PROTOCOLS.get(name)
+    build = PROTOCOLS.get(name) if isinstance(name, str) else None
     if build is None:
-        raise ValueError(f"protocol = {name!r} is not allowed: choose one of {', '.join(PROTOCOLS)}, or a TOML file")
+        raise ParameterError(
+            f"protocol = {name!r} is not allowed: choose one of {', '.join(PROTOCOLS)}, or a TOML file",
+            "protocol",
+            name,
+            [*PROTOCOLS, "a TOML file"],
+        )
     allowed = list(inspect.signature(build).parameters)
     given = {k: v for k, v in options.items() if v is not None}
     for key in given:
         if key not in allowed:
-            raise ValueError(f"{key} is not allowed for protocol {name!r}: allowed {', '.join(allowed)}")
+            raise ParameterError(
+                f"{key} is not allowed for protocol {name!r}: allowed {', '.join(allowed)}", key, given[key], allowed
+            )
     return build(**given)
