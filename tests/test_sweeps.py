@@ -43,6 +43,9 @@ def test_parse_values():
     assert sw.parse_values("init", "tilt") == ["tilt"]
     with pytest.raises(ValueError, match="alpha = 'x' is not a number"):
         sw.parse_values("alpha", "x")
+    for text in ("2.5", "10:31:2.5", "10,x"):
+        with pytest.raises(ValueError, match="max_rotations = '(2.5|x)' is not an integer: allowed integers"):
+            sw.parse_values("max_rotations", text)
     with pytest.raises(ValueError, match="is out of range: allowed start < stop and step > 0"):
         sw.parse_values("alpha", "10:0:1")
     with pytest.raises(ValueError, match="spin is not a run parameter"):
@@ -54,8 +57,9 @@ def test_local_cluster_sweep_matches_single_runs(tmp_path):
     grid = {"alpha": [30.0, 45.0, 60.0], "init": ["tilt", "spin-then-tilt"]}
     report = {}
     ds = sw.sweep(tmp_path / "s.zarr", grid, QUICK, workers=2, report=report)
-    assert report == {"points": 6, "already_done": 0, "computed": 6}
-    assert ds.R_k.dims == ("alpha", "init") and ds.done.values.all()
+    assert report == {"points": 6, "already_done": 0, "computed": 6, "failed": 0}
+    assert ds.R_k.dims == ("alpha", "init") and ds.done.values.all() and (ds.status == sw.FINISHED).all()
+    assert (ds.message == "").all()
     for alpha in grid["alpha"]:
         for init in grid["init"]:
             one = sandspin.run(QUICK.replace(alpha=alpha, init=init))
@@ -65,7 +69,7 @@ def test_local_cluster_sweep_matches_single_runs(tmp_path):
             assert int(got.rotations) == one.attrs["rotations"] and int(got.steady) == one.attrs["steady"]
     again = {}
     xr.testing.assert_identical(sw.sweep(tmp_path / "s.zarr", grid, QUICK, workers=2, report=again), ds)
-    assert again == {"points": 6, "already_done": 6, "computed": 0}
+    assert again == {"points": 6, "already_done": 6, "computed": 0, "failed": 0}
 
 
 def test_physical_sweep_with_profiles(tmp_path):
@@ -126,7 +130,7 @@ def test_killed_sweep_resumes_to_an_identical_store(tmp_path, uninterrupted):
     done = 0
     while time.monotonic() < deadline:
         try:
-            done = int(sw.open_store(store).done.sum())
+            done = int((sw.open_store(store).status == sw.FINISHED).sum())
         except Exception:  # not there yet
             done = 0
         if done >= 8:
@@ -134,7 +138,7 @@ def test_killed_sweep_resumes_to_an_identical_store(tmp_path, uninterrupted):
         time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
-    before = int(sw.open_store(store).done.sum())
+    before = int((sw.open_store(store).status == sw.FINISHED).sum())  # the status is written last
     assert 8 <= before < 60, before  # killed in the middle
     out = cli("sweep", *CLI_GRID, "--store", str(store), "--json")
     assert out.returncode == 0, out.stderr
@@ -193,3 +197,131 @@ def test_bad_sweep_exit_2_no_store(tmp_path, args, needle):
     assert out.returncode == 2, out.stderr
     assert needle in out.stderr, out.stderr
     assert "Traceback" not in out.stderr and list(tmp_path.iterdir()) == []
+
+
+def _fails_to_converge(tmp_path, name="f.zarr", **kwargs):
+    """A sweep whose middle point cannot relax in one sweep (max_sweeps = 1 at alpha 45)."""
+    grid = {"max_sweeps": [2, 1, 100_000]}
+    return sw.sweep(tmp_path / name, grid, QUICK.replace(alpha=45.0), workers=1, processes=False, **kwargs)
+
+
+def test_a_failing_point_is_recorded_and_the_sweep_finishes(tmp_path, monkeypatch):
+    report = {}
+    ds = _fails_to_converge(tmp_path, report=report)
+    assert report == {"points": 3, "already_done": 0, "computed": 2, "failed": 1}
+    assert ds.status.values.tolist() == [sw.FINISHED, sw.FAILED, sw.FINISHED]
+    assert ds.done.values.tolist() == [1, 0, 1]
+    assert ds.message.values.tolist() == ["", "relaxation did not converge within max_sweeps = 1", ""]
+    assert np.isnan(ds.R_k.values[1]) and int(ds.rotations[1]) == -1
+    assert ds.R_k.values[0] == ds.R_k.values[2] == float(sandspin.run(QUICK.replace(max_sweeps=2)).R_k)
+
+    ran = []
+    run_point = sw.run_point
+    monkeypatch.setattr(sw, "run_point", lambda spec, point: ran.append(point[1]) or run_point(spec, point))
+    again = {}
+    xr.testing.assert_identical(_fails_to_converge(tmp_path, report=again), ds)
+    assert again == {"points": 3, "already_done": 2, "computed": 0, "failed": 1} and ran == []
+    retried = {}
+    xr.testing.assert_identical(_fails_to_converge(tmp_path, report=retried, retry_failed=True), ds)
+    assert retried == {"points": 3, "already_done": 2, "computed": 0, "failed": 1}
+    assert ran == [{"max_sweeps": 1}]  # the failed point only
+
+
+def test_a_retried_point_that_now_finishes_loses_its_message(tmp_path, monkeypatch):
+    run_point = sw.run_point
+
+    def flaky(spec, point):
+        if point[1]["alpha"] == 45.0:
+            raise RuntimeError("the node went away")
+        return run_point(spec, point)
+
+    grid = {"alpha": [30.0, 45.0, 60.0]}
+    monkeypatch.setattr(sw, "run_point", flaky)
+    ds = sw.sweep(tmp_path / "r.zarr", grid, QUICK, workers=1, processes=False)
+    assert ds.status.values.tolist() == [1, 2, 1] and ds.message.values[1] == "the node went away"
+    monkeypatch.setattr(sw, "run_point", run_point)
+    report = {}
+    ds = sw.sweep(tmp_path / "r.zarr", grid, QUICK, workers=1, processes=False, retry_failed=True, report=report)
+    assert report == {"points": 3, "already_done": 2, "computed": 1, "failed": 0}
+    assert ds.status.values.tolist() == [1, 1, 1] and (ds.message == "").all()
+    sw.sweep(tmp_path / "w.zarr", grid, QUICK, workers=1, processes=False)
+    assert store_files(tmp_path / "r.zarr") == store_files(tmp_path / "w.zarr")
+
+
+def test_a_point_with_parameters_that_do_not_fit_is_recorded(tmp_path):
+    """R_max < dR only where the grid's values meet: the sweep runs, that point fails with the message."""
+    grid = {"dR": [0.05, 0.5], "R_max": [0.3, 2.0]}
+    ds = sw.sweep(tmp_path / "g.zarr", grid, QUICK, workers=1, processes=False)
+    assert ds.status.values.tolist() == [[1, 1], [2, 1]]
+    assert ds.message.values[1, 0] == "R_max = 0.3 is out of range: allowed 0.5 <= R_max"
+
+
+def test_store_in_a_missing_folder_is_refused(tmp_path):
+    with pytest.raises(ValueError) as err:
+        sw.sweep(tmp_path / "no" / "such" / "s.zarr", {"alpha": [30.0, 40.0]}, QUICK, workers=1, processes=False)
+    assert str(err.value) == (
+        f"store = '{tmp_path / 'no' / 'such' / 's.zarr'}' is not allowed (its folder '{tmp_path / 'no' / 'such'}' "
+        "does not exist): allowed a sweep store, or a new path in an existing, writable folder"
+    )
+    assert err.value.parameter == "store" and list(tmp_path.iterdir()) == []
+    (tmp_path / "file").write_text("")
+    with pytest.raises(ValueError, match=r"is not allowed \(it is a file, not a folder\)"):
+        sw.sweep(tmp_path / "file", {"alpha": [30.0, 40.0]}, QUICK, workers=1, processes=False)
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "x").write_text("")
+    with pytest.raises(ValueError, match="is not a sweep store"):
+        sw.sweep(tmp_path / "other", {"alpha": [30.0, 40.0]}, QUICK, workers=1, processes=False)
+
+
+def test_an_empty_folder_becomes_the_store(tmp_path):
+    (tmp_path / "s.zarr").mkdir()
+    ds = sw.sweep(tmp_path / "s.zarr", {"alpha": [30.0, 40.0]}, QUICK, workers=1, processes=False)
+    assert ds.status.values.tolist() == [1, 1]
+
+
+def test_unreachable_scheduler_is_refused_quickly_and_no_store_is_made(tmp_path):
+    start = time.monotonic()
+    with pytest.raises(ValueError) as err:
+        sw.sweep(tmp_path / "s.zarr", {"alpha": [30.0, 40.0]}, QUICK, scheduler=f"tcp://127.0.0.1:{_free_port()}")
+    assert time.monotonic() - start < 10
+    assert str(err.value).startswith("scheduler = 'tcp://127.0.0.1:")
+    assert str(err.value).endswith(
+        "cannot be reached (no answer within 5 s): allowed the address of a running Dask scheduler, "
+        "e.g. tcp://127.0.0.1:8786"
+    )
+    assert err.value.parameter == "scheduler" and list(tmp_path.iterdir()) == []
+    with pytest.raises(ValueError, match="scheduler = 'udp://x:1' is not allowed: unknown scheme 'udp'"):
+        sw.sweep(tmp_path / "s.zarr", {"alpha": [30.0, 40.0]}, QUICK, scheduler="udp://x:1")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_store_without_status_is_refused(tmp_path):
+    import zarr
+
+    path = tmp_path / "old.zarr"
+    grid = {"alpha": [40.0, 50.0]}
+    sw._empty_store(str(path), sw._spec(grid, QUICK, None, False))
+    root = zarr.open_group(str(path), mode="r+", zarr_format=2)
+    del root["status"]
+    with pytest.raises(ValueError, match="was made by an older sandspin"):
+        sw.sweep(path, grid, QUICK, workers=1, processes=False)
+
+
+@pytest.mark.parametrize(
+    "kwargs,needle",
+    [
+        ({"grid": {"init": "tilt"}}, "init = 'tilt' is not allowed: give a list of distinct values"),
+        ({"grid": [("alpha", [1.0])]}, "grid = [('alpha', [1.0])] is not allowed"),
+        ({"fixed": [1]}, "fixed = [1] is not allowed"),
+        ({"workers": 0}, "workers = 0 is out of range: allowed integer workers >= 1"),
+        ({"workers": 1.5}, "workers = 1.5 is not an integer"),
+        ({"retry_failed": "yes"}, "retry_failed = 'yes' is not allowed: choose true or false"),
+        ({"base": "fast"}, "base = 'fast' is not allowed: give a RunParams or an ExperimentParams"),
+    ],
+)
+def test_bad_arguments_are_refused_before_anything_is_written(tmp_path, kwargs, needle):
+    kwargs = {"grid": {"alpha": [30.0, 40.0]}, "base": QUICK, **kwargs}
+    with pytest.raises(ValueError) as err:
+        sw.sweep(tmp_path / "s.zarr", processes=False, **kwargs)
+    assert needle in str(err.value) and "\n" not in str(err.value)
+    assert list(tmp_path.iterdir()) == []

@@ -4,11 +4,17 @@ A sweep is a grid over run parameters; every point is a full run with its
 kink analysis. Points run on a Dask ``distributed`` cluster: a
 ``LocalCluster`` over the local cores by default, or any scheduler given by
 address or :class:`distributed.Client` — one code path. Results go into the
-Zarr store as they finish, one chunk per point and variable, each written
-atomically, the point's ``done`` flag last. Run the same sweep again after an
-interruption (Ctrl-C, kill -9) and only the missing points are computed; the
-finished store is the same as that of an uninterrupted run. A lock held for
-the whole sweep refuses a second sweep on the same store.
+Zarr store as they finish, each chunk written atomically, the point's
+``status`` last. A point whose run fails (a relaxation that does not converge,
+parameters that do not fit together) does not stop the sweep: it is stored with
+``status = 2`` and its ``message``. Run the same sweep again after an
+interruption (Ctrl-C, kill -9) and only the missing points are computed (with
+``retry_failed=True`` the failed ones too); the finished store is the same as
+that of an uninterrupted run. A lock held for the whole sweep refuses a second
+sweep on the same store.
+
+Every point has ``status`` (0 missing, 1 done, 2 failed), ``done`` (1 when it
+finished successfully) and ``message`` (why it failed, else empty).
 
 Examples
 --------
@@ -18,8 +24,8 @@ Examples
 >>> base = RunParams(R_max=1.5, dR=0.05, dphi_deg=6.0)
 >>> with tempfile.TemporaryDirectory() as d:
 ...     ds = sweep(os.path.join(d, "s.zarr"), grid, base, workers=1, processes=False)
-...     ds.R_k.values.round(3).tolist(), int(ds.done.sum())
-([0.0, 1.1], 2)
+...     ds.R_k.values.round(3).tolist(), ds.status.values.tolist()
+([0.0, 1.1], [1, 1])
 """
 
 import contextlib
@@ -36,7 +42,7 @@ import numpy as np
 import xarray as xr
 
 from . import protocols
-from ._validate import check_choice
+from ._validate import ParameterError, check_bool, check_choice, check_int, check_string
 from ._version import __version__
 from .params import INIT_CHOICES, ExperimentParams, RunParams
 
@@ -57,7 +63,25 @@ PHYSICAL_RESULTS = {
     "r_k": ("f8", np.nan, {"long_name": "kink radius, mean of both sides", "units": "m"}),
     "kink_outside_container": ("i1", -1, {"long_name": "the fluid region reaches the wall (1)"}),
 }
-DONE = ("i1", 0, {"long_name": "point computed (1) or still missing (0)"})
+DONE = ("i1", 0, {"long_name": "point finished successfully (1) or not (0: missing or failed, see status)"})
+#: ``status`` of a point: not run yet, finished successfully, failed (its ``message`` says why).
+MISSING, FINISHED, FAILED = 0, 1, 2
+STATUS = (
+    "i1",
+    MISSING,
+    {
+        "long_name": "point missing (0), finished (1) or failed (2)",
+        "flag_values": [MISSING, FINISHED, FAILED],
+        "flag_meanings": "missing finished failed",
+    },
+)
+#: Longest message of a failed point kept in the store (characters; longer ones are cut).
+MESSAGE_MAX = 500
+#: Messages are variable-length UTF-8 strings in one chunk, written only when a message changes (a store
+#: without failures has no chunk at all); :func:`open_store` gives them as fixed-width unicode.
+MESSAGE = (object, "", {"long_name": "why the point failed (empty unless status = 2)"})
+#: How long to wait for a scheduler given by address.
+CONNECT_TIMEOUT = "5s"
 
 
 def parse_values(name, text):
@@ -69,16 +93,28 @@ def parse_values(name, text):
     ([0.0, 30.0, 60.0], ['tilt', 'spin-then-tilt'])
     """
     kind = _kind_of(name)
+    check_string(name, text, "text: start:stop:step, a,b,c or one value")
     if ":" in text and kind is not str:
         parts = text.split(":")
         if len(parts) != 3:
-            raise ValueError(f"{name} = {text!r} is not allowed: give start:stop:step, a,b,c or one value")
-        start, stop, step = (_number(name, p, float) for p in parts)
+            raise ParameterError(
+                f"{name} = {text!r} is not allowed: give start:stop:step, a,b,c or one value",
+                name,
+                text,
+                "start:stop:step, a,b,c or one value",
+            )
+        start, stop, step = (_number(name, p, kind) for p in parts)
         if not step > 0 or not stop > start:
-            raise ValueError(f"{name} = {text!r} is out of range: allowed start < stop and step > 0")
+            raise ParameterError(
+                f"{name} = {text!r} is out of range: allowed start < stop and step > 0",
+                name,
+                text,
+                "start < stop and step > 0",
+            )
         count = int(math.ceil((stop - start) / step - 1e-9))
-        values = [round(start + i * step, 12) for i in range(count)]
-        return [kind(v) if kind is int else v for v in values]
+        if kind is int:
+            return [start + i * step for i in range(count)]
+        return [round(start + i * step, 12) for i in range(count)]
     return [_number(name, v, kind) if kind is not str else v for v in text.split(",")]
 
 
@@ -86,7 +122,9 @@ def _number(name, text, kind):
     try:
         return kind(text)
     except ValueError:
-        raise ValueError(f"{name} = {text!r} is not a number") from None
+        what, allowed = ("an integer", "integers") if kind is int else ("a number", "numbers")
+        allowed += ", as start:stop:step, a,b,c or one value"
+        raise ParameterError(f"{name} = {text!r} is not {what}: allowed {allowed}", name, text, allowed) from None
 
 
 def _kind_of(name):
@@ -100,29 +138,59 @@ def _kind_of(name):
                     return int
                 return float if f.type is float or "float" in str(f.type) else str
     allowed = sorted({f.name for cls in (RunParams, ExperimentParams) for f in fields(cls)} | {"rpm"})
-    raise ValueError(f"{name} is not a run parameter: allowed {', '.join(allowed)}")
+    raise ParameterError(f"{name} is not a run parameter: allowed {', '.join(allowed)}", name, None, allowed)
 
 
 def _spec(grid, base, fixed, profiles):
     """The plain-data description of a sweep; a store answers only the sweep it was made for."""
-    if not grid:
-        raise ValueError("grid = {} is not allowed: give at least one parameter with its values")
+    if not isinstance(grid, dict) or not grid:
+        raise ParameterError(
+            f"grid = {grid!r} is not allowed: give at least one parameter with its values",
+            "grid",
+            grid,
+            "a dict of parameter names and lists of values",
+        )
+    for name, values in grid.items():
+        if isinstance(values, str | bytes | dict) or not hasattr(values, "__iter__"):
+            raise ParameterError(
+                f"{name} = {values!r} is not allowed: give a list of distinct values", name, values, "a list of values"
+            )
     grid = {name: list(values) for name, values in grid.items()}
+    if fixed is not None and not isinstance(fixed, dict):
+        raise ParameterError(
+            f"fixed = {fixed!r} is not allowed: give a dict of parameter names and values", "fixed", fixed, "a dict"
+        )
     fixed = dict(fixed or {})
     for name, values in grid.items():
         _kind_of(name)
         if not values or len(set(map(str, values))) != len(values):
-            raise ValueError(f"{name} = {values!r} is not allowed: give distinct values")
+            raise ParameterError(
+                f"{name} = {values!r} is not allowed: give distinct values", name, values, "distinct values"
+            )
     for name in fixed:
         _kind_of(name)
         if name in grid:
-            raise ValueError(f"{name} is both swept and fixed: give it once")
+            raise ParameterError(f"{name} is both swept and fixed: give it once", name, fixed[name], "swept or fixed")
     physical = "rpm" in grid or "rpm" in fixed or isinstance(base, ExperimentParams)
     base = base or (ExperimentParams() if physical else RunParams())
+    if not isinstance(base, RunParams | ExperimentParams):
+        raise ParameterError(
+            f"base = {base!r} is not allowed: give a RunParams or an ExperimentParams",
+            "base",
+            base,
+            "RunParams or ExperimentParams",
+        )
     if physical and not isinstance(base, ExperimentParams):
-        raise ValueError("base is a RunParams but the sweep sets rpm: give an ExperimentParams base")
+        raise ParameterError(
+            "base is a RunParams but the sweep sets rpm: give an ExperimentParams base",
+            "base",
+            type(base).__name__,
+            "ExperimentParams",
+        )
     if physical and "rpm" not in grid and "rpm" not in fixed:
-        raise ValueError("rpm is missing: a sweep in physical units needs rpm, swept or fixed")
+        raise ParameterError(
+            "rpm is missing: a sweep in physical units needs rpm, swept or fixed", "rpm", None, "swept or fixed"
+        )
     allowed = (
         {f.name for f in fields(ExperimentParams)} | set(SCHEDULE_KEYS)
         if physical
@@ -131,8 +199,11 @@ def _spec(grid, base, fixed, profiles):
     for name in [*grid, *fixed]:
         if name not in allowed:
             hint = "it belongs to runs in physical units: give rpm" if not physical else "give dr_mm and radius_cm"
-            raise ValueError(
-                f"{name} is not a parameter of this {'physical' if physical else 'dimensionless'} sweep: {hint}"
+            raise ParameterError(
+                f"{name} is not a parameter of this {'physical' if physical else 'dimensionless'} sweep: {hint}",
+                name,
+                grid.get(name, fixed.get(name)),
+                sorted(allowed),
             )
     spec = {
         "kind": "physical" if physical else "dimensionless",
@@ -142,8 +213,11 @@ def _spec(grid, base, fixed, profiles):
         "profiles": bool(profiles),
     }
     if profiles and set(grid) & {"dR", "R_max", "dr_mm", "radius_cm"}:
-        raise ValueError(
-            "profiles = True is not allowed when the grid changes the grid of sites (dR, R_max, dr_mm, radius_cm)"
+        raise ParameterError(
+            "profiles = True is not allowed when the grid changes the grid of sites (dR, R_max, dr_mm, radius_cm)",
+            "profiles",
+            True,
+            "False when the grid sweeps dR, R_max, dr_mm or radius_cm",
         )
     points = _points(spec)
     for point in (points[0], points[-1]):
@@ -179,8 +253,27 @@ def _build(spec, point):
 
 
 def run_points(spec, points):
-    """Run a batch of points of ``spec``: ``[(index, results), …]`` (what a Dask task computes)."""
-    return [run_point(spec, point) for point in points]
+    """Run a batch of points of ``spec`` (what a Dask task computes): ``[(index, results, error), …]``.
+
+    A point whose run fails with a ``RuntimeError`` (the model: a relaxation
+    that does not converge) or a ``ValueError`` (its parameters) gives
+    ``(index, None, message)``; one that finishes ``(index, results, None)``.
+    """
+    out = []
+    for point in points:
+        try:
+            index, results = run_point(spec, point)
+        except (RuntimeError, ValueError) as err:
+            out.append((point[0], None, _one_line(err)))
+        else:
+            out.append((index, results, None))
+    return out
+
+
+def _one_line(err):
+    """The message of ``err`` on one line, cut to :data:`MESSAGE_MAX` characters."""
+    text = " ".join(str(err).split()) or type(err).__name__
+    return text if len(text) <= MESSAGE_MAX else text[: MESSAGE_MAX - 1] + "…"
 
 
 def run_point(spec, point):
@@ -216,11 +309,15 @@ def _empty_store(path, spec):
         for name, (dtype, fill, attrs) in _variables(spec).items()
     }
     data["done"] = (names, np.zeros(shape, dtype=DONE[0]), DONE[2])
+    data["status"] = (names, np.full(shape, MISSING, dtype=STATUS[0]), STATUS[2])
     coords = {n: (n, np.asarray(spec["grid"][n])) for n in names}
     encoding = {name: {"chunks": shape} for name in data}  # scalars: one chunk, rewritten whole at each flush
-    for name, (dtype, _, _) in {**_variables(spec), "done": DONE}.items():
+    for name, (dtype, _, _) in {**_variables(spec), "done": DONE, "status": STATUS}.items():
         # floats are missing as NaN; integers keep their dtype, their "missing" value is in the data
         encoding[name]["_FillValue"] = np.nan if dtype == "f8" else None
+    # messages: variable-length UTF-8 in one chunk, no file until a point fails
+    data["message"] = (names, np.full(shape, MESSAGE[1], dtype=MESSAGE[0]), MESSAGE[2])
+    encoding["message"] = {"chunks": shape}
     if spec["profiles"]:
         params, _ = _build(spec, _points(spec)[0])
         from .models import site_radii
@@ -283,7 +380,11 @@ def _locked(path):
 
 @contextlib.contextmanager
 def _client(client=None, scheduler=None, workers=None, processes=True):
-    """A Dask client: the one given, one for ``scheduler``, or a LocalCluster over the local cores."""
+    """A Dask client: the one given, one for ``scheduler``, or a LocalCluster over the local cores.
+
+    A scheduler that cannot be reached within :data:`CONNECT_TIMEOUT` is refused
+    with a ``ParameterError`` naming ``scheduler``.
+    """
     import dask
     from distributed import Client, LocalCluster
 
@@ -291,7 +392,7 @@ def _client(client=None, scheduler=None, workers=None, processes=True):
         yield client
         return
     if scheduler is not None:
-        with Client(scheduler) as made:
+        with _connect(scheduler) as made:
             yield made
         return
     n = workers or os.cpu_count() or 1
@@ -315,6 +416,59 @@ def _client(client=None, scheduler=None, workers=None, processes=True):
         yield made
 
 
+def _connect(scheduler):
+    """A client of the scheduler at ``scheduler``, or ``ParameterError`` within :data:`CONNECT_TIMEOUT`."""
+    from distributed import Client
+    from distributed.comm import registry
+
+    allowed = "the address of a running Dask scheduler, e.g. tcp://127.0.0.1:8786"
+    scheme = scheduler.split("://", 1)[0] if "://" in scheduler else "tcp"
+    try:
+        registry.get_backend(scheme)
+    except ValueError:
+        raise ParameterError(
+            f"scheduler = {scheduler!r} is not allowed: unknown scheme {scheme!r}, give {allowed}",
+            "scheduler",
+            scheduler,
+            allowed,
+        ) from None
+    try:
+        return Client(scheduler, timeout=CONNECT_TIMEOUT)
+    except (OSError, TimeoutError, ValueError) as err:
+        why = " ".join(str(err).split()) or type(err).__name__
+        if isinstance(err, OSError | TimeoutError) and "timed out" in why.lower():
+            why = f"no answer within {CONNECT_TIMEOUT.removesuffix('s')} s"
+        raise ParameterError(
+            f"scheduler = {scheduler!r} cannot be reached ({why}): allowed {allowed}", "scheduler", scheduler, allowed
+        ) from None
+
+
+def _check_store(store):
+    """The store's path, or ``ParameterError`` unless a folder or a new path in an existing, writable folder."""
+    allowed = "a sweep store, or a new path in an existing, writable folder"
+    try:
+        path = os.fspath(store)
+    except TypeError:
+        path = None
+    if not isinstance(path, str) or not path:
+        raise ParameterError(f"store = {store!r} is not allowed: allowed {allowed}", "store", store, allowed)
+    parent = os.path.dirname(os.path.abspath(path))
+    if os.path.exists(path) and not os.path.isdir(path):
+        why = "it is a file, not a folder"
+    elif not os.path.isdir(parent):
+        why = f"its folder {parent!r} does not exist"
+    elif not os.access(parent, os.W_OK | os.X_OK):
+        why = f"its folder {parent!r} cannot be written"
+    else:
+        return path
+    raise ParameterError(f"store = {path!r} is not allowed ({why}): allowed {allowed}", "store", path, allowed)
+
+
+def _exists(path):
+    """Whether the store is there (an empty folder is not a store yet: the sweep makes it there)."""
+    return os.path.isdir(path) and bool(os.listdir(path))
+
+
 def sweep(
     store,
     grid,
@@ -327,14 +481,16 @@ def sweep(
     profiles=False,
     progress=False,
     report=None,
+    retry_failed=False,
 ):
     """Run every missing point of ``grid`` and return the whole store as a Dataset.
 
     Parameters
     ----------
     store : str or path
-        The Zarr store (a folder). Made if absent; if present it must hold the
-        same sweep, and only its missing points are computed.
+        The Zarr store (a folder). Made if absent (its folder must exist); if
+        present it must hold the same sweep, and only its missing points are
+        computed.
     grid : dict
         Parameter name -> list of values, e.g. ``{"alpha": [30, 45], "init": ["tilt"]}``.
         Names are fields of :class:`RunParams`, or with ``rpm`` in the grid
@@ -347,49 +503,111 @@ def sweep(
         ``init``, …) included, held for every point.
     client : distributed.Client, optional
         Run on this client's cluster. Else ``scheduler`` (an address such as
-        ``tcp://127.0.0.1:8786``), else a LocalCluster of ``workers``
-        processes (default: one per core; ``processes=False`` for threads).
+        ``tcp://127.0.0.1:8786``, refused if it cannot be reached within 5 s),
+        else a LocalCluster of ``workers`` processes (default: one per core;
+        ``processes=False`` for threads).
     profiles : bool
         Also store every point's final surface.
     progress : bool
         Show a progress bar (points done, rate, time left).
     report : dict, optional
-        Filled with ``{"points", "already_done", "computed"}``.
+        Filled with ``{"points", "already_done", "computed", "failed"}``: all
+        points, those finished before this call, those finished by it, and
+        those failed (``status = 2``) at its end.
+    retry_failed : bool
+        Also run again the points that failed before.
+
+    Bad input raises :class:`~sandspin._validate.ParameterError` before
+    anything is written; no store is made until the cluster is there.
     """
     spec = _spec(grid, base, fixed, profiles)
-    store = os.fspath(store)
-    if not os.path.isdir(store):
-        _empty_store(store, spec)
+    store = _check_store(store)
+    if workers is not None:
+        workers = check_int("workers", workers, 1)
+    check_bool("retry_failed", retry_failed)
+    if scheduler is not None:
+        check_string("scheduler", scheduler, "the address of a Dask scheduler, e.g. tcp://127.0.0.1:8786")
+        if client is not None:
+            raise ParameterError(
+                "client and scheduler are not allowed together: give one", "scheduler", scheduler, "client or scheduler"
+            )
     points = _points(spec)
-    missing = _missing(store, spec, points)
-    if report is not None:
-        report.update(points=len(points), already_done=len(points) - len(missing), computed=0)
-    if missing:
-        # The lock is taken once the workers exist: forked workers must not inherit it.
-        with _client(client, scheduler, workers, processes) as dask, _locked(store):
-            missing = _missing(store, spec, points)  # another sweep may have added points meanwhile
-            if report is not None:
-                report["already_done"] = len(points) - len(missing)
-            _compute(store, spec, missing, len(points), dask, progress, report)
+    todo = _todo(store, spec, points, retry_failed) if _exists(store) else points
+    _report(report, store, spec, points, computed=0)
+    if todo:
+        # The store is made once the cluster is there (an unreachable scheduler leaves nothing behind);
+        # the lock is taken once the workers exist: forked workers must not inherit it.
+        with _client(client, scheduler, workers, processes) as dask:
+            if not _exists(store):
+                _empty_store(store, spec)
+            with _locked(store):
+                todo = _todo(store, spec, points, retry_failed)  # another sweep may have added points meanwhile
+                _report(report, store, spec, points, computed=0)
+                _compute(store, spec, todo, len(points), dask, progress, report)
     return open_store(store)
 
 
 def open_store(store):
-    """The sweep's results as a Dataset (loaded), missing points as NaN, -1 and ``done = 0``."""
-    return xr.open_zarr(store, consolidated=True).load()
+    """The sweep's results as a Dataset (loaded): missing and failed points as NaN and -1, with their ``status``.
+
+    ``message`` is fixed-width unicode, as wide as the longest message.
+    """
+    ds = xr.open_zarr(store, consolidated=True, chunks=None).load()
+    if "message" in ds:
+        text = ds.message.values
+        width = int(np.strings.str_len(text).max()) if text.size else 0
+        ds["message"] = ds.message.copy(data=text.astype(f"<U{max(1, width)}"))
+        ds.message.encoding = {}
+    return ds
 
 
-def _missing(store, spec, points):
-    """The points of ``spec`` the store has not got yet (refusing a store of another sweep)."""
+def _status(store, spec):
+    """The ``status`` of every point of the store (refusing a store of another sweep)."""
     import zarr
 
-    root = zarr.open_group(store, mode="r", zarr_format=2)
+    try:
+        root = zarr.open_group(store, mode="r", zarr_format=2)
+    except (OSError, ValueError):
+        raise ParameterError(
+            f"store = {store!r} is not a sweep store: give a store made by sweep, or a new path",
+            "store",
+            store,
+            "a sweep store or a new path",
+        ) from None
     if json.loads(root.attrs.get("sweep", "null")) != spec:
-        raise ValueError(
-            f"store = {store!r} holds a different sweep: give the same grid and settings, or another store"
+        raise ParameterError(
+            f"store = {store!r} holds a different sweep: give the same grid and settings, or another store",
+            "store",
+            store,
+            "a store of the same sweep, or a new path",
         )
-    done = root["done"][...]
-    return [p for p in points if not done[p[0]]]
+    if "status" not in root:
+        raise ParameterError(
+            f"store = {store!r} was made by an older sandspin (no status of its points): give a new store",
+            "store",
+            store,
+            "a store with the status of its points, or a new path",
+        )
+    return root["status"][...]
+
+
+def _todo(store, spec, points, retry_failed=False):
+    """The points of ``spec`` to run: the missing ones, and the failed ones if ``retry_failed``."""
+    status = _status(store, spec)
+    run = (MISSING, FAILED) if retry_failed else (MISSING,)
+    return [p for p in points if status[p[0]] in run]
+
+
+def _report(report, store, spec, points, computed):
+    if report is None:
+        return
+    status = _status(store, spec) if _exists(store) else np.zeros(1)
+    report.update(
+        points=len(points),
+        already_done=int((status == FINISHED).sum()),
+        computed=computed,
+        failed=int((status == FAILED).sum()),
+    )
 
 
 def _batches(points, workers):
@@ -398,32 +616,43 @@ def _batches(points, workers):
     return [points[i : i + size] for i in range(0, len(points), size)]
 
 
-def _compute(store, spec, missing, total, dask, progress, report):
+def _compute(store, spec, todo, total, dask, progress, report):
     import zarr
     from distributed import as_completed
     from tqdm.auto import tqdm
 
     root = zarr.open_group(store, mode="r+", zarr_format=2)
-    scalars = list(_variables(spec))
-    held = {name: root[name][...] for name in [*scalars, "done"]}
-    bar = tqdm(total=total, initial=total - len(missing), unit="point", desc="sweep", disable=not progress)
+    variables = _variables(spec)
+    held = {name: root[name][...] for name in [*variables, "message", "done", "status"]}
+    bar = tqdm(total=total, initial=total - len(todo), unit="point", desc="sweep", disable=not progress)
     n_workers = max(1, len(dask.scheduler_info().get("workers", {})))
-    futures = [dask.submit(run_points, spec, batch, pure=False) for batch in _batches(missing, n_workers)]
+    futures = [dask.submit(run_points, spec, batch, pure=False) for batch in _batches(todo, n_workers)]
     try:
         for future in as_completed(futures):
             results = future.result()
-            for idx, out in results:
-                for name in scalars:
-                    held[name][idx] = out[name]
-                held["done"][idx] = 1
-                if spec["profiles"]:
-                    root["h_final"][idx] = out["h_final"]
-            for name in scalars:  # each chunk is written atomically; the done flags go last
+            written = [*variables, "done", "status"]
+            for idx, out, error in results:
+                if (error or MESSAGE[1]) != held["message"][idx]:
+                    held["message"][idx] = error or MESSAGE[1]
+                    written = [*variables, "message", "done", "status"]
+                if error is None:
+                    for name in variables:
+                        held[name][idx] = out[name]
+                    if spec["profiles"]:
+                        root["h_final"][idx] = out["h_final"]
+                    held["done"][idx], held["status"][idx] = 1, FINISHED
+                else:
+                    for name, (_, fill, _) in variables.items():
+                        held[name][idx] = fill
+                    held["done"][idx], held["status"][idx] = 0, FAILED
+            # Each chunk is written atomically; the status goes last: a rerun trusts it, so a point whose
+            # done flag, message or results were written but not its status is simply computed again.
+            for name in written:
                 root[name][...] = held[name]
-            root["done"][...] = held["done"]
             bar.update(len(results))
             if report is not None:
-                report["computed"] += len(results)
+                report["computed"] += sum(error is None for _, _, error in results)
+                report["failed"] = int((held["status"] == FAILED).sum())
     finally:
         dask.cancel(futures)
         bar.close()
