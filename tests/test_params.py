@@ -1,10 +1,13 @@
 """Bad input gets one clear message naming the parameter, its value and the allowed range."""
 
+import json
 import math
 
+import numpy as np
 import pytest
 
 from sandspin import RunParams
+from sandspin.dem.params import DEMRun
 
 
 @pytest.mark.parametrize(
@@ -39,3 +42,75 @@ def test_grid_and_steps():
     assert p.n == 400 and p.n_sites == 801 and p.steps_per_rotation == 600
     assert RunParams(R_max=0.01).n_sites == 3  # the smallest container: two bonds
     assert p.replace(alpha=60).alpha == 60 and p.alpha == 45
+
+
+def test_numpy_integers_are_integers():
+    p = RunParams(max_rotations=np.int64(10), min_rotations=np.int32(3), tilt_rotations=np.uint8(5))
+    assert (p.max_rotations, p.min_rotations, p.tilt_rotations) == (10, 3, 5)
+    assert all(type(x) is int for x in (p.max_rotations, p.min_rotations, p.tilt_rotations, p.max_sweeps))
+    json.dumps(p.as_attrs())  # a sweep stores them as JSON
+
+
+@pytest.mark.parametrize(
+    "changes,message",
+    [
+        ({"max_rotations": 2.5}, "max_rotations = 2.5 is not an integer: allowed integer max_rotations >= 3"),
+        ({"max_rotations": "10"}, "max_rotations = '10' is not an integer"),
+        ({"max_sweeps": True}, "max_sweeps = True is not an integer: allowed integer max_sweeps >= 1"),
+        ({"alpha": "45"}, "alpha = '45' is not a number: allowed 0 <= alpha < 90 (degrees)"),
+        ({"theta_f": None}, "theta_f = None is not a number: allowed 0 < theta_f < 90 (degrees)"),
+    ],
+)
+def test_wrong_types_say_what_is_allowed(changes, message):
+    with pytest.raises(ValueError) as err:
+        RunParams(**changes)
+    assert str(err.value).startswith(message) and "\n" not in str(err.value)
+
+
+def test_dem_run_integers():
+    run = DEMRun(grains=np.int64(500), rotations=np.int64(2), seed=np.int32(7))
+    assert all(type(x) is int for x in (run.grains, run.rotations, run.seed, run.snapshots_per_rotation))
+    with pytest.raises(ValueError, match="grains = 500.0 is not an integer: allowed integer grains >= 50"):
+        DEMRun(grains=500.0)
+    # LAMMPS's Marsaglia generator refuses seeds past 9e8 (the diameters use seed + 1): refused here, not there
+    with pytest.raises(ValueError, match="seed = 900000000 is out of range: allowed integer 1 <= seed <= 899999999"):
+        DEMRun(seed=900_000_000)
+    with pytest.raises(ValueError, match="material = 'sand' is not allowed: give a DEMMaterial"):
+        DEMRun(material="sand")
+
+
+@pytest.mark.parametrize(
+    "kwargs,message",
+    [
+        ({"theta_f": 95.0}, "theta_f = 95.0 is out of range: allowed 0 < theta_f < 90 (degrees)"),
+        ({"theta_f": 0}, "theta_f = 0 is out of range"),
+        ({"theta_f": "steep"}, "theta_f = 'steep' is not a number"),
+        ({"also": [30.0, 95.0]}, "also_theta_f = 95.0 is out of range: allowed 0 < also_theta_f < 90 (degrees)"),
+        ({"also": 30.0}, "also_theta_f = 30.0 is not allowed: give a list of angles"),
+        ({"theta_f_err": -1.0}, "theta_f_err = -1.0 is out of range"),
+        ({"theta_f": 30.0, "theta_f_err": 30.0}, "theta_f_err = 30.0 is out of range: allowed 0 <= theta_f_err < 30"),
+        ({"ranks": 0}, "ranks = 0 is out of range: allowed integer ranks >= 1"),
+        ({"checkpoint_every": 1.5}, "checkpoint_every = 1.5 is not an integer"),
+        ({"run": "big"}, "run = 'big' is not allowed: give a DEMRun"),
+    ],
+)
+def test_dem_experiment_is_checked_before_lammps_starts(tmp_path, monkeypatch, kwargs, message):
+    from sandspin.dem import compare
+
+    def no_lammps(*args, **kwargs):
+        raise AssertionError("LAMMPS was started")
+
+    monkeypatch.setattr(compare, "run_bucket", no_lammps)
+    kwargs = {"run": DEMRun(), "folder": tmp_path / "out", "theta_f": 30.0, **kwargs}
+    with pytest.raises(ValueError) as err:
+        compare.dem_experiment(**kwargs)
+    assert str(err.value).startswith(message) and "\n" not in str(err.value)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_dem_experiment_refuses_a_file_as_its_folder(tmp_path):
+    from sandspin.dem import compare
+
+    (tmp_path / "f").write_text("")
+    with pytest.raises(ValueError, match="folder = '.*f' is not a folder"):
+        compare.dem_experiment(DEMRun(), tmp_path / "f", 30.0)

@@ -5,6 +5,7 @@ import os
 
 from .. import theory
 from .._io import atomic_path
+from .._validate import ParameterError, check_int, check_number
 from ..materials import Material
 from ..params import ExperimentParams
 from ..protocols import tilt_then_spin
@@ -12,12 +13,18 @@ from ..simulate import json_number
 from ..simulate import run as run_automaton
 from .analysis import analyse
 from .bucket import cost, run_bucket
+from .params import DEMRun
+
+
+def _automaton_setup(run, theta_f, dr_mm=0.3):
+    """The automaton's parameters and schedule for :func:`automaton_at` (validated, nothing run)."""
+    params = ExperimentParams(radius_cm=run.radius_cm, dr_mm=dr_mm, material=Material("DEM material", theta_f))
+    return params, tilt_then_spin(run.alpha, run.rpm)
 
 
 def automaton_at(run, theta_f, dr_mm=0.3):
     """The automaton in the same bucket, at the same α and ω, with the DEM material's θ_f."""
-    params = ExperimentParams(radius_cm=run.radius_cm, dr_mm=dr_mm, material=Material("DEM material", theta_f))
-    ds = run_automaton(params, tilt_then_spin(run.alpha, run.rpm))
+    ds = run_automaton(*_automaton_setup(run, theta_f, dr_mm))
     r = ds.r.values
     mean = ds.h_end.values[-1]
     half = r >= 0
@@ -39,10 +46,15 @@ def dem_experiment(run, folder, theta_f, theta_f_err=0.0, ranks=1, checkpoint_ev
     (:func:`sandspin.dem.repose.measure_repose`), at which the automaton and
     R_c are evaluated; ``also`` lists more angles to run the automaton at
     (e.g. the bed's failure angle, :func:`sandspin.dem.repose.measure_failure`).
+
+    Every argument is checked (:func:`check_experiment`) before LAMMPS
+    starts: angles are degrees, ``0 < theta_f < 90``, ``theta_f ± theta_f_err``
+    too, and every angle of ``also``.
     """
     from ..figures import write_figure
     from ..figures.dem import plot_dem_profile, plot_dem_topview
 
+    theta_f, theta_f_err, also = check_experiment(run, folder, theta_f, theta_f_err, ranks, checkpoint_every, also)
     snapshots = run_bucket(run, folder, ranks, checkpoint_every, progress)
     result = analyse(snapshots)
     auto = automaton_at(run, theta_f)
@@ -79,6 +91,49 @@ def dem_experiment(run, folder, theta_f, theta_f_err=0.0, ranks=1, checkpoint_ev
     with atomic_path(os.path.join(folder, "summary.json")) as tmp, open(tmp, "w") as f:
         json.dump(summary, f, indent=2)
     return summary
+
+
+def check_experiment(run, folder, theta_f, theta_f_err=0.0, ranks=1, checkpoint_every=1, also=()):
+    """The arguments of :func:`dem_experiment`, checked: ``(theta_f, theta_f_err, also)`` as floats.
+
+    Raises :class:`~sandspin._validate.ParameterError` naming the first bad one; nothing is written.
+
+    Examples
+    --------
+    >>> check_experiment(DEMRun(), "out", 95)
+    Traceback (most recent call last):
+    ...
+    sandspin._validate.ParameterError: theta_f = 95 is out of range: allowed 0 < theta_f < 90 (degrees)
+    """
+    if not isinstance(run, DEMRun):
+        raise ParameterError(f"run = {run!r} is not allowed: give a DEMRun", "run", run, "a DEMRun")
+    try:
+        path = os.fspath(folder)
+    except TypeError:
+        path = None
+    if not isinstance(path, str) or not path:
+        raise ParameterError(f"folder = {folder!r} is not allowed: give a folder", "folder", folder, "a folder")
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise ParameterError(
+            f"folder = {path!r} is not a folder: give a folder (made if absent)", "folder", path, "a folder"
+        )
+    theta_f = check_number("theta_f", theta_f, 0.0, 90.0, True, True, "degrees")
+    theta_f_err = check_number("theta_f_err", theta_f_err, 0.0, 90.0, high_open=True, unit="degrees")
+    largest = min(theta_f, 90.0 - theta_f)
+    if not theta_f_err < largest:
+        allowed = f"0 <= theta_f_err < {largest:g} (degrees: theta_f ± theta_f_err between 0 and 90)"
+        raise ParameterError(
+            f"theta_f_err = {theta_f_err!r} is out of range: allowed {allowed}", "theta_f_err", theta_f_err, allowed
+        )
+    if isinstance(also, str | bytes) or not hasattr(also, "__iter__"):
+        allowed = "a list of angles, degrees"
+        raise ParameterError(f"also_theta_f = {also!r} is not allowed: give {allowed}", "also_theta_f", also, allowed)
+    also = [check_number("also_theta_f", t, 0.0, 90.0, True, True, "degrees") for t in also]
+    check_int("ranks", ranks, 1)
+    check_int("checkpoint_every", checkpoint_every, 1)
+    for t in (theta_f, *also):
+        _automaton_setup(run, t)  # the automaton's bucket at each angle
+    return theta_f, theta_f_err, also
 
 
 def _table(result):

@@ -8,13 +8,16 @@ Examples
 >>> DEMRun(grains=10)
 Traceback (most recent call last):
 ...
-ValueError: grains = 10 is out of range: allowed integer grains >= 50
+sandspin._validate.ParameterError: grains = 10 is out of range: allowed integer grains >= 50
 """
 
 import math
 from dataclasses import asdict, dataclass, field, replace
 
-from .._validate import check_int, check_number
+from .._validate import ParameterError, check_int, check_number
+
+#: The largest seed: LAMMPS's Marsaglia generator takes seeds up to 900 000 000, and the diameters use seed + 1.
+SEED_MAX = 899_999_999
 
 
 @dataclass(frozen=True)
@@ -135,18 +138,26 @@ class DEMRun:
         set_("alpha", check_number("alpha", self.alpha, 0.0, 90.0, high_open=True, unit="degrees"))
         set_("rpm", check_number("rpm", self.rpm, 0.0, math.inf, low_open=True, unit="rev/min"))
         set_("radius_cm", check_number("radius_cm", self.radius_cm, 0.0, math.inf, low_open=True, unit="cm"))
-        check_int("grains", self.grains, 50)
-        check_int("rotations", self.rotations, 1)
-        check_int("snapshots_per_rotation", self.snapshots_per_rotation, 1)
+        set_("grains", check_int("grains", self.grains, 50))
+        set_("rotations", check_int("rotations", self.rotations, 1))
+        set_("snapshots_per_rotation", check_int("snapshots_per_rotation", self.snapshots_per_rotation, 1))
         for name in ("settle_s", "tilt_s", "spinup_s"):
             set_(name, check_number(name, getattr(self, name), 0.0, math.inf, unit="s"))
-        check_int("seed", self.seed, 1)
+        set_("seed", check_int("seed", self.seed, 1, SEED_MAX))
         if not isinstance(self.material, DEMMaterial):
-            raise ValueError(f"material = {self.material!r} is not allowed: give a DEMMaterial")
+            raise ParameterError(
+                f"material = {self.material!r} is not allowed: give a DEMMaterial",
+                "material",
+                self.material,
+                "a DEMMaterial",
+            )
         if self.radius_m < 4 * self.material.grain_m:
-            raise ValueError(
-                f"radius_cm = {self.radius_cm!r} is out of range: allowed at least 4 grain diameters "
-                f"({0.4 * self.material.grain_mm:g} cm)"
+            allowed = f"at least 4 grain diameters ({0.4 * self.material.grain_mm:g} cm)"
+            raise ParameterError(
+                f"radius_cm = {self.radius_cm!r} is out of range: allowed {allowed}",
+                "radius_cm",
+                self.radius_cm,
+                allowed,
             )
 
     @property
