@@ -16,7 +16,6 @@ True
 """
 
 import numpy as np
-from scipy.optimize import brentq
 
 #: The choices of the angle β that the stability band is centred on.
 BETA_CHOICES = ("radial", "eq6")
@@ -187,6 +186,8 @@ def band_critical_radius(alpha, theta_f, beta="radial"):
     >>> round(band_critical_radius(45, 34), 6) == round(float(critical_radius(45, 34)), 6)
     True
     """
+    from scipy.optimize import brentq  # here, not at the top: importing SciPy takes longer than NumPy
+
     spread = lambda R: float(band_spread(R, alpha, beta)) - 2.0 * theta_f  # noqa: E731
     grid = np.linspace(0.0, 2.0, 2001)
     unstable = np.nonzero(np.asarray(band_spread(grid, alpha, beta)) > 2.0 * theta_f)[0]
