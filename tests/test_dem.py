@@ -15,6 +15,7 @@ from sandspin.dem.engine import available
 from sandspin.dem.params import DEMMaterial, DEMRun
 
 needs_lammps = pytest.mark.skipif(not available(), reason='LAMMPS is not installed: pip install "sandspin[dem]"')
+pytestmark = pytest.mark.dem
 
 TINY = DEMRun(
     grains=300, radius_cm=1.5, rotations=1, settle_s=0.15, tilt_s=0.05, spinup_s=0.05, snapshots_per_rotation=4
@@ -69,11 +70,19 @@ def test_bucket_pipeline_runs_resumes_and_reports(tmp_path):
 
 
 @needs_lammps
-def test_repose_on_two_mpi_ranks(tmp_path):
-    from sandspin.dem.repose import measure_repose
+def test_a_heap_comes_to_rest_below_the_angle_at_which_a_bed_fails(tmp_path):
+    """Two angles of one material (Jaeger-Nagel): a heap's flank (angle of repose, here on two MPI ranks) rests
+    below the tilt at which a packed bed of it starts to flow (angle of maximum stability), where the kinetic
+    energy jumps a hundredfold."""
+    from sandspin.dem.repose import measure_failure, measure_repose
 
-    ds = measure_repose(tmp_path, grains=300, radius_cm=1.2, settle_s=0.1, slump_s=0.15, ranks=2)
-    assert 290 <= ds.sizes["grain"] <= 300 and 0.0 < float(ds.theta_f) < 90.0
+    heap = measure_repose(tmp_path / "heap", grains=300, radius_cm=1.2, settle_s=0.1, slump_s=0.15, ranks=2)
+    assert 290 <= heap.sizes["grain"] <= 300
+    bed = measure_failure(tmp_path / "bed", grains=400, width_cm=1.5, settle_s=0.25, rate_deg_s=100.0)
+    failure = float(bed.failure_angle)
+    assert float(heap.theta_f) + 2 * float(heap.theta_f_err) < failure
+    before = bed.kinetic_energy.values[bed.tilt.values < failure]
+    assert float(bed.kinetic_energy.max()) > 100 * float(np.median(before[: max(3, before.size // 10)]))
 
 
 @needs_lammps
@@ -95,12 +104,3 @@ def test_dem_command_line(tmp_path):
         cwd=tmp_path,
     )
     assert bad.returncode == 2 and "give either --repose DIR or --theta-f" in bad.stderr
-
-
-@needs_lammps
-def test_tilted_bed_fails_at_a_finite_angle(tmp_path):
-    from sandspin.dem.repose import measure_failure
-
-    ds = measure_failure(tmp_path, grains=400, width_cm=1.5, settle_s=0.25, rate_deg_s=100.0)
-    assert 15.0 < float(ds.failure_angle) < 75.0
-    assert float(ds.kinetic_energy[-1]) > 100 * float(ds.kinetic_energy[0])

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from sandspin.kinks2d import border_points, find_kink, fit_circle, fluid_map
+from sandspin.kinks import fluid_between
+from sandspin.kinks2d import border_points, find_kink, fit_circle
 
 DX = 0.05
 
@@ -41,7 +42,7 @@ def test_a_fluid_half_disc_against_a_side_wall_is_a_semicircle_centred_on_the_wa
     k = find_kink(rng, mask, x, y)
     assert k.radius == pytest.approx(1.0, abs=DX)
     assert abs(k.x0) < DX and abs(k.y0) < DX
-    points = border_points(fluid_map(rng, mask) & mask, mask, x, y)
+    points = border_points(fluid_between(np.zeros_like(rng), rng, mask=mask), mask, x, y)
     assert points[:, 0].min() > 0  # no border point on the wall itself
 
 

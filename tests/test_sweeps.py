@@ -118,10 +118,26 @@ def uninterrupted(tmp_path_factory):
     return folder / "whole.zarr"
 
 
-def test_killed_sweep_resumes_to_an_identical_store(tmp_path, uninterrupted):
-    store = tmp_path / "s.zarr"
+#: A 2D sweep of 12 small surfaces: a disk of radius 1, 21 cells across.
+CLI_GRID_2D = [
+    "--model", "2d", "--alpha", "36:84:4", "--R-max", "1.0", "--dR", "0.1", "--dphi-deg", "6",
+    "--max-rotations", "4", "--kink-rotations", "2", "--workers", "2",
+]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def uninterrupted_2d(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("whole2d")
+    out = cli("sweep", *CLI_GRID_2D, "--store", "whole.zarr", "--json", cwd=folder)
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout)["computed"] == 12
+    return folder / "whole.zarr"
+
+
+def _kill_midway(grid, store, at_least):
+    """Start ``sandspin sweep`` on ``store`` and kill -9 it (workers too) once ``at_least`` points are finished."""
     proc = subprocess.Popen(
-        [sys.executable, "-m", "sandspin", "sweep", *CLI_GRID, "--store", str(store)],
+        [sys.executable, "-m", "sandspin", "sweep", *grid, "--store", str(store)],
         start_new_session=True,  # its Dask workers too
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
@@ -133,17 +149,29 @@ def test_killed_sweep_resumes_to_an_identical_store(tmp_path, uninterrupted):
             done = int((sw.open_store(store).status == sw.FINISHED).sum())
         except Exception:  # not there yet
             done = 0
-        if done >= 8:
+        if done >= at_least:
             break
         time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
-    before = int((sw.open_store(store).status == sw.FINISHED).sum())  # the status is written last
-    assert 8 <= before < 60, before  # killed in the middle
-    out = cli("sweep", *CLI_GRID, "--store", str(store), "--json")
+    return int((sw.open_store(store).status == sw.FINISHED).sum())  # the status is written last
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "grid, points, whole",
+    [(CLI_GRID, 60, "uninterrupted"), (CLI_GRID_2D, 12, "uninterrupted_2d")],
+    ids=["1d", "2d"],
+)
+def test_killed_sweep_resumes_to_an_identical_store(tmp_path, request, grid, points, whole):
+    store = tmp_path / "s.zarr"
+    before = _kill_midway(grid, store, at_least=min(8, points // 4))
+    assert 1 <= before < points, before  # killed in the middle
+    out = cli("sweep", *grid, "--store", str(store), "--json")
     assert out.returncode == 0, out.stderr
     report = json.loads(out.stdout)
-    assert report["already_done"] == before and report["computed"] == 60 - before
+    assert report["already_done"] == before and report["computed"] == points - before
+    uninterrupted = request.getfixturevalue(whole)
     assert store_files(store) == store_files(uninterrupted)
     xr.testing.assert_identical(sw.open_store(store), sw.open_store(uninterrupted))
 
@@ -154,6 +182,8 @@ def _free_port():
         return s.getsockname()[1]
 
 
+@pytest.mark.cluster
+@pytest.mark.slow
 def test_sweep_on_a_scheduler_and_two_workers_started_with_the_dask_command(tmp_path, uninterrupted):
     dask = os.path.join(os.path.dirname(sys.executable), "dask")
     port = _free_port()

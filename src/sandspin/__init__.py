@@ -23,6 +23,8 @@ from ._version import __version__
 _LAZY = {
     "RunParams": "params",
     "ExperimentParams": "params",
+    "SurfaceParams": "params",
+    "SurfaceExperimentParams": "params",
     "Material": "materials",
     "MATERIALS": "materials",
     "Schedule": "protocols",
@@ -44,7 +46,7 @@ _LAZY = {
 
 if TYPE_CHECKING:  # what the names are, for type checkers and editors
     from .materials import MATERIALS, Material
-    from .params import ExperimentParams, RunParams
+    from .params import ExperimentParams, RunParams, SurfaceExperimentParams, SurfaceParams
     from .protocols import PROTOCOLS, Schedule, Segment
     from .simulate import kink_list, run, save, summary
     from .sweeps import sweep
@@ -62,6 +64,8 @@ __all__ = [
     "__version__",
     "RunParams",
     "ExperimentParams",
+    "SurfaceParams",
+    "SurfaceExperimentParams",
     "Material",
     "MATERIALS",
     "Schedule",

@@ -1,8 +1,11 @@
-"""Step the 1D automaton through a schedule, rotation by rotation, with checkpoints to resume from.
+"""The one driver: step any surface model through a schedule, rotation by rotation, with checkpoints.
 
 :func:`drive` turns the bucket through every segment of a schedule and keeps
-what the analysis needs: the kink border after every full rotation and each
-segment's last rotation. Every ``every`` rotations it can write its whole
+what the analysis needs: the model's kink after every full rotation, and the
+model's window (:mod:`sandspin.models.base`) at each segment's end. It knows
+a model only through that interface, so the diameter (1D) and the whole
+surface (2D) run through the same code: schedules, physical units, steady
+state, checkpoints and progress bars. Every ``every`` rotations it can write its whole
 state to a checkpoint file (NumPy ``.npz``, written atomically); started again
 with that file it carries on from there, and the result is the same to the
 bit as a run that was never interrupted.
@@ -11,13 +14,12 @@ Examples
 --------
 >>> import os, tempfile
 >>> from sandspin.params import RunParams
->>> from sandspin.protocols import for_params
 >>> p = RunParams(alpha=50, R_max=2.0, dR=0.05, dphi_deg=6.0)
->>> whole = drive(p, for_params(p))
+>>> whole = drive(p, schedule_for(p))
 >>> with tempfile.TemporaryDirectory() as d:
 ...     path = os.path.join(d, "run.npz")
-...     part = drive(p, for_params(p), checkpoint=path, every=1, stop_after=2)  # as if killed after 2
-...     rest = drive(p, for_params(p), checkpoint=path, every=1)
+...     part = drive(p, schedule_for(p), checkpoint=path, every=1, stop_after=2)  # as if killed after 2
+...     rest = drive(p, schedule_for(p), checkpoint=path, every=1)
 ...     os.path.exists(path)
 False
 >>> bool((rest.ends[-1].h == whole.ends[-1].h).all()), np.array_equal(rest.history, whole.history, equal_nan=True)
@@ -27,53 +29,32 @@ False
 import json
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from . import kinks, protocols
+from . import protocols
 from ._io import atomic_path
 from ._version import __version__
-from .models import advance, initial_profile, site_radii
-
-_WINDOW_FIELDS = ("h", "phase", "alpha", "rpm")
-
-
-@dataclass
-class Window:
-    """The last ``size`` steps: profiles, phases (radians), tilts (degrees), rates."""
-
-    size: int
-    h: np.ndarray = None
-    phase: np.ndarray = None
-    alpha: np.ndarray = None
-    rpm: np.ndarray = None
-
-    def push(self, h, phase, alpha, rpm):
-        """Take the newest steps; a full rotation is kept as it is, without a copy."""
-        for name, new in zip(_WINDOW_FIELDS, (h, phase, alpha, rpm), strict=True):
-            old = getattr(self, name)
-            joined = new if old is None or new.shape[0] >= self.size else np.concatenate([old, new])[-self.size :]
-            setattr(self, name, joined)
-
-    def copy(self):
-        return Window(self.size, *(getattr(self, k).copy() for k in _WINDOW_FIELDS))
+from .models.base import model_for
+from .params.units import CM, omega_squared_over_g
 
 
 @dataclass
 class DriveState:
     """Everything a drive has done so far: enough to report on it, or to carry on.
 
-    ``history`` holds the mean border radius after every full rotation (run's
-    length unit), with its segment (1-based) and rate; ``ends`` the last
-    rotation of every finished segment. ``segment`` (0-based), ``done`` (its
-    steps so far), ``seg_history``, ``seg_alpha`` and ``seg_rpm`` (the values
-    it started from) say where the drive is.
+    ``history`` holds the model's kink radius after every full rotation
+    (run's length unit), with its segment (1-based), rate, ``ω²/g`` and the
+    model's extras (``history_extra``); ``ends`` the model's window at the
+    end of every finished segment. ``segment`` (0-based), ``done`` (its steps
+    so far), ``seg_history``, ``seg_alpha`` and ``seg_rpm`` (the values it
+    started from) say where the drive is.
     """
 
     h: np.ndarray
     h_initial: np.ndarray
-    window: Window
+    window: object
     step: int = 1
     segment: int = 0
     done: int = 0
@@ -83,6 +64,8 @@ class DriveState:
     history: list = field(default_factory=list)
     history_segment: list = field(default_factory=list)
     history_rpm: list = field(default_factory=list)
+    history_to_R: list = field(default_factory=list)
+    history_extra: list = field(default_factory=list)
     ends: list = field(default_factory=list)
     segment_rotations: list = field(default_factory=list)
     segment_steady: list = field(default_factory=list)
@@ -99,70 +82,98 @@ def is_steady(history, n, tol):
     return not missing.any() and float(np.ptp(last)) <= tol
 
 
+def schedule_for(params):
+    """The dimensionless schedule of a run: its preparation (``init``), then ``max_rotations`` at the tilt.
+
+    A 1D run ends as soon as its kink is steady; a 2D run turns all
+    ``max_rotations`` (one rotation's fluid-like region is too ragged to tell
+    when the kink is steady, docs/model.md).
+    """
+    schedule = protocols.for_params(params)
+    if params.dimensions == 1:
+        return schedule
+    *prep, last = schedule.segments
+    return protocols.Schedule(
+        [*prep, replace(last, until_steady=False)],
+        alpha=schedule.alpha,
+        rpm=schedule.rpm,
+        surface=schedule.surface,
+        name=schedule.name,
+    )
+
+
 def _w2g(params, schedule):
     """``ω²/g`` of each step's rate (1 for a dimensionless run) and the fill level in the run's unit."""
     if schedule.physical:
-        return (lambda rpm: protocols.omega_squared_over_g(rpm, params.g)), params.fill_cm * 1e-2
+        return (lambda rpm: omega_squared_over_g(rpm, params.g)), params.fill_cm * CM
     return (lambda rpm: np.ones(np.shape(rpm))), params.fill
 
 
-def start(params, schedule):
+def start(model, schedule):
     """The initial surface, relaxed once at the starting phase, tilt and rate."""
+    params = model.params
     w2g, fill = _w2g(params, schedule)
-    h = initial_profile(params, schedule.surface, schedule.alpha, fill)
-    state = DriveState(h.copy(), h.copy(), Window(params.steps_per_rotation), seg_alpha=schedule.alpha)
+    h = model.initial(schedule.surface, schedule.alpha, fill)
+    state = DriveState(h.copy(), h.copy(), model.new_window(), seg_alpha=schedule.alpha)
     state.seg_rpm = schedule.rpm
     phase0 = math.radians(params.phase0_deg)
-    advance(state.h, params, [phase0], [math.radians(schedule.alpha)], w2g(schedule.rpm or 1.0), record=False)
+    model.advance(state.h, [phase0], [math.radians(schedule.alpha)], w2g(schedule.rpm or 1.0), record=False)
     return state
 
 
-def drive(params, schedule, progress=False, checkpoint=None, every=10, stop_after=None):
-    """Run ``schedule`` to its end and return the final :class:`DriveState`.
+def drive(params, schedule, progress=False, checkpoint=None, every=10, stop_after=None, model=None):
+    """Run ``schedule`` with the surface model of ``params`` to its end and return the final :class:`DriveState`.
 
-    With ``checkpoint`` (a path), the state is written there every ``every``
-    full rotations, and a drive that finds the file carries on from it (it
-    must be a checkpoint of the same parameters and schedule). The file is
-    removed when the drive ends. ``stop_after`` stops after that many full
-    rotations, leaving the checkpoint (for tests of resuming).
+    ``model`` (default :func:`~sandspin.models.base.model_for` ``params``)
+    may be given to keep what it holds, e.g. the 2D model's frames. With
+    ``checkpoint`` (a path), the state is written there every ``every`` full
+    rotations, and a drive that finds the file carries on from it (it must
+    be a checkpoint of the same parameters and schedule), to the same result
+    to the bit. The file is removed when the drive ends. ``stop_after`` stops
+    after that many full rotations, leaving the checkpoint (for tests of
+    resuming).
     """
+    model = model or model_for(params)
     spr = params.steps_per_rotation
     dphi = 2.0 * math.pi / spr
     phase0 = math.radians(params.phase0_deg)
-    r = site_radii(params)
     w2g, _ = _w2g(params, schedule)
+    tolerance = params.kink_tolerance
     if checkpoint is not None and os.path.exists(checkpoint):
-        state = load_checkpoint(checkpoint, params, schedule)
+        state = load_checkpoint(checkpoint, params, schedule, model)
     else:
-        state = start(params, schedule)
-    # Two record buffers in turn: the window may still show the last rotation while the next is recorded.
-    buffers = [np.empty((spr, state.h.size)), np.empty((spr, state.h.size))]
+        state = start(model, schedule)
     chunks = [math.ceil(s.steps(spr) / spr) for s in schedule.segments]
     bar = _progress(sum(chunks), sum(chunks[: state.segment]) + math.ceil(state.done / spr), progress)
     while state.segment < len(schedule.segments):
         seg = schedule.segments[state.segment]
         n = seg.steps(spr)
         alphas, rpms = seg.values(state.seg_alpha, state.seg_rpm, n)
+        if state.done == 0:
+            state.window.new_segment()
         while state.done < n:
             m = min(spr, n - state.done)
             part = slice(state.done, state.done + m)
             phases = phase0 + dphi * np.arange(state.step, state.step + m)
-            buffers.reverse()
-            record = advance(state.h, params, phases, np.radians(alphas[part]), w2g(rpms[part]), out=buffers[0][:m])
-            state.window.push(record, phases, alphas[part], rpms[part])
+            w2gs = w2g(rpms[part])
+            observed = model.advance(state.h, phases, np.radians(alphas[part]), w2gs)
+            model.push(state.window, observed, phases, alphas[part], rpms[part])
             state.step, state.done = state.step + m, state.done + m
             bar.update(1)
             if m < spr:
                 continue
-            radius = float(np.mean(kinks.border_radii(r, kinks.fluid_map(state.window.h, params.fluid_threshold))))
+            kink = model.rotation_kink(state.window)
+            radius = kink.pop("radius")
             state.seg_history.append(radius)
             state.history.append(radius)
             state.history_segment.append(state.segment + 1)
             state.history_rpm.append(float(rpms[state.done - 1]))
+            state.history_to_R.append(float(w2gs[-1]))
+            state.history_extra.append(kink)
             if (
                 seg.until_steady
-                and len(state.seg_history) >= params.min_rotations
-                and is_steady(state.seg_history, params.steady_rotations, params.kink_tolerance)
+                and len(state.seg_history) >= model.min_rotations
+                and is_steady(state.seg_history, params.steady_rotations, tolerance)
             ):
                 bar.update(math.ceil((n - state.done) / spr))
                 break
@@ -173,7 +184,7 @@ def drive(params, schedule, progress=False, checkpoint=None, every=10, stop_afte
                 return state
         state.ends.append(state.window.copy())
         state.segment_rotations.append(len(state.seg_history))
-        state.segment_steady.append(is_steady(state.seg_history, params.steady_rotations, params.kink_tolerance))
+        state.segment_steady.append(is_steady(state.seg_history, params.steady_rotations, tolerance))
         state.seg_alpha = float(alphas[state.done - 1])
         state.seg_rpm = float(rpms[state.done - 1]) if schedule.physical else None
         state.segment, state.done, state.seg_history = state.segment + 1, 0, []
@@ -194,7 +205,16 @@ def _identity(params, schedule):
 
 
 _SCALARS = ("step", "segment", "done", "seg_alpha", "seg_rpm")
-_LISTS = ("seg_history", "history", "history_segment", "history_rpm", "segment_rotations", "segment_steady")
+_LISTS = (
+    "seg_history",
+    "history",
+    "history_segment",
+    "history_rpm",
+    "history_to_R",
+    "history_extra",
+    "segment_rotations",
+    "segment_steady",
+)
 
 
 def save_checkpoint(path, state, params, schedule):
@@ -206,14 +226,14 @@ def save_checkpoint(path, state, params, schedule):
         "ends": len(state.ends),
     }
     arrays = {"h": state.h, "h_initial": state.h_initial}
-    arrays.update({f"window_{k}": getattr(state.window, k) for k in _WINDOW_FIELDS})
+    arrays.update({f"window_{k}": v for k, v in state.window.arrays().items()})
     for i, end in enumerate(state.ends):
-        arrays.update({f"end{i}_{k}": getattr(end, k) for k in _WINDOW_FIELDS})
+        arrays.update({f"end{i}_{k}": v for k, v in end.arrays().items()})
     with atomic_path(path) as tmp, open(tmp, "wb") as f:
         np.savez(f, meta=np.array(json.dumps(meta)), **arrays)
 
 
-def load_checkpoint(path, params, schedule):
+def load_checkpoint(path, params, schedule, model):
     """The :class:`DriveState` saved at ``path``; refused if it belongs to another run."""
     try:
         with np.load(path, allow_pickle=False) as data:
@@ -221,15 +241,18 @@ def load_checkpoint(path, params, schedule):
             arrays = {k: data[k] for k in data.files if k != "meta"}
     except (OSError, ValueError, KeyError) as err:
         raise ValueError(f"checkpoint = {str(path)!r} cannot be read: {err}") from None
-    if meta["identity"] != _identity(params, schedule):
+    if meta.get("identity") != _identity(params, schedule):
         raise ValueError(
             f"checkpoint = {str(path)!r} belongs to another run (its parameters or schedule differ): "
             "remove it, or give another file"
         )
-    spr = params.steps_per_rotation
-    window = Window(spr, *(arrays[f"window_{k}"] for k in _WINDOW_FIELDS))
-    ends = [Window(spr, *(arrays[f"end{i}_{k}"] for k in _WINDOW_FIELDS)) for i in range(meta["ends"])]
-    state = DriveState(arrays["h"], arrays["h_initial"], window, ends=ends)
+
+    def window(prefix):
+        return model.window_from_arrays({k[len(prefix) :]: v for k, v in arrays.items() if k.startswith(prefix)})
+
+    state = DriveState(
+        arrays["h"], arrays["h_initial"], window("window_"), ends=[window(f"end{i}_") for i in range(meta["ends"])]
+    )
     for k in (*_SCALARS, *_LISTS):
         setattr(state, k, meta[k])
     state.segment_steady = [bool(x) for x in state.segment_steady]

@@ -50,21 +50,34 @@ def _column_extremes(record):
 
 
 def fluid_map(record, threshold=0.01):
-    """Fluid-like sites of a record of shape ``(steps, sites)``.
-
-    A site is fluid-like when its height range exceeds ``threshold`` times
-    the largest range on the profile. A record in which no height moved by
-    more than rounding (1e-12 of the heights' scale) is solid everywhere.
-    """
+    """Fluid-like sites of a record of shape ``(steps, sites)`` (:func:`fluid_between` its extremes)."""
     if not 0.0 < threshold < 1.0:
         raise ValueError(f"threshold = {threshold!r} is out of range: allowed 0 < threshold < 1")
     low, high = _column_extremes(np.ascontiguousarray(record, dtype=float))
+    return fluid_between(low, high, threshold)
+
+
+def fluid_between(low, high, threshold=0.01, mask=None):
+    """Fluid-like sites or cells, from each one's lowest and highest height over a rotation.
+
+    The one fluid map of every model: a site is fluid-like when its height
+    range exceeds ``threshold`` times the largest range on the surface
+    (within ``mask``, if given). A surface on which no height moved by more
+    than rounding (1e-12 of the heights' scale) is solid everywhere.
+
+    Examples
+    --------
+    >>> fluid_between(np.zeros(4), np.array([0.0, 0.5, 1.0, 0.001])).tolist()
+    [False, True, True, False]
+    """
     span = high - low
-    scale = 1e-12 * max(1.0, float(max(np.abs(low).max(), np.abs(high).max())))
-    top = float(span.max())
+    inside = (lambda a: a) if mask is None else (lambda a: a[mask])
+    scale = 1e-12 * max(1.0, float(max(np.abs(inside(low)).max(initial=0.0), np.abs(inside(high)).max(initial=0.0))))
+    top = float(inside(span).max(initial=0.0))
     if top <= scale:
         return np.zeros(span.shape, dtype=bool)
-    return span > threshold * top
+    fluid = span > threshold * top
+    return fluid if mask is None else fluid & mask
 
 
 def border_radii(R, fluid):
@@ -273,14 +286,15 @@ def pair_sides(found, tolerance):
     """Join kinks of the same kind seen on both sides into circles, outermost first.
 
     ``tolerance(radius)`` is the largest difference of the two sides' radii
-    that still makes one circle. Each entry is a dict with ``radius``,
-    ``kind``, ``sides`` (``"both"``, ``"left"`` or ``"right"``),
+    that still makes one circle; a kink of side 0 is a whole circle already
+    (the 2D model's). Each entry is a dict with ``radius``,
+    ``kind``, ``sides`` (``"both"``, ``"left"``, ``"right"`` or ``"circle"``),
     ``radius_left``, ``radius_right`` (``None`` on a side without it) and
     ``jump_deg`` (the larger change of angle of the two).
     """
     left = [k for k in found if k.side < 0]
     right = [k for k in found if k.side > 0]
-    circles = []
+    circles = [_circle(k.radius, k.kind, "circle", k.radius, k.radius, k.jump_deg) for k in found if k.side == 0]
     for k in left:
         match = [m for m in right if m.kind == k.kind and abs(m.radius - k.radius) <= tolerance(k.radius)]
         if match:

@@ -17,11 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage, optimize
 
-
-def fluid_map(height_range, mask, threshold=0.01):
-    """Cells whose height range over a rotation exceeds ``threshold`` times the largest range."""
-    top = np.max(height_range[mask], initial=0.0)
-    return mask & (height_range > threshold * top) if top > 0 else np.zeros_like(mask)
+from .kinks import fluid_between
 
 
 def axis_region(fluid, x, y, mask=None):
@@ -98,7 +94,8 @@ def region_kink(region, mask, x, y):
 
 def find_kink(height_range, mask, x, y, threshold=0.01):
     """The kink circle of a surface from its height range over one rotation, or ``None`` (:func:`region_kink`)."""
-    return region_kink(axis_region(fluid_map(height_range, mask, threshold), x, y, mask), mask, x, y)
+    fluid = fluid_between(np.zeros_like(height_range), height_range, threshold, mask)
+    return region_kink(axis_region(fluid, x, y, mask), mask, x, y)
 
 
 def persistent_region(regions, x, y, mask):

@@ -60,6 +60,7 @@ from ._validate import (
     check_optional_number,
     check_string,
 )
+from .params.units import omega_squared_over_g  # noqa: F401  (schedules are in rpm; the one conversion is there)
 
 CHANGES = ("hold", "ramp", "jump")
 SURFACES = ("level", "cone")
@@ -75,11 +76,6 @@ def _check_rpm(name, value):
 
 def _check_rotations(name, value, low_open=True):
     return check_number(name, value, 0.0, math.inf, low_open=low_open, unit="rotations")
-
-
-def omega_squared_over_g(rpm, g):
-    """``ω²/g`` (1/m) of a rate in rev/min."""
-    return (2.0 * math.pi * np.asarray(rpm, dtype=float) / 60.0) ** 2 / g
 
 
 @dataclass(frozen=True)

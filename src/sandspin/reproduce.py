@@ -3,11 +3,10 @@
 Examples
 --------
 >>> import tempfile
->>> from sandspin.params import ExperimentParams, RunParams
->>> from sandspin.params2d import Container, SurfaceParams
+>>> from sandspin.params import ExperimentParams, RunParams, SurfaceParams
 >>> quick = RunParams(R_max=1.5, dR=0.05, dphi_deg=6.0)
 >>> bucket = ExperimentParams(dr_mm=1.5, dphi_deg=6.0)
->>> surface = SurfaceParams(dR=0.25, container=Container.disk(2.0), rotations=2, dphi_deg=6.0)
+>>> surface = SurfaceParams(dR=0.25, R_max=2.0, max_rotations=2, dphi_deg=6.0)
 >>> with tempfile.TemporaryDirectory() as d:
 ...     result = reproduce(d, params=quick, experiment=bucket, alphas=[0, 45], rpms=[200, 250, 300], surface=surface)
 ...     names = sorted(result["figures"])
@@ -51,12 +50,12 @@ def make_figure(
     """
     if number == 1:
         from .figures.fig1 import figure1
-        from .params2d import SurfaceParams
-        from .simulate2d import run2d, summary2d
+        from .params import SurfaceParams
+        from .simulate import summary
 
-        ds = run2d(surface or SurfaceParams(), frames=24, progress=progress)
+        ds = run(surface or SurfaceParams(), frames=24, progress=progress)
         paths = figure1(ds, folder)
-        numbers = summary2d(ds)
+        numbers = summary(ds)
     elif number == 2:
         ds = figures.figure2_data(experiment, rpms=rpms, progress=progress, rotations=rotations)
         paths = figures.write_figure(figures.plot_figure2(ds), ds, folder, "figure2", figures.figure2_table(ds))

@@ -44,23 +44,40 @@ import xarray as xr
 from . import protocols
 from ._validate import ParameterError, check_bool, check_choice, check_int, check_string
 from ._version import __version__
-from .params import INIT_CHOICES, ExperimentParams, RunParams
+from .params import INIT_CHOICES, ExperimentParams, RunParams, SurfaceExperimentParams, SurfaceParams
+
+#: The parameter class of a point, by (physical units?, dimensions of the model).
+PARAMS = {
+    (False, 1): RunParams,
+    (True, 1): ExperimentParams,
+    (False, 2): SurfaceParams,
+    (True, 2): SurfaceExperimentParams,
+}
 
 #: Parameters of a physical sweep that belong to the schedule, not to the bucket.
 SCHEDULE_KEYS = ("alpha", "rpm", "init", "max_rotations", "tilt_rotations")
 
 #: What each point stores: name -> (dtype, fill value, attributes).
 RESULTS = {
-    "R_k": ("f8", np.nan, {"long_name": "kink radius r_k omega^2/g, mean of both sides", "units": "1"}),
-    "R_k_left": ("f8", np.nan, {"long_name": "kink radius on the R < 0 side", "units": "1"}),
-    "R_k_right": ("f8", np.nan, {"long_name": "kink radius on the R > 0 side", "units": "1"}),
+    "R_k": ("f8", np.nan, {"long_name": "kink radius r_k omega^2/g (1D: mean of both sides)", "units": "1"}),
     "R_c": ("f8", np.nan, {"long_name": "critical radius, Eq. 7", "units": "1"}),
     "R_c_phi": ("f8", np.nan, {"long_name": "azimuthal critical radius", "units": "1"}),
     "rotations": ("i4", -1, {"long_name": "rotations of the last segment"}),
     "steady": ("i1", -1, {"long_name": "kink steady at the end (1) or not (0)"}),
 }
+#: What each point of a 1D sweep adds: both sides' kinks.
+LINE_RESULTS = {
+    "R_k_left": ("f8", np.nan, {"long_name": "kink radius on the R < 0 side", "units": "1"}),
+    "R_k_right": ("f8", np.nan, {"long_name": "kink radius on the R > 0 side", "units": "1"}),
+}
+#: What each point of a 2D sweep adds: the kink circle's centre and residual.
+SURFACE_RESULTS = {
+    "kink_x0": ("f8", np.nan, {"long_name": "centre of the kink's circle, from the axis (run's length unit)"}),
+    "kink_y0": ("f8", np.nan, {"long_name": "centre of the kink's circle, from the axis (run's length unit)"}),
+    "kink_residual": ("f8", np.nan, {"long_name": "relative rms residual of the kink's circle", "units": "1"}),
+}
 PHYSICAL_RESULTS = {
-    "r_k": ("f8", np.nan, {"long_name": "kink radius, mean of both sides", "units": "m"}),
+    "r_k": ("f8", np.nan, {"long_name": "kink radius (1D: mean of both sides)", "units": "m"}),
     "kink_outside_container": ("i1", -1, {"long_name": "the fluid region reaches the wall (1)"}),
 }
 DONE = ("i1", 0, {"long_name": "point finished successfully (1) or not (0: missing or failed, see status)"})
@@ -131,13 +148,13 @@ def _kind_of(name):
     """The Python type of parameter ``name`` (float, int or str)."""
     if name == "rpm":
         return float
-    for cls in (RunParams, ExperimentParams):
+    for cls in PARAMS.values():
         for f in fields(cls):
             if f.name == name:
                 if f.type is int:
                     return int
                 return float if f.type is float or "float" in str(f.type) else str
-    allowed = sorted({f.name for cls in (RunParams, ExperimentParams) for f in fields(cls)} | {"rpm"})
+    allowed = sorted({f.name for cls in PARAMS.values() for f in fields(cls)} | {"rpm"})
     raise ParameterError(f"{name} is not a run parameter: allowed {', '.join(allowed)}", name, None, allowed)
 
 
@@ -191,11 +208,8 @@ def _spec(grid, base, fixed, profiles):
         raise ParameterError(
             "rpm is missing: a sweep in physical units needs rpm, swept or fixed", "rpm", None, "swept or fixed"
         )
-    allowed = (
-        {f.name for f in fields(ExperimentParams)} | set(SCHEDULE_KEYS)
-        if physical
-        else {f.name for f in fields(RunParams)}
-    )
+    dimensions = base.dimensions
+    allowed = {f.name for f in fields(PARAMS[physical, dimensions])} | (set(SCHEDULE_KEYS) if physical else set())
     for name in [*grid, *fixed]:
         if name not in allowed:
             hint = "it belongs to runs in physical units: give rpm" if not physical else "give dr_mm and radius_cm"
@@ -212,6 +226,15 @@ def _spec(grid, base, fixed, profiles):
         "base": base.as_attrs(),
         "profiles": bool(profiles),
     }
+    if dimensions == 2:  # 1D specs stay as they were, so their stores stay theirs
+        spec["dimensions"] = 2
+        if profiles:
+            raise ParameterError(
+                "profiles = True is not allowed for the 2D model: store each run with sandspin run instead",
+                "profiles",
+                True,
+                "False for the 2D model",
+            )
     if profiles and set(grid) & {"dR", "R_max", "dr_mm", "radius_cm"}:
         raise ParameterError(
             "profiles = True is not allowed when the grid changes the grid of sites (dR, R_max, dr_mm, radius_cm)",
@@ -235,12 +258,13 @@ def _points(spec):
 def _build(spec, point):
     """The parameters (and schedule) of one point."""
     values = {**spec["fixed"], **point[1]}
+    dimensions = spec.get("dimensions", 1)
     if spec["kind"] == "dimensionless":
-        return RunParams.from_attrs({**spec["base"], **values}), None
+        return PARAMS[False, dimensions].from_attrs({**spec["base"], **values}), None
     bucket = {k: v for k, v in values.items() if k not in SCHEDULE_KEYS}
     if "material" in bucket and "theta_f" not in bucket:
         bucket["theta_f"] = None  # each material brings its own angle
-    params = ExperimentParams.from_attrs({**spec["base"], **bucket})
+    params = PARAMS[True, dimensions].from_attrs({**spec["base"], **bucket})
     check_choice("init", values.get("init", "tilt"), INIT_CHOICES)
     alpha = float(values.get("alpha", RunParams().alpha))
     rotations = int(values.get("max_rotations", RunParams().max_rotations))
@@ -259,6 +283,11 @@ def run_points(spec, points):
     that does not converge) or a ``ValueError`` (its parameters) gives
     ``(index, None, message)``; one that finishes ``(index, results, None)``.
     """
+    import numba
+
+    # A sweep runs its points in parallel, one per worker: each point's kernel takes one thread, since parallel
+    # kernels in several processes on the same cores slow each other tenfold (the result does not depend on it).
+    numba.set_num_threads(1)
     out = []
     for point in points:
         try:
@@ -282,12 +311,15 @@ def run_point(spec, point):
 
     params, schedule = _build(spec, point)
     ds = run(params, schedule)
-    out = {name: float(ds[name]) for name in ("R_k", "R_k_left", "R_k_right", "R_c", "R_c_phi")}
+    line = spec.get("dimensions", 1) == 1
+    names = ("R_k", "R_c", "R_c_phi", *(LINE_RESULTS if line else SURFACE_RESULTS))
+    out = {name: float(ds[name]) for name in names}
     out["rotations"] = int(ds.attrs["rotations"])
     out["steady"] = int(ds.attrs["steady"])
     if spec["kind"] == "physical":
         out["r_k"] = float(ds.r_k)
-        out["kink_outside_container"] = int(bool(ds.r_k_left.isnull() or ds.r_k_right.isnull()))
+        outside = (ds.r_k_left.isnull() or ds.r_k_right.isnull()) if line else ds.r_k.isnull()
+        out["kink_outside_container"] = int(bool(outside))
     if spec["profiles"]:
         out["h_final"] = ds.h.values[-1].copy()
     return point[0], out
@@ -295,6 +327,7 @@ def run_point(spec, point):
 
 def _variables(spec):
     out = dict(RESULTS)
+    out.update(LINE_RESULTS if spec.get("dimensions", 1) == 1 else SURFACE_RESULTS)
     if spec["kind"] == "physical":
         out.update(PHYSICAL_RESULTS)
     return out

@@ -30,8 +30,7 @@ import numpy as np
 import xarray as xr
 
 from .. import kinks
-
-G = 9.81
+from ..params.units import STANDARD_GRAVITY as G
 
 
 def bucket_frame(x, y, vx, vy, theta, omega):

@@ -26,10 +26,10 @@ import xarray as xr
 
 from .._io import atomic_path
 from .._version import __version__
+from ..params.units import STANDARD_GRAVITY as G
 from .engine import run_script
 from .params import DEMRun
 
-G = 9.81
 DUMP_COLUMNS = ("id", "radius", "x", "y", "z", "vx", "vy", "vz", "c_contacts")
 
 

@@ -1,4 +1,4 @@
-"""Figure 1: the 2D surface seen from above (as the paper's photograph), a side view, and one rotation animated."""
+"""Figure 1: the whole surface seen from above (as the paper's photograph), a side view, and one rotation animated."""
 
 import os
 
@@ -41,21 +41,23 @@ def _circle(ax, x0, y0, r, **style):
 def top_view(ds, ax=None):
     """The final surface from above: relief, fluid-like region tinted, fitted kink circle, rotation arrow."""
     ax = ax or plt.subplots(figsize=(6.2, 5.6))[1]
-    _relief(ax, ds, ds.h.values)
+    _relief(ax, ds, ds.h.isel(step=-1).values)
     a = ds.attrs
     xlim, ylim = ax.get_xlim(), ax.get_ylim()
     if a["kink"] != "none":
+        R_k, residual = float(ds.R_k), float(ds.kink_residual)
         _circle(
             ax,
-            a["kink_x0"],
-            a["kink_y0"],
-            a["R_k"],
+            float(ds.kink_x0),
+            float(ds.kink_y0),
+            R_k,
             color="w",
             ls=":",
             lw=2,
-            label=f"fitted kink, R_k = {a['R_k']:.2f} (residual {100 * a['kink_residual']:.1f} %)",
+            label=f"fitted kink, R_k = {R_k:.2f} (residual {100 * residual:.1f} %)",
         )
-    _circle(ax, 0, 0, a["R_c_phi"], color="tab:orange", ls="--", lw=1, label=f"R_c^φ = {a['R_c_phi']:.2f}")
+    R_c_phi = float(ds.R_c_phi)
+    _circle(ax, 0, 0, R_c_phi, color="tab:orange", ls="--", lw=1, label=f"R_c^φ = {R_c_phi:.2f}")
     handles = ax.get_legend_handles_labels()[0]
     if "kink_window" in a:
         blue = plt.get_cmap("Blues")
@@ -89,7 +91,7 @@ def side_view(ds, ax=None):
     ax = ax or plt.subplots(figsize=(6.2, 4.2))[1]
     a = ds.attrs
     alpha = np.radians(a["alpha"])
-    row = ds.h.sel(y=0.0, method="nearest")
+    row = ds.h.isel(step=-1).sel(y=0.0, method="nearest")
     x, h = row.x.values, row.values
     ok = ~np.isnan(h)
     x, h = x[ok], h[ok]
@@ -118,7 +120,7 @@ def side_view(ds, ax=None):
     ax.plot(axis[:, 0], axis[:, 1], "k-.", lw=1)
     if a["kink"] != "none":
         for sign in (-1, 1):
-            k = np.argmin(np.abs(x - sign * a["R_k"]))
+            k = np.argmin(np.abs(x - sign * float(ds.R_k)))
             ax.plot(*lab_surface[k], "wo", mec="k", ms=6)
     top = axis[1]
     ax.annotate(
@@ -142,16 +144,17 @@ def figure1(ds, folder):
     top_view(ds, top)
     side_view(ds, side)
     fig.tight_layout()
-    table = ds[["h", "height_range", "fluid"]].to_dataframe().reset_index().dropna()
+    final = ds.assign(h=ds.h.isel(step=-1, drop=True))
+    table = final[["h", "height_range", "fluid"]].to_dataframe().reset_index().dropna()
     paths = write_figure(fig, ds, folder, "figure1", table)
-    if "h_frames" in ds:
+    if ds.sizes["step"] > 1:
         paths["gif"] = animate(ds, os.path.join(folder, "figure1_rotation.gif"))
     return paths
 
 
 def animate(ds, path, fps=8):
-    """An animated GIF of the last rotation: the surface from above and its profile along y = 0."""
-    frames = ds.h_frames.values
+    """A GIF of the steps ``ds.h`` kept of the last rotation: the surface from above, its profile along y = 0."""
+    frames = ds.h.values
     fig, (top, prof) = plt.subplots(1, 2, figsize=(10, 4.4))
     x = ds.x.values
     j0 = int(np.argmin(np.abs(ds.y.values)))
@@ -161,11 +164,11 @@ def animate(ds, path, fps=8):
         top.clear()
         prof.clear()
         _relief(top, ds, frames[f])
-        top.set_title(f"phase {ds.frame_phase_deg.values[f] % 360:.0f}°")
+        top.set_title(f"phase {ds.phase.values[f] % 360:.0f}°")
         prof.plot(x, frames[f, j0], color="saddlebrown")
         if ds.attrs["kink"] != "none":
             for sign in (-1, 1):
-                prof.axvline(sign * ds.attrs["R_k"], color="k", ls=":", lw=1)
+                prof.axvline(sign * float(ds.R_k), color="k", ls=":", lw=1)
         prof.set_ylim(lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
         prof.set_xlabel("x  (g/ω²)")
         prof.set_ylabel("h along y = 0")

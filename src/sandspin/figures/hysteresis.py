@@ -3,7 +3,7 @@
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..simulate import concentric
+from ..simulate import concentric, is_physical
 
 _KIND_STYLE = {"border": {"color": "tab:red", "ls": "--"}, "frozen": {"color": "tab:blue", "ls": ":"}}
 
@@ -11,11 +11,13 @@ _KIND_STYLE = {"border": {"color": "tab:red", "ls": "--"}, "frozen": {"color": "
 def plot_hysteresis(ds):
     """One panel per segment end (before and after each change), then the kink radius per rotation.
 
-    Works for physical runs (centimetres) and dimensionless ones (``g/ω²``).
+    Works for physical runs (centimetres) and dimensionless ones (``g/ω²``),
+    along the diameter (1D) or along the cut y = 0 of the whole surface (2D).
     """
-    physical = "r" in ds.dims
+    physical = is_physical(ds)
     scale, unit = (100.0, "cm") if physical else (1.0, r"$g/\omega^2$")
-    x = (ds.r if physical else ds.R).values * scale
+    x, h_end, fluid_end = _profiles(ds)
+    x = x * scale
     segments = ds.sizes["segment"]
     fig, axes = plt.subplots(
         segments + 1,
@@ -25,8 +27,8 @@ def plot_hysteresis(ds):
         height_ratios=[1] * segments + [1.1],
     )
     for index, ax in enumerate(axes[:-1], start=1):
-        h = ds.h_end.values[index - 1] * scale
-        fluid = ds.fluid_end.values[index - 1]
+        h = h_end[index - 1] * scale
+        fluid = fluid_end[index - 1]
         ax.plot(x, h, color="k", lw=1.0)
         ax.plot(x[fluid], h[fluid], ".", color="tab:orange", ms=1.5, label="fluid-like")
         if index > 1:  # where the border was before this segment's change
@@ -51,13 +53,13 @@ def plot_hysteresis(ds):
             )
         ax.set_ylabel(f"h ({unit})")
         ax.set_title(_segment_title(ds, index), fontsize=8, loc="left")
-        inner = np.abs(x) <= 0.9 * np.abs(x).max()
+        inner = (np.abs(x) <= 0.9 * np.nanmax(np.abs(x))) & np.isfinite(h)
         low, high = h[inner].min(), h[inner].max()
         ax.set_ylim(low - 0.08 * (high - low), high + 0.15 * (high - low))
     axes[0].legend(fontsize=6, loc="lower left")
     axes[-2].set_xlabel(f"signed distance from the axis ({unit})")
     ax = axes[-1]
-    history = (ds.kink_history if physical else ds.R_k_history).values * scale
+    history = ds.kink_history.values * scale
     rotation = ds.rotation.values
     ax.plot(rotation, history, "o-", ms=3, color="tab:red", lw=0.8)
     for boundary in np.nonzero(np.diff(ds.rotation_segment.values))[0]:
@@ -73,6 +75,17 @@ def plot_hysteresis(ds):
         fontsize=9,
     )
     return fig
+
+
+def _profiles(ds):
+    """``(x, h_end, fluid_end)`` along the diameter, or along the row y = 0 of the whole surface (inside only)."""
+    if int(ds.attrs.get("dimensions", 1)) == 1:
+        x = (ds.r if is_physical(ds) else ds.R).values
+        return x, ds.h_end.values, ds.fluid_end.values.astype(bool)
+    row = int(np.argmin(np.abs(ds.y.values)))
+    inside = ds["mask"].values[row].astype(bool)
+    h = ds.h_end.values[:, row, inside]
+    return ds.x.values[inside], h, ds.fluid_end.values[:, row, inside].astype(bool)
 
 
 def _segment_title(ds, index):

@@ -1,10 +1,17 @@
-"""Validated, frozen parameters of a run of the 1D automaton.
+"""The parameters of a run: dimensionless or in physical units, on a diameter or on the whole surface.
 
 Every default lives here, once: the CLI, the figures and the docs read them
-from these classes. Angles are degrees. :class:`RunParams` is the paper's
-dimensionless run (lengths in units of ``g/ω²``); :class:`ExperimentParams`
-is a bucket in physical units (cm, mm, rpm), whose tilt and rotation rate come
-from a schedule (:mod:`sandspin.protocols`). Both share :class:`ModelOptions`.
+from these classes. Angles are degrees.
+
+==========================  ===========================  ==============================
+                            diameter (1D, the paper's)   whole surface (2D)
+==========================  ===========================  ==============================
+lengths in ``g/ω²``         :class:`RunParams`            :class:`SurfaceParams`
+cm, mm, rpm (a schedule)    :class:`ExperimentParams`     :class:`SurfaceExperimentParams`
+==========================  ===========================  ==============================
+
+All four share :class:`~sandspin.params.options.ModelOptions`; the 2D ones
+add :class:`~sandspin.params.options.SurfaceOptions`.
 
 Examples
 --------
@@ -14,132 +21,22 @@ Examples
 >>> RunParams(alpha=95)
 Traceback (most recent call last):
 ...
-ValueError: alpha = 95 is out of range: allowed 0 <= alpha < 90 (degrees)
+sandspin._validate.ParameterError: alpha = 95 is out of range: allowed 0 <= alpha < 90 (degrees)
 >>> e = ExperimentParams()
 >>> e.material.name, e.theta_f, e.n_sites
 ('sand', 34.0, 351)
+>>> s = SurfaceParams()
+>>> s.geometry.shape, s.geometry.radius, s.dR, s.max_rotations
+('disk', 3.5, 0.05, 30)
 """
 
 import math
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import dataclass, fields, replace
 
-from ._validate import check_choice, check_int, check_number
-from .materials import MATERIALS, Material, material
-from .theory import BETA_CHOICES
-
-INIT_CHOICES = ("tilt", "spin-then-tilt")
-BACKWARD_CHOICES = ("front", "next-but-one")
-
-#: Standard gravity, m/s² (the paper's g).
-STANDARD_GRAVITY = 9.81
-
-
-@dataclass(frozen=True)
-class ModelOptions:
-    """The automaton's choices, shared by dimensionless and physical runs.
-
-    Parameters
-    ----------
-    dphi_deg : float
-        Rotation per step, degrees (paper: π/3·10⁻² rad = 0.6°).
-    beta : {"radial", "eq6"}
-        Which β centres the band of Eq. 3 (docs/model.md).
-    backward : {"front", "next-but-one"}
-        Where backward propagation puts the excess of an uphill site.
-    min_rotations : int
-        Fewest rotations of a segment that runs until the kink is steady.
-    steady_rotations : int
-        Consecutive rotations over which the kink radius must stay within ``steady_tol``.
-    steady_tol : float or None
-        Allowed drift of the kink radius, in the run's length unit; ``None``
-        means one grid spacing.
-    phase0_deg : float
-        Phase at which the recorded diameter starts (90: its ``R > 0`` end is highest).
-    fluid_threshold : float
-        A site is fluid-like when its height range over a rotation exceeds this
-        fraction of the largest range on the surface.
-    slope_tol : float
-        Slack on the band when checking stability (slope units).
-    max_sweeps : int
-        Bound on the relaxation sweeps of one step before the run fails.
-    """
-
-    dphi_deg: float = 0.6
-    beta: str = "radial"
-    backward: str = "front"
-    min_rotations: int = 3
-    steady_rotations: int = 3
-    steady_tol: float | None = None
-    phase0_deg: float = 90.0
-    fluid_threshold: float = 0.01
-    slope_tol: float = 1e-10
-    max_sweeps: int = 100_000
-
-    def __post_init__(self):
-        self._set("dphi_deg", check_number("dphi_deg", self.dphi_deg, 0.0, 90.0, low_open=True, unit="degrees"))
-        check_choice("beta", self.beta, BETA_CHOICES)
-        check_choice("backward", self.backward, BACKWARD_CHOICES)
-        check_int("min_rotations", self.min_rotations, 1)
-        check_int("steady_rotations", self.steady_rotations, 2)
-        if self.steady_tol is not None:
-            self._set("steady_tol", check_number("steady_tol", self.steady_tol, 0.0, math.inf))
-        self._set("phase0_deg", check_number("phase0_deg", self.phase0_deg, -math.inf, math.inf))
-        self._set("fluid_threshold", check_number("fluid_threshold", self.fluid_threshold, 0.0, 1.0, True, True))
-        self._set("slope_tol", check_number("slope_tol", self.slope_tol, 0.0, math.inf))
-        check_int("max_sweeps", self.max_sweeps, 1)
-
-    def _set(self, name, value):
-        object.__setattr__(self, name, value)
-
-    @property
-    def spacing(self):
-        """Grid spacing in the run's length unit."""
-        raise NotImplementedError
-
-    @property
-    def half_width(self):
-        """Distance from the axis to the wall in the run's length unit."""
-        raise NotImplementedError
-
-    @property
-    def n(self):
-        """Sites on each side of the axis: ``r_i = i Δr`` for ``i = -n … n``."""
-        return int(math.floor(self.half_width / self.spacing + 1e-9))
-
-    @property
-    def n_sites(self):
-        return 2 * self.n + 1
-
-    @property
-    def steps_per_rotation(self):
-        """Steps of one rotation, ``round(360 / dphi_deg)``; δφ is then exactly ``360°/steps``."""
-        return max(1, round(360.0 / self.dphi_deg))
-
-    @property
-    def kink_tolerance(self):
-        """The drift of the kink radius between rotations that still counts as steady."""
-        return self.spacing if self.steady_tol is None else self.steady_tol
-
-    def replace(self, **changes):
-        """A copy with ``changes`` applied (and validated)."""
-        return replace(self, **changes)
-
-    def as_attrs(self):
-        """The parameters as NetCDF-safe attributes (``None`` becomes ``"none"``)."""
-        return {k: ("none" if v is None else v) for k, v in asdict(self).items()}
-
-    @classmethod
-    def from_attrs(cls, attrs):
-        """Rebuild the parameters stored by :meth:`as_attrs`."""
-        kw = {}
-        for f in fields(cls):
-            if f.name in attrs:
-                v = attrs[f.name]
-                v = None if isinstance(v, str) and v == "none" else v
-                if hasattr(v, "item"):
-                    v = v.item()
-                kw[f.name] = v
-        return cls(**kw)
+from .._validate import check_choice, check_int, check_number
+from ..materials import MATERIALS, Material, material
+from .options import INIT_CHOICES, ModelOptions, SurfaceOptions
+from .units import CM, MM, STANDARD_GRAVITY
 
 
 @dataclass(frozen=True)
@@ -186,8 +83,8 @@ class RunParams(ModelOptions):
         self._set("dR", check_number("dR", self.dR, 0.0, math.inf, low_open=True))
         self._set("R_max", check_number("R_max", self.R_max, self.dR, math.inf))
         super().__post_init__()
-        check_int("max_rotations", self.max_rotations, self.min_rotations)
-        check_int("tilt_rotations", self.tilt_rotations, 0)
+        self._set("max_rotations", check_int("max_rotations", self.max_rotations, self.min_rotations))
+        self._set("tilt_rotations", check_int("tilt_rotations", self.tilt_rotations, 0))
         self._set("fill", check_number("fill", self.fill, -math.inf, math.inf))
 
     @property
@@ -256,12 +153,12 @@ class ExperimentParams(ModelOptions):
     @property
     def spacing(self):
         """Grid spacing, m."""
-        return self.dr_mm * 1e-3
+        return self.dr_mm * MM
 
     @property
     def half_width(self):
         """Container radius, m."""
-        return self.radius_cm * 1e-2
+        return self.radius_cm * CM
 
     def as_attrs(self):
         attrs = super().as_attrs()
@@ -282,3 +179,64 @@ class ExperimentParams(ModelOptions):
             }
             attrs = {**attrs, "material": Material(name, **kw)}
         return super().from_attrs(attrs)
+
+
+@dataclass(frozen=True)
+class SurfaceParams(SurfaceOptions, RunParams):
+    """A dimensionless run of the whole-surface (2D) automaton: h(x, y) in units of ``g/ω²``.
+
+    Parameters
+    ----------
+    alpha, theta_f, init, tilt_rotations, fill
+        As in :class:`RunParams`.
+    dR : float
+        Spacing of the square grid (default 0.05: 141 cells across the
+        default disk).
+    R_max : float
+        Radius of the disk (default 3.5, wide enough for the 2D kink at 45°,
+        which lies near R = 1.8); with ``box`` the rectangle replaces it.
+    max_rotations : int
+        Rotations at the tilt (default 30: at α = 45° the kink's radius
+        settles within about 5, the shape of its border within 20;
+        docs/model.md). A dimensionless 2D run turns them all: one rotation's
+        fluid-like region is too ragged to tell from it when the kink is steady.
+    min_rotations : int
+        Fewest rotations of a segment that waits for a steady kink (default 1;
+        the 2D model waits at least ``kink_rotations`` anyway).
+    **options
+        :class:`~sandspin.params.options.SurfaceOptions` and
+        :class:`~sandspin.params.options.ModelOptions`.
+    """
+
+    dR: float = 0.05
+    R_max: float = 3.5
+    max_rotations: int = 30
+    min_rotations: int = 1
+    fill: float = 2.0
+
+    def __post_init__(self):
+        super().__post_init__()
+        self._check_surface(self.R_max)
+
+    @property
+    def container(self):
+        """The container (an alias of :attr:`geometry`)."""
+        return self.geometry
+
+
+@dataclass(frozen=True)
+class SurfaceExperimentParams(SurfaceOptions, ExperimentParams):
+    """A bucket in physical units, its whole surface (2D); tilt and ω come from a schedule.
+
+    ``box`` and ``axis`` are in cm, like ``radius_cm`` (the disk's radius).
+    The default grid is 1 mm, about ``ΔR = 0.06`` at 230 rpm: the paper's
+    beaker is then 105 cells across (the 1D default of 0.3 mm would make
+    351² cells).
+    """
+
+    box_unit = CM
+    dr_mm: float = 1.0
+
+    def __post_init__(self):
+        super().__post_init__()
+        self._check_surface(self.radius_cm)

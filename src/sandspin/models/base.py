@@ -1,0 +1,97 @@
+"""The one interface of a surface model, and the factory that picks the implementation for a run's parameters.
+
+A surface model has a geometry, an initial surface per preparation, and an
+``advance`` over a batch of phases that keeps its own state between calls.
+It also says what it sees of a rotation (a :class:`Window`), the kink it
+finds there, and how its results are laid out in a Dataset. The driver
+(:mod:`sandspin.drive`) knows nothing else of it, so one driver runs both:
+
+=======================  ==========================================  ======================
+implementation           surface                                     parameters
+=======================  ==========================================  ======================
+:class:`DiameterModel`   ``h(R)`` along a diameter (the paper's)     ``params.dimensions == 1``
+:class:`RasterModel`     ``h(x, y)`` on a square grid of a container  ``params.dimensions == 2``
+=======================  ==========================================  ======================
+
+Examples
+--------
+>>> from sandspin.params import RunParams, SurfaceParams
+>>> type(model_for(RunParams())).__name__, type(model_for(SurfaceParams(dR=0.5))).__name__
+('DiameterModel', 'RasterModel')
+"""
+
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+
+class Window(Protocol):
+    """What a model keeps of the last rotation (and of the current segment), enough for its kink.
+
+    ``push`` takes the observation of the newest steps with their phases
+    (radians), tilts (degrees) and rates; ``new_segment`` is called when a
+    segment starts; ``copy`` freezes it at a segment's end; ``arrays`` and
+    ``from_arrays`` carry it through a checkpoint.
+    """
+
+    def push(self, observed, phase, alpha, rpm): ...
+
+    def new_segment(self): ...
+
+    def copy(self): ...
+
+    def arrays(self) -> dict: ...
+
+
+@runtime_checkable
+class SurfaceModel(Protocol):
+    """A surface model: geometry, initial surface, ``advance``, and what it sees of a rotation.
+
+    Lengths are in the run's unit (``g/ω²`` or metres); ``w2g`` is ``ω²/g``
+    in the inverse unit, so that the model sees ``R = r ω²/g``.
+    """
+
+    params: object
+    geometry: object
+    min_rotations: int  # fewest rotations of a segment before its kink may be called steady
+
+    def initial(self, surface: str, alpha: float, fill: float) -> np.ndarray:
+        """The surface before spinning: ``"level"`` (tilted at rest by ``alpha``) or ``"cone"``."""
+
+    def advance(self, h: np.ndarray, phases, alphas, w2g, record: bool = True):
+        """Turn through ``phases`` at ``alphas`` (radians) with ``w2g`` (one or one per step), relaxing ``h``."""
+
+    def new_window(self) -> Window:
+        """An empty window of one rotation."""
+
+    def push(self, window: Window, observed, phase, alpha, rpm):
+        """Push what :meth:`advance` observed into ``window`` (the 2D model also records a full rotation's region)."""
+
+    def window_from_arrays(self, arrays: dict) -> Window:
+        """The window a checkpoint held."""
+
+    def rotation_kink(self, window: Window) -> dict:
+        """After a full rotation: ``{"radius": …}`` (the run's length unit) and any extras, JSON-ready."""
+
+    def kinks_at_end(self, window: Window) -> list:
+        """The kinks at a segment's end, as :class:`sandspin.kinks.Kink` (side 0: a whole circle)."""
+
+    def dataset_variables(self, trace, schedule, to_R: float) -> tuple:
+        """``(data, coords, attrs)`` of the model's own part of the result (:mod:`sandspin.dataset`)."""
+
+
+def model_for(params, frames=0):
+    """The surface model of ``params``: a :class:`DiameterModel` (1D) or a :class:`RasterModel` (2D).
+
+    ``frames`` (2D only): surfaces to keep from each rotation, evenly spaced
+    (for animations); the last step's is always kept.
+    """
+    if params.dimensions == 1:
+        from .diameter import DiameterModel
+
+        if frames:
+            raise ValueError(f"frames = {frames!r} is not allowed for the 1D model: it keeps every step")
+        return DiameterModel(params)
+    from .raster import RasterModel
+
+    return RasterModel(params, frames=frames)

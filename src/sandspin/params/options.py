@@ -1,0 +1,253 @@
+"""What every surface model shares: the rotation, the stopping rule, the checks; and the whole surface's own options.
+
+:class:`ModelOptions` is the base of every run's parameters (1D and 2D,
+dimensionless and physical); its subclasses in :mod:`sandspin.params.runs`
+add the tilt, the material and the grid. :class:`SurfaceOptions` adds what
+only the whole-surface (2D) automaton has: the container's shape, where the
+axis is, the neighbours of a cell and the stopping margin.
+"""
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import asdict, dataclass, fields, replace
+from typing import ClassVar
+
+from .._validate import check_choice, check_int, check_number
+from ..theory import BETA_CHOICES
+from .geometry import Container, Diameter
+
+INIT_CHOICES = ("tilt", "spin-then-tilt")
+BACKWARD_CHOICES = ("front", "next-but-one")
+NEIGHBOURS = (4, 8)
+
+
+@dataclass(frozen=True)
+class ModelOptions(ABC):
+    """The automaton's choices, shared by every model, dimensionless or physical.
+
+    Subclasses say where the model lives (:attr:`geometry`, :attr:`spacing`)
+    and what it is (:attr:`dimensions`: 1 for the paper's diameter, 2 for the
+    whole surface).
+
+    Parameters
+    ----------
+    dphi_deg : float
+        Rotation per step, degrees (paper: π/3·10⁻² rad = 0.6°).
+    beta : {"radial", "eq6"}
+        Which β centres the band of Eq. 3 (docs/model.md).
+    backward : {"front", "next-but-one"}
+        Where backward propagation puts the excess of an uphill site.
+    min_rotations : int
+        Fewest rotations of a segment that runs until the kink is steady.
+    steady_rotations : int
+        Consecutive rotations over which the kink radius must stay within ``steady_tol``.
+    steady_tol : float or None
+        Allowed drift of the kink radius, in the run's length unit; ``None``
+        means one grid spacing.
+    phase0_deg : float
+        Phase at which the recorded diameter starts (90: its ``R > 0`` end is highest).
+    fluid_threshold : float
+        A site is fluid-like when its height range over a rotation exceeds this
+        fraction of the largest range on the surface.
+    slope_tol : float
+        Slack on the band when checking stability (slope units).
+    max_sweeps : int
+        Bound on the relaxation sweeps of one step before the run fails.
+    """
+
+    #: 1 for the diameter (the paper's automaton), 2 for the whole surface.
+    dimensions: ClassVar[int] = 1
+
+    dphi_deg: float = 0.6
+    beta: str = "radial"
+    backward: str = "front"
+    min_rotations: int = 3
+    steady_rotations: int = 3
+    steady_tol: float | None = None
+    phase0_deg: float = 90.0
+    fluid_threshold: float = 0.01
+    slope_tol: float = 1e-10
+    max_sweeps: int = 100_000
+
+    def __post_init__(self):
+        self._set("dphi_deg", check_number("dphi_deg", self.dphi_deg, 0.0, 90.0, low_open=True, unit="degrees"))
+        check_choice("beta", self.beta, BETA_CHOICES)
+        check_choice("backward", self.backward, BACKWARD_CHOICES)
+        self._set("min_rotations", check_int("min_rotations", self.min_rotations, 1))
+        self._set("steady_rotations", check_int("steady_rotations", self.steady_rotations, 2))
+        if self.steady_tol is not None:
+            self._set("steady_tol", check_number("steady_tol", self.steady_tol, 0.0, math.inf))
+        self._set("phase0_deg", check_number("phase0_deg", self.phase0_deg, -math.inf, math.inf))
+        self._set("fluid_threshold", check_number("fluid_threshold", self.fluid_threshold, 0.0, 1.0, True, True))
+        self._set("slope_tol", check_number("slope_tol", self.slope_tol, 0.0, math.inf))
+        self._set("max_sweeps", check_int("max_sweeps", self.max_sweeps, 1))
+
+    def _set(self, name, value):
+        object.__setattr__(self, name, value)
+
+    @property
+    @abstractmethod
+    def spacing(self):
+        """Grid spacing in the run's length unit."""
+
+    @property
+    @abstractmethod
+    def half_width(self):
+        """Distance from the axis to the wall of the diameter, in the run's length unit."""
+
+    @property
+    def geometry(self):
+        """Where the model lives (:mod:`sandspin.params.geometry`), lengths in the run's unit."""
+        return Diameter(self.half_width)
+
+    @property
+    def n(self):
+        """Sites on each side of the axis along the diameter: ``r_i = i Δr`` for ``i = -n … n``."""
+        return Diameter(self.half_width).n(self.spacing)
+
+    @property
+    def n_sites(self):
+        return 2 * self.n + 1
+
+    @property
+    def steps_per_rotation(self):
+        """Steps of one rotation, ``round(360 / dphi_deg)``; δφ is then exactly ``360°/steps``."""
+        return max(1, round(360.0 / self.dphi_deg))
+
+    @property
+    def kink_tolerance(self):
+        """The drift of the kink radius between rotations that still counts as steady."""
+        return self.spacing if self.steady_tol is None else self.steady_tol
+
+    def replace(self, **changes):
+        """A copy with ``changes`` applied (and validated)."""
+        return replace(self, **changes)
+
+    def as_attrs(self):
+        """The parameters as NetCDF-safe attributes (``None`` becomes ``"none"``)."""
+        return {k: ("none" if v is None else v) for k, v in asdict(self).items()}
+
+    @classmethod
+    def from_attrs(cls, attrs):
+        """Rebuild the parameters stored by :meth:`as_attrs`."""
+        kw = {}
+        for f in fields(cls):
+            if f.name in attrs:
+                v = attrs[f.name]
+                v = None if isinstance(v, str) and v == "none" else v
+                if hasattr(v, "tolist"):  # NumPy scalars and arrays read back from NetCDF
+                    v = v.tolist()
+                if isinstance(v, list):
+                    v = tuple(v)
+                kw[f.name] = v
+        return cls(**kw)
+
+
+@dataclass(frozen=True)
+class SurfaceOptions:
+    """The options of the whole-surface (2D) automaton, mixed into its parameter classes.
+
+    Parameters
+    ----------
+    box : (float, float) or None
+        A rectangle of these sides along x and y instead of the disk (whose
+        radius is the run's container radius), in the run's length unit
+        (physical runs: cm). Its sides must be whole numbers of cells.
+    axis : (float, float)
+        Where the rotation axis pierces the container, from its centre:
+        anywhere inside or on the wall (same unit as ``box``).
+    neighbours : {4, 8}
+        Bonds to the 4 cells beside a cell, or to the 8 around it.
+    stop_margin_deg : float
+        An avalanche stops at ``theta_f - stop_margin_deg``: a bond is
+        unstable outside the band of θ_f and relaxes to the band of the
+        stopping angle. ``0`` makes bonds exactly marginal, as in 1D; without
+        a gap the 2D rule cycles (docs/model.md).
+    sideways : bool
+        ``False`` lets each bond feel only the part of ``n_h`` in its own
+        vertical plane, with no cross slope: along one row that is the 1D
+        model (docs/model.md).
+    kink_rotations : int
+        The window of the kink: a cell is fluid-like if it moved in each of
+        the last ``kink_rotations`` rotations of a segment (all of them if
+        there are fewer). Avalanches at the border reach out intermittently;
+        sand that flows in every rotation is what the 1D model calls
+        fluid-like (docs/model.md).
+    max_rounds : int
+        Bound on the rounds of row and column relaxation in one step.
+    """
+
+    dimensions: ClassVar[int] = 2
+    #: The length of ``box`` and ``axis`` in the run's unit (physical runs give them in cm).
+    box_unit: ClassVar[float] = 1.0
+
+    box: tuple | None = None
+    axis: tuple = (0.0, 0.0)
+    neighbours: int = 8
+    stop_margin_deg: float = 2.0
+    sideways: bool = True
+    kink_rotations: int = 10
+    max_rounds: int = 10_000
+
+    def _check_surface(self, radius):
+        """Validate the options; ``radius`` is the disk's (in the unit of ``box``)."""
+        set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
+        set_("axis", _pair("axis", self.axis))
+        if self.box is not None:
+            set_("box", _pair("box", self.box))
+        if self.beta != "radial":
+            raise ValueError(
+                f"beta = {self.beta!r} is not allowed in the 2D model: its band is Coulomb's cone (choose radial)"
+            )
+        if isinstance(self.neighbours, bool) or self.neighbours not in NEIGHBOURS:
+            raise ValueError(f"neighbours = {self.neighbours!r} is not allowed: choose 4 or 8")
+        set_("neighbours", int(self.neighbours))
+        set_(
+            "stop_margin_deg",
+            check_number("stop_margin_deg", self.stop_margin_deg, 0.0, self.theta_f, high_open=True, unit="degrees"),
+        )
+        if not isinstance(self.sideways, bool) and type(self.sideways).__name__ != "bool_":
+            raise ValueError(f"sideways = {self.sideways!r} is not allowed: choose True or False")
+        set_("sideways", bool(self.sideways))
+        set_("kink_rotations", check_int("kink_rotations", self.kink_rotations, 1))
+        set_("max_rounds", check_int("max_rounds", self.max_rounds, 1))
+        box = self._container(radius)
+        if box.size < self.spacing / self.box_unit:
+            raise ValueError(
+                f"spacing = {self.spacing:g} is out of range: allowed at most the container's size, "
+                f"{box.size * self.box_unit:g}"
+            )
+        box.scaled(self.box_unit).cells(self.spacing)  # a rectangle must be whole cells: refuse it now
+
+    def _container(self, radius):
+        if self.box is None:
+            return Container.disk(radius, *self.axis)
+        return Container.rectangle(*self.box, *self.axis)
+
+    @property
+    def geometry(self):
+        """The :class:`~sandspin.params.geometry.Container`, lengths in the run's unit."""
+        return self._container(self.half_width / self.box_unit).scaled(self.box_unit)
+
+    def as_attrs(self):
+        attrs = super().as_attrs()
+        attrs["sideways"] = int(self.sideways)
+        attrs["axis"] = list(self.axis)
+        attrs["box"] = "none" if self.box is None else list(self.box)
+        return attrs
+
+    @classmethod
+    def from_attrs(cls, attrs):
+        attrs = dict(attrs)
+        if "sideways" in attrs:
+            attrs["sideways"] = bool(attrs["sideways"])
+        return super().from_attrs(attrs)
+
+
+def _pair(name, value):
+    """``value`` as a pair of finite floats, or a message naming ``name``."""
+    try:
+        x, y = value
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {value!r} is not allowed: give two numbers") from None
+    return (check_number(name, x, -math.inf, math.inf), check_number(name, y, -math.inf, math.inf))
