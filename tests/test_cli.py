@@ -5,6 +5,10 @@ import subprocess
 import sys
 
 import pytest
+import xarray as xr
+
+from sandspin import protocols
+from sandspin.simulate import run, summary
 
 
 def sandspin(*args, cwd=None):
@@ -23,14 +27,15 @@ def test_critical_radius_text():
     assert out.returncode == 0 and "R_c = 0.6356" in out.stdout
 
 
-def test_run_json_and_netcdf(tmp_path):
+def test_run_json_and_netcdf_report_what_the_api_computes(tmp_path):
+    """The command line adds nothing to the numbers: they are the API's (the physics is pinned in test_simulate)."""
     path = tmp_path / "run.nc"
     out = sandspin("run", "--alpha", "45", "--theta-f", "34", "--init", "spin-then-tilt", "--out", str(path), "--json")
     assert out.returncode == 0, out.stderr
     data = json.loads(out.stdout)
-    for key in ("R_k", "R_k_left", "R_k_right", "R_c", "rotations"):
-        assert key in data
-    assert 1.0 <= data["R_k"] <= 1.4 and path.exists()
+    ds = run(alpha=45.0, theta_f=34.0, init="spin-then-tilt")
+    assert data == {**summary(ds), "out": str(path)}
+    assert float(xr.load_dataset(path).R_k) == data["R_k"]
 
 
 def test_run_without_kink_reports_zero():
@@ -112,7 +117,11 @@ def test_physical_run_json_has_kinks_in_cm(tmp_path):
     out = sandspin("run", "--rpm", "230", "--alpha", "45", "--radius-cm", "5.25", "--material", "sand", "--json")
     assert out.returncode == 0, out.stderr
     data = json.loads(out.stdout)
-    assert 1.6 < data["r_k_cm"] < 1.9 and data["rpm"] == 230.0 and not data["kink_outside_container"]
+    assert data["rpm"] == 230.0 and not data["kink_outside_container"]
+    # In units of g/omega^2 the beaker's kink is the dimensionless run's, within a grid spacing of each.
+    w2g = float(protocols.omega_squared_over_g(230.0, 9.81))
+    dimensionless = float(run(alpha=45.0).R_k)
+    assert data["r_k_cm"] / 100 * w2g == pytest.approx(dimensionless, abs=0.0003 * w2g + 0.01)
     assert data["kinks"][-1]["kind"] == "border"
     for kink in data["kinks"]:
         assert set(kink) >= {"r_cm", "R", "kind", "sides"} and kink["kind"] in ("border", "frozen")
@@ -159,3 +168,106 @@ def test_figure2_writes_png_pdf_csv_netcdf(tmp_path):
     data = json.loads(out.stdout)
     assert -0.2 <= data["numbers"]["45"]["x"] <= 0.1 and -0.2 <= data["numbers"]["60"]["x"] <= 0.1
     assert (tmp_path / "figure2.png").stat().st_size > 0
+
+
+TOML_CASES = {
+    "rpm is text": (
+        'rpm = "fast"\n[[segment]]\nrotations = 2\n',
+        "rpm = 'fast' is not a number: allowed 0 < rpm (rev/min)",
+    ),
+    "segment is a number": (
+        "rpm = 150\nsegment = 5\n",
+        "segment = 5 is not allowed: give one or more [[segment]] tables",
+    ),
+    "rotations is a list": (
+        "rpm = 150\n[[segment]]\nrotations = [1]\n",
+        "segment 1: rotations = [1] is not a number: allowed 0 < rotations (rotations)",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(TOML_CASES))
+def test_toml_protocols_of_the_wrong_type_are_refused_on_one_line(tmp_path, case):
+    text, message = TOML_CASES[case]
+    (tmp_path / "p.toml").write_text(text)
+    out = sandspin("run", "--protocol", "p.toml", "--out", "run.nc", "--json", cwd=tmp_path)
+    assert out.returncode == 2 and message in out.stderr, out.stderr
+    assert "Traceback" not in out.stderr and len(out.stderr.strip().splitlines()) == 1
+    error = json.loads(out.stdout)
+    assert error["error"].endswith(message) and set(error) == {"error", "parameter", "value", "allowed"}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p.toml"]
+
+
+BAD_CASES = [
+    (
+        ["sweep", "--alpha", "40:60:10", "--store", "/no/such/dir/s.zarr"],
+        "store = '/no/such/dir/s.zarr' is not allowed (its folder '/no/such/dir' does not exist)",
+    ),
+    (
+        ["run", "--alpha", "45", "--checkpoint", "missing/run.npz"],
+        "checkpoint = 'missing/run.npz' is not allowed: its folder",
+    ),
+    (
+        ["hysteresis", "--protocol", "omega-random", "--changes", "-1", "--out", "figs"],
+        "changes = -1 is out of range: allowed integer changes >= 0",
+    ),
+    (
+        ["sweep", "--alpha", "40:60:10", "--max-rotations", "2.5", "--store", "s.zarr"],
+        "max_rotations = '2.5' is not an integer",
+    ),
+    (["dem", "run", "--theta-f", "95", "--out", "dem"], "theta_f = 95.0 is out of range: allowed 0 < theta_f < 90"),
+    (["run", "--box", "2", "2"], "--box is not allowed here: it belongs to the whole surface: give --model 2d"),
+    (["figure", "1", "--out", "figs", "--radius-cm", "5"], "--radius-cm is not allowed here"),
+    (["figure", "1", "--out", "figs", "--beta", "eq6"], "beta = 'eq6' is not allowed in the 2D model"),
+    (["run", "--model", "2d", "--box", "2", "2", "--R-max", "1"], "--R-max is not allowed with --box"),
+    (["run", "--model", "2d", "--neighbours", "6"], "argument --neighbours: invalid choice: 6"),
+    (["run", "--model", "3d"], "argument --model: invalid choice: '3d'"),
+]
+
+
+@pytest.mark.parametrize("args,message", BAD_CASES, ids=[" ".join(a[:3]) for a, _ in BAD_CASES])
+def test_bad_input_of_every_kind_exit_2_one_line_json_and_nothing_written(tmp_path, args, message):
+    out = sandspin(*args, "--json", cwd=tmp_path)
+    assert out.returncode == 2, out.stderr
+    assert message in out.stderr
+    assert "Traceback" not in out.stderr and len(out.stderr.strip().splitlines()) == 1
+    error = json.loads(out.stdout)
+    assert set(error) == {"error", "parameter", "value", "allowed"} and message in error["error"]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_unreachable_scheduler_is_refused_within_10_s_and_no_store_is_made(tmp_path):
+    import time
+
+    start = time.monotonic()
+    out = sandspin(
+        "sweep", "--alpha", "40:60:10", "--store", "s.zarr", "--scheduler", "tcp://127.0.0.1:1", cwd=tmp_path
+    )
+    assert time.monotonic() - start < 10
+    assert out.returncode == 2 and "scheduler = 'tcp://127.0.0.1:1' cannot be reached" in out.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_json_error_names_the_parameter_its_value_and_what_is_allowed():
+    out = sandspin("run", "--alpha", "95", "--json")
+    assert out.returncode == 2
+    assert json.loads(out.stdout) == {
+        "error": "alpha = 95.0 is out of range: allowed 0 <= alpha < 90 (degrees)",
+        "parameter": "alpha",
+        "value": 95.0,
+        "allowed": "0 <= alpha < 90 (degrees)",
+    }
+    choice = json.loads(sandspin("run", "--init", "shake", "--json").stdout)
+    assert choice["parameter"] == "init" and choice["value"] == "shake"
+    assert choice["allowed"] == ["tilt", "spin-then-tilt"]
+
+
+def test_figure_1_honours_the_options_it_is_given(tmp_path):
+    """figure 1 is a run of the whole surface: it takes theta_f, the grid and the rotations (it used to ignore them)."""
+    args = ["--theta-f", "30", "--R-max", "1.5", "--dR", "0.1", "--rotations", "2", "--dphi-deg", "6"]
+    out = sandspin("figure", "1", "--out", str(tmp_path), *args, "--json")
+    assert out.returncode == 0, out.stderr
+    numbers = json.loads(out.stdout)["numbers"]
+    assert numbers["theta_f"] == 30.0 and numbers["total_rotations"] == 2 and numbers["model"] == "2d"
+    attrs = xr.load_dataset(tmp_path / "figure1.nc").attrs
+    assert (attrs["theta_f"], attrs["R_max"], attrs["dR"], attrs["max_rotations"]) == (30.0, 1.5, 0.1, 2)

@@ -1,37 +1,69 @@
 """The ``sandspin`` command line: parses arguments and calls the API, nothing more.
 
 Bad input ends with a one-line message naming the parameter, exit code 2, no
-traceback and no file written. Options left out keep the defaults of
-:mod:`sandspin.params`; those that do not fit the run asked for are refused.
+traceback and no file written; with ``--json`` the error is also one JSON
+object on standard output (``{"error", "parameter", "value", "allowed"}``).
+Options left out keep the defaults of :mod:`sandspin.params`; those that do
+not fit the run asked for are refused. Only light modules are imported here:
+each command imports what it needs, so ``sandspin --help`` starts fast.
 """
 
 import argparse
 import json
 import math
 import os
+import re
 import sys
 from dataclasses import fields
 
-from . import theory
 from ._version import __version__
 from .dem.params import DEMRun
-from .materials import material
-from .params import BACKWARD_CHOICES, INIT_CHOICES, ExperimentParams, RunParams
-from .params2d import Container, SurfaceParams
+from .params import (
+    BACKWARD_CHOICES,
+    INIT_CHOICES,
+    NEIGHBOURS,
+    ExperimentParams,
+    RunParams,
+    SurfaceExperimentParams,
+    SurfaceParams,
+)
 from .theory import BETA_CHOICES
 
 _DEFAULTS = RunParams()
 _BUCKET = ExperimentParams()
+_SURFACE = SurfaceParams()
+#: The parameter class of a run, by (physical units?, model).
+_PARAMS = {
+    (False, "1d"): RunParams,
+    (False, "2d"): SurfaceParams,
+    (True, "1d"): ExperimentParams,
+    (True, "2d"): SurfaceExperimentParams,
+}
+MODELS = ("1d", "2d")
 _DEM_DEFAULTS = DEMRun()
 #: Every parameter a sweep may vary: the run's, the bucket's and the rate.
 _SWEEP_PARAMETERS = list(
-    dict.fromkeys([*(f.name for f in fields(RunParams)), *(f.name for f in fields(ExperimentParams)), "rpm"])
+    dict.fromkeys(
+        [
+            *(
+                f.name
+                for cls in (RunParams, ExperimentParams, SurfaceParams, SurfaceExperimentParams)
+                for f in fields(cls)
+            ),
+            "rpm",
+        ]
+    )
 )
+_SWEEP_PARAMETERS = [name for name in _SWEEP_PARAMETERS if name not in ("box", "axis")]  # pairs: not swept
+
+
+class UsageError(ValueError):
+    """A command line argparse refused (unknown option, bad choice, missing argument)."""
 
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        raise UsageError(message)
 
 
 def _count(name):
@@ -58,68 +90,84 @@ def _model_options(p):
     p.add_argument("--beta", choices=BETA_CHOICES, help=f"which beta centres the band (default {_DEFAULTS.beta})")
     p.add_argument("--backward", choices=BACKWARD_CHOICES, help=f"backward propagation (default {_DEFAULTS.backward})")
     p.add_argument(
-        "--rotations", type=_rotation_count, help=f"most rotations until steady (default {_DEFAULTS.max_rotations})"
+        "--rotations",
+        type=_rotation_count,
+        help=f"most rotations until steady (default {_DEFAULTS.max_rotations}; 2D: all {_SURFACE.max_rotations})",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object with the numbers")
 
 
 def _grid_options(p):
     p.add_argument(
-        "--dR", type=float, help=f"dimensionless runs: grid spacing of R = r omega^2/g (default {_DEFAULTS.dR})"
+        "--dR",
+        type=float,
+        help=f"dimensionless runs: grid spacing of R = r omega^2/g (default {_DEFAULTS.dR}; 2D {_SURFACE.dR})",
     )
     p.add_argument(
-        "--R-max", type=float, help=f"dimensionless runs: half width of the container (default {_DEFAULTS.R_max})"
+        "--R-max",
+        type=float,
+        help=f"dimensionless runs: container radius (default {_DEFAULTS.R_max}; 2D {_SURFACE.R_max})",
     )
 
 
 def _bucket_options(p):
     p.add_argument("--radius-cm", type=float, help=f"physical runs: container radius, cm (default {_BUCKET.radius_cm})")
-    p.add_argument("--dr-mm", type=float, help=f"physical runs: grid spacing, mm (default {_BUCKET.dr_mm})")
+    p.add_argument(
+        "--dr-mm",
+        type=float,
+        help=f"physical runs: grid spacing, mm (default {_BUCKET.dr_mm}; 2D {SurfaceExperimentParams().dr_mm})",
+    )
     p.add_argument("--material", help="sand, silica-gel or sugar (see: sandspin materials; default sand)")
 
 
-def _surface_options(p):
-    """Options of a 2D run; unset ones keep :class:`~sandspin.params2d.SurfaceParams`' defaults."""
-    d = SurfaceParams()
-    p.add_argument("--alpha", type=float, help=f"tilt, degrees (default {d.alpha:g})")
-    p.add_argument("--theta-f", type=float, help=f"angle of internal friction, degrees (default {d.theta_f:g})")
-    p.add_argument("--dR", type=float, help=f"grid spacing in g/omega^2 (default {d.dR:g})")
-    p.add_argument("--radius", type=float, help=f"disk radius in g/omega^2 (default {d.container.radius:g})")
-    p.add_argument("--box", type=float, nargs=2, metavar=("WIDTH", "HEIGHT"), help="a rectangle instead of a disk")
-    p.add_argument("--axis", type=float, nargs=2, metavar=("X", "Y"), help="the axis from the container's centre")
-    p.add_argument("--init", choices=INIT_CHOICES, help="preparation (default tilt)")
-    p.add_argument("--rotations", type=_rotation_count, help=f"rotations at the tilt (default {d.rotations})")
+#: The options only the whole surface (2D) takes, as parameter names.
+_SURFACE_ONLY = ("box", "axis", "neighbours", "kink_rotations", "stop_margin_deg", "frames")
+
+
+def _surface_options(p, model_choice=True, frames=0):
+    """The whole surface's options; ``model_choice`` adds ``--model 1d|2d`` (else the command is 2D)."""
+    if model_choice:
+        p.add_argument(
+            "--model", choices=MODELS, default="1d", help="1d: the paper's diameter (default); 2d: the whole surface"
+        )
+    p.add_argument(
+        "--box", type=float, nargs=2, metavar=("WIDTH", "HEIGHT"), help="2D: a rectangle instead of the disk"
+    )
+    p.add_argument("--axis", type=float, nargs=2, metavar=("X", "Y"), help="2D: the axis from the container's centre")
+    p.add_argument(
+        "--neighbours", type=int, choices=NEIGHBOURS, help=f"2D: bonds per cell, 4 or 8 (default {_SURFACE.neighbours})"
+    )
     p.add_argument(
         "--kink-rotations",
         type=_count("kink_rotations"),
-        help=f"the kink borders sand fluid-like in each of the last N rotations (default {d.kink_rotations})",
+        help=f"2D: kink: border of sand fluid-like in each of the last N rotations (default {_SURFACE.kink_rotations})",
     )
-    p.add_argument("--neighbours", type=int, help=f"4 or 8 (default {d.neighbours})")
     p.add_argument(
-        "--stop-margin-deg", type=float, help=f"avalanches stop this far below theta_f (default {d.stop_margin_deg:g})"
+        "--stop-margin-deg",
+        type=float,
+        help=f"2D: avalanches stop this far below theta_f (default {_SURFACE.stop_margin_deg:g})",
     )
-    p.add_argument("--dphi-deg", type=float, help=f"rotation per step, degrees (default {d.dphi_deg:g})")
-    p.add_argument("--frames", type=int, default=24, help="frames of the last rotation for the animation (default 24)")
-    p.add_argument("--json", action="store_true", help="print one JSON object with the numbers")
+    p.add_argument(
+        "--frames",
+        type=_count_or_zero("frames"),
+        default=frames,
+        help=f"2D: surfaces of the last rotation to keep (default {frames})",
+    )
 
 
-def _surface_params(args):
-    kw = _given(
-        args,
-        *("alpha", "theta_f", "dR", "init", "rotations", "kink_rotations", "neighbours", "stop_margin_deg", "dphi_deg"),
-    )
-    axis = dict(zip(("axis_x", "axis_y"), args.axis, strict=True)) if args.axis else {}
-    if args.box is not None and args.radius is not None:
-        raise ValueError("radius and box are not allowed together: give one container")
-    if args.box is not None:
-        kw["container"] = Container.rectangle(*args.box, **axis)
-    elif args.radius is not None or axis:
-        kw["container"] = Container.disk(
-            SurfaceParams().container.radius if args.radius is None else args.radius, **axis
-        )
-    if args.frames < 0:
-        raise ValueError(f"frames = {args.frames} is out of range: allowed integer frames >= 0")
-    return SurfaceParams(**kw)
+def _count_or_zero(name):
+    """The parser of an option that takes an integer >= 0."""
+
+    def parse(text):
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} = {text!r} is not an integer") from None
+        if value < 0:
+            raise argparse.ArgumentTypeError(f"{name} = {value} is out of range: allowed integer {name} >= 0")
+        return value
+
+    return parse
 
 
 def _given(args, *names):
@@ -136,33 +184,62 @@ def _model_kwargs(args):
 
 def _refuse(args, names, why):
     for name in names:
-        if getattr(args, name, None) is not None:
+        value = getattr(args, name, None)
+        if value is not None and not (name == "frames" and value == 0):
             flag = "--" + name.replace("_", "-")
             raise ValueError(f"{flag} is not allowed here: {why}")
 
 
-def _run_params(args, strict=True, **extra):
-    """A dimensionless run; ``--material`` only lends its angle of friction."""
+def _model_of(args, default="1d"):
+    model = getattr(args, "model", default)
+    if model == "1d":
+        _refuse(args, _SURFACE_ONLY, "it belongs to the whole surface: give --model 2d")
+    return model
+
+
+def _surface_kwargs(args):
+    kw = _given(args, "neighbours", "kink_rotations", "stop_margin_deg")
+    box, axis = getattr(args, "box", None), getattr(args, "axis", None)
+    if box is not None:
+        kw["box"] = tuple(box)
+        for name in ("R_max", "radius_cm"):
+            if getattr(args, name, None) is not None:
+                raise ValueError(f"--{name.replace('_', '-')} is not allowed with --box: give one container")
+    if axis is not None:
+        kw["axis"] = tuple(axis)
+    return kw
+
+
+def _run_params(args, strict=True, model=None, **extra):
+    """A dimensionless run (1D or 2D); ``--material`` only lends its angle of friction."""
+    model = model or _model_of(args)
     if strict:
         _refuse(args, ("radius_cm", "dr_mm"), "give --rpm or --protocol for a run in physical units")
     kw = {**_model_kwargs(args), **_given(args, "dR", "R_max"), **extra}
+    if model == "2d":
+        kw.update(_surface_kwargs(args))
     if args.theta_f is not None:
         kw["theta_f"] = args.theta_f
     elif getattr(args, "material", None) is not None:
+        from .materials import material
+
         mat = material(args.material)
         if mat.theta_f is None:
             raise ValueError(f"theta_f is required for material {mat.name!r}, which has none: give --theta-f")
         kw["theta_f"] = mat.theta_f
-    return RunParams(**kw)
+    return _PARAMS[False, model](**kw)
 
 
-def _experiment(args, strict=True):
-    """A bucket in physical units; the rotations belong to the schedule."""
+def _experiment(args, strict=True, model=None):
+    """A bucket in physical units (1D or 2D); the rotations belong to the schedule."""
+    model = model or _model_of(args)
     if strict:
         _refuse(args, ("dR", "R_max"), "a run in physical units takes --dr-mm and --radius-cm")
     kw = {k: v for k, v in _model_kwargs(args).items() if k not in ("max_rotations", "min_rotations")}
     kw.update(_given(args, "radius_cm", "dr_mm", "material", "theta_f"))
-    return ExperimentParams(**kw)
+    if model == "2d":
+        kw.update(_surface_kwargs(args))
+    return _PARAMS[True, model](**kw)
 
 
 def build_parser():
@@ -175,31 +252,32 @@ def build_parser():
     p.add_argument("--theta-f", type=float, default=_DEFAULTS.theta_f, help="angle of internal friction, degrees")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
-    p = sub.add_parser(
-        "run",
-        help="run the automaton to its steady state (dimensionless, or in cm and rpm with --rpm or --protocol)",
-    )
-    p.add_argument("--alpha", type=float, help=f"tilt, degrees (default {_DEFAULTS.alpha})")
-    p.add_argument("--init", choices=INIT_CHOICES, help="preparation of Fig. 5 (default tilt)")
-    p.add_argument("--rpm", type=float, help="rotation rate, rev/min: a run in physical units")
-    p.add_argument("--protocol", help="a schedule in a TOML file (docs/protocols.md): a run in physical units")
-    p.add_argument("--out", help="write the run to this NetCDF file")
-    p.add_argument("--checkpoint", help="save the run's state to this file (.npz) and resume from it when it exists")
-    p.add_argument(
-        "--checkpoint-every",
-        type=_count("checkpoint_every"),
-        default=10,
-        help="rotations between checkpoints (default 10)",
-    )
-    _bucket_options(p)
-    _grid_options(p)
-    _model_options(p)
+    for name, text in (
+        ("run", "run a model to its steady state (dimensionless, or in cm and rpm with --rpm or --protocol)"),
+        ("run2d", "the whole surface: run --model 2d into a folder with Figure 1 and its animation"),
+    ):
+        p = sub.add_parser(name, help=text)
+        p.add_argument("--alpha", type=float, help=f"tilt, degrees (default {_DEFAULTS.alpha})")
+        p.add_argument("--init", choices=INIT_CHOICES, help="preparation of Fig. 5 (default tilt)")
+        p.add_argument("--rpm", type=float, help="rotation rate, rev/min: a run in physical units")
+        p.add_argument("--protocol", help="a schedule in a TOML file (docs/protocols.md): a run in physical units")
+        if name == "run":
+            p.add_argument("--out", help="write the run to this NetCDF file")
+        else:
+            p.add_argument("--out", help="folder for the run (run2d.nc) and Figure 1 (PNG, PDF, CSV, NetCDF, GIF)")
+        p.add_argument("--checkpoint", help="save the run's state to this file (.npz) and resume from it if it exists")
+        p.add_argument(
+            "--checkpoint-every",
+            type=_count("checkpoint_every"),
+            default=10,
+            help="rotations between checkpoints (default 10)",
+        )
+        _bucket_options(p)
+        _grid_options(p)
+        _model_options(p)
+        _surface_options(p, model_choice=name == "run", frames=0 if name == "run" else 24)
 
-    p = sub.add_parser("run2d", help="run the 2D surface automaton; its kink circle, top and side views, animation")
-    p.add_argument("--out", help="folder for the run (run2d.nc) and Figure 1 (PNG, PDF, CSV, NetCDF, GIF)")
-    _surface_options(p)
-
-    p = sub.add_parser("figure", help="make one of the paper's figures (1: the 2D surface, run2d's defaults)")
+    p = sub.add_parser("figure", help="make one of the paper's figures (1: the whole surface, run2d's defaults)")
     p.add_argument("number", type=int, choices=(1, 2, 3, 5), help="figure number")
     p.add_argument("--out", required=True, help="folder for PNG, PDF, CSV and NetCDF")
     _bucket_options(p)
@@ -219,6 +297,7 @@ def build_parser():
     p.add_argument("--changes", type=int, help="omega-random: how many random rates before the final one")
     _bucket_options(p)
     _model_options(p)
+    _surface_options(p)
 
     p = sub.add_parser(
         "sweep",
@@ -229,7 +308,11 @@ def build_parser():
     p.add_argument("--store", required=True, help="the Zarr store (a folder); run again to finish an interrupted sweep")
     p.add_argument("--scheduler", help="address of a Dask scheduler, e.g. tcp://127.0.0.1:8786 (default: local cores)")
     p.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
-    p.add_argument("--profiles", action="store_true", help="also store every point's final surface")
+    p.add_argument("--profiles", action="store_true", help="also store every point's final surface (1D)")
+    p.add_argument("--retry-failed", action="store_true", help="also run again the points that failed before")
+    p.add_argument(
+        "--model", choices=MODELS, default="1d", help="1d: the paper's diameter (default); 2d: the whole surface"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     for name in _SWEEP_PARAMETERS:
         p.add_argument("--" + name.replace("_", "-"), dest=f"grid_{name}", metavar="VALUES", help=argparse.SUPPRESS)
@@ -276,6 +359,8 @@ def build_parser():
 
 
 def _critical_radius(args):
+    from . import theory
+
     RunParams(alpha=args.alpha, theta_f=args.theta_f)  # validates both angles
     out = {
         "alpha": args.alpha,
@@ -304,16 +389,32 @@ def _schedule(args):
     return protocols.tilt_then_spin(alpha, args.rpm, rotations)
 
 
+def _run_dataset(args, model):
+    """The run ``sandspin run`` and ``run2d`` describe: validated first, then computed."""
+    from .simulate import check_folder, run
+
+    check_folder("checkpoint", args.checkpoint)
+    if args.rpm is not None or args.protocol is not None:
+        params, schedule = _experiment(args, model=model), _schedule(args)
+    else:
+        params, schedule = _run_params(args, model=model, **_given(args, "alpha", "init")), None
+    return run(
+        params,
+        schedule,
+        progress=_tty(args),
+        checkpoint=args.checkpoint,
+        checkpoint_every=args.checkpoint_every,
+        frames=args.frames if model == "2d" else 0,
+    )
+
+
 def _run(args):
-    from .simulate import run, save, summary
+    from .simulate import check_folder, save, summary
 
     if args.out and not args.out.endswith(".nc"):
         raise ValueError(f"out = {args.out!r} is not allowed: the file name must end in .nc")
-    if args.rpm is not None or args.protocol is not None:
-        params, schedule = _experiment(args), _schedule(args)
-    else:
-        params, schedule = _run_params(args, **_given(args, "alpha", "init")), None
-    ds = run(params, schedule, progress=_tty(args), checkpoint=args.checkpoint, checkpoint_every=args.checkpoint_every)
+    check_folder("out", args.out)
+    ds = _run_dataset(args, _model_of(args))
     if args.out:
         save(ds, args.out)
     out = summary(ds)
@@ -322,45 +423,52 @@ def _run(args):
     return out, _run_text(out)
 
 
+def _run2d(args):
+    """``run --model 2d`` into a folder: the run (run2d.nc), Figure 1 and the animation of the last rotation."""
+    from .simulate import save, summary
+
+    ds = _run_dataset(args, "2d")
+    out = summary(ds)
+    if args.out:
+        from .figures.fig1 import figure1
+
+        path = os.path.join(args.out, "run2d.nc")
+        os.makedirs(args.out, exist_ok=True)
+        save(ds, path)
+        out["paths"] = figure1(ds, args.out) | {"run": path}
+    return out, "\n".join([_run_text(out), *out.get("paths", {}).values()])
+
+
 def _run_text(out):
-    if "r_k_cm" in out:
-        where = "outside the container" if out["kink_outside_container"] else f"r_k = {_fmt(out['r_k_cm'])} cm"
-        head = f"{where}, R_k = {_fmt(out['R_k'])} at {out['rpm']:g} rpm"
+    """The summary of a run, 1D or 2D, as a few lines of text."""
+    cm = "r_k_cm" in out
+    if cm and out["kink_outside_container"]:
+        head = f"outside the container, R_k = {_fmt(out['R_k'])} at {out['rpm']:g} rpm"
+    elif out["model"] == "2d":
+        if out["kink"] == "none":
+            head = "no kink: the axis is solid-like"
+        else:
+            x0, y0 = out["kink_centre"]
+            size = (
+                f"r_k = {_fmt(out['r_k_cm'])} cm, R_k = {_fmt(out['R_k'])} at {out['rpm']:g} rpm"
+                if cm
+                else (f"R_k = {_fmt(out['R_k'])}")
+            )
+            head = (
+                f"kink circle {size} centred at ({x0:.3g}, {y0:.3g}), residual {100 * out['kink_residual']:.1f} % "
+                f"(sand fluid-like in each of the last {out['kink_window']} rotations)"
+            )
+    elif cm:
+        head = f"r_k = {_fmt(out['r_k_cm'])} cm, R_k = {_fmt(out['R_k'])} at {out['rpm']:g} rpm"
     else:
         head = f"R_k = {_fmt(out['R_k'])} (left {_fmt(out['R_k_left'])}, right {_fmt(out['R_k_right'])})"
-    lines = [f"{head}, R_c = {out['R_c']:.4f}, {out['rotations']} rotations, steady: {out['steady']}"]
+    lines = [
+        f"{head}, R_c = {out['R_c']:.4f}, R_c_phi = {out['R_c_phi']:.4f}, "
+        f"{out['rotations']} rotations, steady: {out['steady']}"
+    ]
     for k in out["kinks"]:
         radius = f"r = {k['r_cm']:.3f} cm" if "r_cm" in k else f"R = {k['radius']:.3f}"
         lines.append(f"  kink: {k['kind']:<6} {radius}  (R = {k['R']:.3f}, {k['sides']})")
-    return "\n".join(lines)
-
-
-def _run2d(args):
-    from .figures.fig1 import figure1
-    from .simulate2d import run2d, save, summary2d
-
-    params = _surface_params(args)
-    ds = run2d(params, frames=args.frames if args.out else 0, progress=_tty(args))
-    out = summary2d(ds)
-    if args.out:
-        os.makedirs(args.out, exist_ok=True)
-        save(ds, os.path.join(args.out, "run2d.nc"))
-        out["paths"] = figure1(ds, args.out) | {"run": os.path.join(args.out, "run2d.nc")}
-    return out, _run2d_text(out)
-
-
-def _run2d_text(out):
-    if out["kink"] == "none":
-        head = "no kink: the axis is solid-like"
-    else:
-        x0, y0 = out["kink_centre"]
-        head = (
-            f"kink circle R_k = {out['R_k']:.3f} centred at ({x0:.3f}, {y0:.3f}), "
-            f"residual {100 * out['kink_residual']:.1f} % (sand fluid-like in each of the last "
-            f"{out['kink_window']} rotations)"
-        )
-    lines = [f"{head}; R_c = {out['R_c']:.4f}, R_c_phi = {out['R_c_phi']:.4f}, mass drift {out['mass_drift']:.1e}"]
-    lines += list(out.get("paths", {}).values())
     return "\n".join(lines)
 
 
@@ -368,7 +476,7 @@ def _figure(args):
     from .reproduce import make_figure
 
     if args.number == 1:
-        result = make_figure(1, args.out, progress=_tty(args))
+        result = make_figure(1, args.out, progress=_tty(args), surface=_run_params(args, model="2d"))
     elif args.number == 2:
         result = make_figure(2, args.out, experiment=_experiment(args), progress=_tty(args), rotations=args.rotations)
     else:
@@ -412,22 +520,23 @@ def _sweep(args):
             (grid if len(values) > 1 else fixed)[name] = values if len(values) > 1 else values[0]
     if not grid:
         raise ValueError("grid is empty: give at least one parameter with two or more values, e.g. --alpha 0:90:1")
-    if args.workers is not None and args.workers < 1:
-        raise ValueError(f"workers = {args.workers} is out of range: allowed integer workers >= 1")
+    physical = "rpm" in grid or "rpm" in fixed
     report = {}
     ds = sweep(
         args.store,
         grid,
+        base=_PARAMS[physical, args.model](),
         fixed=fixed,
         scheduler=args.scheduler,
         workers=args.workers,
         profiles=args.profiles,
         progress=_tty(args),
         report=report,
+        retry_failed=args.retry_failed,
     )
-    out = {"store": args.store, **report, "dims": {k: int(v) for k, v in ds.sizes.items()}}
+    out = {"store": args.store, "model": args.model, **report, "dims": {k: int(v) for k, v in ds.sizes.items()}}
     text = (
-        f"{args.store}: {report['computed']} points computed, "
+        f"{args.store}: {report['computed']} points computed, {report['failed']} failed, "
         f"{report['already_done']} already there, {report['points']} in all"
     )
     return out, text
@@ -495,7 +604,7 @@ def _reproduce(args):
     from .reproduce import reproduce
 
     params = _run_params(args, strict=False)
-    surface = SurfaceParams(theta_f=params.theta_f)
+    surface = SurfaceParams(theta_f=params.theta_f, dphi_deg=params.dphi_deg, backward=params.backward)
     result = reproduce(args.out, params, _experiment(args, strict=False), progress=_tty(args), surface=surface)
     lines = [p for fig in result["figures"].values() for p in fig["paths"].values()]
     return result, "\n".join([*lines, result["claims_path"]])
@@ -523,17 +632,53 @@ COMMANDS = {
 
 
 def main(argv=None):
-    args = build_parser().parse_args(argv)
+    """Run the command line ``argv`` (default ``sys.argv[1:]``); returns the exit code (0, 1 or 2)."""
+    argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
+    want_json = "--json" in argv
+    command = next((a for a in argv if a in COMMANDS), None)
+    prog = "sandspin" if command is None else f"sandspin {command}"
+    try:
+        args = build_parser().parse_args(argv)
+    except UsageError as err:
+        return _report_error(prog, _usage_error(str(err)), want_json)
+    except SystemExit as done:  # --help and --version print and end here
+        return int(done.code or 0)
     try:
         out, text = COMMANDS[args.command](args)
     except ValueError as err:
-        print(f"sandspin {args.command}: error: {err}", file=sys.stderr)
-        return 2
+        return _report_error(prog, err, want_json)
     except RuntimeError as err:  # the model itself failed (e.g. a relaxation that did not converge)
-        print(f"sandspin {args.command}: failed: {err}", file=sys.stderr)
+        print(f"{prog}: failed: {err}", file=sys.stderr)
+        if want_json:
+            print(json.dumps({"error": str(err), "parameter": None, "value": None, "allowed": None}))
         return 1
     print(json.dumps(out) if args.json else text)
     return 0
+
+
+def _usage_error(message):
+    """A :class:`~sandspin._validate.ParameterError` from argparse's message, naming the option where it can."""
+    from ._validate import ParameterError
+
+    found = re.match(r"argument (-[-\w]+)(?:/[-\w]+)?: (.*)", message)
+    if not found:
+        return ParameterError(message, None, None, None)
+    flag, detail = found.groups()
+    name = flag.lstrip("-").replace("-", "_")
+    value = re.search(r"invalid .*?: '(.*?)'", detail) or re.search(r" = '?(.*?)'? is ", detail)
+    choices = re.search(r"\(choose from (.*)\)", detail)
+    allowed = [c.strip().strip("'") for c in choices.group(1).split(",")] if choices else detail
+    return ParameterError(message, name, value.group(1) if value else None, allowed)
+
+
+def _report_error(prog, err, want_json):
+    """The one-line message on standard error and, with ``--json``, one JSON object on standard output."""
+    print(f"{prog}: error: {err}", file=sys.stderr)
+    if want_json:
+        fields_ = {"parameter": None, "value": None, "allowed": None}
+        fields_.update({k: getattr(err, k) for k in fields_ if getattr(err, k, None) is not None})
+        print(json.dumps({"error": str(err), **fields_}, default=repr))
+    return 2
 
 
 if __name__ == "__main__":
