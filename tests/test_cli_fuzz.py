@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 from sandspin import cli
 
-EXAMPLES = 120
+EXAMPLES = 200
 
 
 class _Stubbed(RuntimeError):
