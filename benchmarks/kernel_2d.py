@@ -2,12 +2,15 @@
 
 Case: the defaults of ``SurfaceParams`` (α = 45°, θ_f = 34°, a disk of radius
 3.5, ΔR = 0.05, 8 neighbours, avalanches stop 2° short of θ_f, δφ = 0.6°),
-from the surface after ``--warm`` rotations, then ``--rotations`` more. Figure
-of merit: bond-steps per second = bonds × steps / wall time, on all cores. The
+from the surface after ``--warm`` rotations, then ``--rotations`` more in one
+call. Figure of merit: bond-steps per second = bonds × steps / wall time, on
+all cores. Then ``--rotations`` more, one call per rotation, with a fresh
+``KernelState`` each call and with one shared by all (what sharing saves). The
 reference (pure Python, ``tests/reference/automaton2d.py``) runs
 ``--reference-steps`` steps of a small disk (radius 1.5, ΔR = 0.1), where both
-are compared, and the kernel the same steps. Last, a whole ``run2d`` of a
-201 × 201 disk (ΔR = 0.035) for 10 rotations, as issue 6 asks.
+are compared, and the kernel the same steps. Last, a whole 2D run
+(``sandspin.simulate.run``, as ``sandspin run --model 2d``) of a 201 × 201
+disk (ΔR = 0.035) for 10 rotations, as issue 6 asks.
 
     python benchmarks/kernel_2d.py [--write]     # --write: update docs/performance.md
 """
@@ -20,8 +23,8 @@ import numpy as np
 from _common import machine, write_section
 
 from sandspin.models import automaton2d
-from sandspin.params2d import Container, SurfaceParams
-from sandspin.simulate2d import run2d
+from sandspin.params import SurfaceParams
+from sandspin.simulate import run
 
 
 def _phases(p, first, count):
@@ -50,13 +53,27 @@ def main():
     bonds = grid.n_bonds(p.neighbours)
     fast_rate = bonds * args.rotations * n / fast_time
 
-    small = p.replace(dR=0.1, container=Container.disk(1.5))
+    # One call per rotation, as a driver makes them: a fresh KernelState each call, or one shared by all.
+    per_rotation, ends = {}, {}
+    for shared in (False, True):
+        h_r = h.copy()
+        state = automaton2d.KernelState.of(p, grid) if shared else None
+        t = time.perf_counter()
+        for r in range(args.rotations):
+            first = 1 + (args.warm + args.rotations + r) * n
+            automaton2d.advance(h_r, p, grid, *_phases(p, first, n), state=state)
+        per_rotation[shared] = time.perf_counter() - t
+        ends[shared] = h_r
+    if not np.array_equal(ends[False], ends[True]):
+        raise SystemExit("a shared KernelState changed the surface")
+
+    small = p.replace(dR=0.1, R_max=1.5)
     sgrid = automaton2d.Grid.of(small)
     h0 = automaton2d.initial_surface(small, sgrid)
     steps = args.reference_steps
     phases, alphas = _phases(small, 1, steps)
     t = time.perf_counter()
-    fast_small = automaton2d.advance(h0.copy(), small, sgrid, phases, alphas, np.arange(steps))
+    fast_small = automaton2d.advance(h0.copy(), small, sgrid, phases, alphas, frame_steps=np.arange(steps))
     small_time = time.perf_counter() - t
     t = time.perf_counter()
     slow = ref.run(
@@ -76,9 +93,9 @@ def main():
     sbonds = sgrid.n_bonds(small.neighbours)
     diff = float(np.abs(fast_small.frames - np.array(slow)).max())
 
-    big = p.replace(dR=0.035, rotations=10)
+    big = p.replace(dR=0.035, max_rotations=10)
     t = time.perf_counter()
-    big_run = run2d(big)
+    big_run = run(big)
     big_time = time.perf_counter() - t
     big_cells = big_run.sizes["x"] - 2  # less the frame of cells outside
 
@@ -90,13 +107,15 @@ def main():
         f"| compiled kernel, default disk ({bonds} bonds), {args.rotations} rotations after {args.warm} "
         f"| {fast_time:.1f} s, **{fast_rate:.3g} bond-steps/s**; rounds per step: median "
         f"{np.median(stats.rounds):.0f}, most {stats.rounds.max()} |",
+        f"| the next {args.rotations} rotations, one call each: a fresh state per call / one state shared "
+        f"| {per_rotation[False]:.1f} s / **{per_rotation[True]:.1f} s** (the same surfaces) |",
         f"| small disk ({sbonds} bonds), {steps} steps: compiled | {small_time:.3f} s, "
         f"{sbonds * steps / small_time:.3g} bond-steps/s |",
         f"| the same steps, slow reference (pure Python) | {slow_time:.2f} s, {sbonds * steps / slow_time:.3g} "
         "bond-steps/s |",
         f"| ratio compiled / reference on the small disk | **{slow_time / small_time:.0f}×** |",
         f"| largest difference of the surfaces over those steps | {diff:.1e} |",
-        f"| `run2d`, disk {big_cells} × {big_cells} cells (ΔR = {big.dR}), {big.rotations} rotations "
+        f"| `run --model 2d`, disk {big_cells} × {big_cells} cells (ΔR = {big.dR}), {big.max_rotations} rotations "
         f"| **{big_time:.1f} s** |",
     ]
     text = "\n".join(lines)

@@ -9,8 +9,7 @@ import xarray as xr
 from reference import automaton2d as ref
 from sandspin import theory
 from sandspin.models import _kernel1d, _kernel2d, automaton1d, automaton2d
-from sandspin.params import RunParams
-from sandspin.params2d import Container, SurfaceParams
+from sandspin.params import Container, RunParams, SurfaceParams
 
 THETA_F = math.radians(34.0)
 TAN_F = math.tan(THETA_F)
@@ -67,8 +66,7 @@ def test_one_row_without_sideways_motion_is_the_1d_model():
     """A one-cell-wide strip along a diameter with ``sideways=False`` gives the 1D profiles at every step."""
     n, dR = 60, 0.02
     p1 = RunParams(alpha=45, dR=dR, R_max=n * dR, fill=2.0)
-    box = Container.rectangle((2 * n + 1) * dR, dR)
-    p2 = SurfaceParams(alpha=45, dR=dR, container=box, sideways=False, stop_margin_deg=0.0)
+    p2 = SurfaceParams(alpha=45, dR=dR, box=((2 * n + 1) * dR, dR), sideways=False, stop_margin_deg=0.0)
     grid = automaton2d.Grid.of(p2)
     h1, h2 = automaton1d.initial_profile(p1), automaton2d.initial_surface(p2, grid)
     np.testing.assert_array_equal(h2[1, 1:-1], h1)
@@ -82,7 +80,7 @@ def test_one_row_without_sideways_motion_is_the_1d_model():
 
 
 def _small_case(alpha=45.0, radius=0.3, dR=0.05):
-    p = SurfaceParams(alpha=alpha, dR=dR, container=Container.disk(radius))
+    p = SurfaceParams(alpha=alpha, dR=dR, R_max=radius)
     grid = automaton2d.Grid.of(p)
     return p, grid, automaton2d.initial_surface(p, grid)
 
@@ -93,7 +91,7 @@ def test_kernel_matches_the_plain_reference_on_a_small_disk(neighbours):
     p = p.replace(dphi_deg=6.0, neighbours=neighbours)
     steps = 60
     phases = np.radians(90 + 6.0 * np.arange(1, steps + 1))
-    stats = automaton2d.advance(h.copy(), p, grid, phases, np.full(steps, np.radians(45)), np.arange(steps))
+    stats = automaton2d.advance(h.copy(), p, grid, phases, np.full(steps, np.radians(45)), frame_steps=np.arange(steps))
     slow = ref.run(
         h.tolist(),
         grid.mask.tolist(),
@@ -109,6 +107,235 @@ def test_kernel_matches_the_plain_reference_on_a_small_disk(neighbours):
     )
     assert stats.rounds.max() > 1  # it avalanched
     assert np.abs(stats.frames - np.array(slow)).max() <= 1e-12
+
+
+def _steps(p, steps, dphi_deg=0.6):
+    """Phases (from 90°, ``dphi_deg`` apart) and tilts (``p.alpha``) of ``steps`` steps, in radians."""
+    return np.radians(90 + dphi_deg * np.arange(1, steps + 1)), np.full(steps, np.radians(p.alpha))
+
+
+def _reference_frames(p, grid, h, phases, **options):
+    return np.array(
+        ref.run(
+            h.tolist(),
+            grid.mask.tolist(),
+            grid.x_off,
+            grid.y_off,
+            grid.dR,
+            phases,
+            math.radians(p.alpha),
+            math.radians(p.theta_f),
+            theta_stop=math.radians(p.theta_f - p.stop_margin_deg),
+            neighbours=p.neighbours,
+            tol=p.slope_tol * grid.dR,
+            **options,
+        )
+    )
+
+
+def test_kernel_matches_the_plain_reference_on_a_larger_disk_at_1_and_2_threads():
+    """Radius 1.5, ΔR 0.1, 8 neighbours: segments of up to 30 bonds, longer than a chunk (16), one rotation
+    of 8° steps. Bonds, chunks and segments are found stable at every phase (and then skipped), and the
+    surfaces are the reference's, and the same to the bit at 1 and at 2 threads."""
+    import numba
+
+    p, grid, h = _small_case(radius=1.5, dR=0.1)
+    p = p.replace(dphi_deg=8.0, neighbours=8)
+    steps = 45
+    phases, alphas = _steps(p, steps, 8.0)
+    runs = {}
+    before = numba.get_num_threads()
+    try:
+        for threads in (1, 2):
+            numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+            state = automaton2d.KernelState.of(p, grid)
+            stats = automaton2d.advance(h.copy(), p, grid, phases, alphas, frame_steps=np.arange(steps), state=state)
+            runs[threads] = stats, state
+    finally:
+        numba.set_num_threads(before)
+    stats, state = runs[1]
+    assert np.diff(state.lattice.seg_ptr).max() - 1 > _kernel2d._CHUNK
+    marks = state.marks
+    assert (marks.safe > 0).any() and (marks.chunk_safe > 0).any() and (marks.seg_safe > 0).any()
+    assert stats.rounds.max() > 1 and np.ptp(stats.frames, axis=0).max() > 0.5  # it avalanched
+    assert np.array_equal(runs[2][0].frames, stats.frames) and np.array_equal(runs[2][0].rounds, stats.rounds)
+    assert np.abs(stats.frames - _reference_frames(p, grid, h, phases)).max() <= 1e-12
+
+
+@pytest.mark.parametrize("w2g", [4.0, 0.25, (2 * math.pi) ** 2 / 9.80665])
+def test_physical_run_is_the_dimensionless_one_at_the_same_positions_times_w2g(w2g):
+    """At ``w2g = ω²/g`` a grid of spacing d and heights H is the dimensionless run of spacing d ω²/g and
+    heights H ω²/g. With w2g a power of 2 every product is exact: 300 steps of avalanches agree to the bit.
+    At 60 rpm (a bucket of radius 15 cm on a 12 mm grid) positions and slopes differ in the last bit, and
+    one ulp of one cell grows into another avalanche within a few steps of this start (the automaton is a
+    threshold one): there the first step, an avalanche of several rounds, agrees to 1e-12."""
+    p, grid, _ = _small_case(radius=0.6)
+    exact = math.frexp(w2g)[0] == 0.5
+    d = 0.05 / w2g
+    physical = automaton2d.Grid(grid.mask, grid.x_off, grid.y_off, d)
+    dimensionless = automaton2d.Grid(grid.mask, grid.x_off, grid.y_off, d * w2g)
+    h_phys = automaton2d.initial_surface(p, dimensionless) / w2g
+    h_dim = h_phys * w2g
+    phases, alphas = _steps(p, 300 if exact else 1, 6.0)
+    phys = automaton2d.advance(h_phys, p, physical, phases, alphas, w2g=w2g)
+    dim = automaton2d.advance(h_dim, p, dimensionless, phases, alphas)
+    assert dim.rounds.max() > 5 and np.ptp(dim.h_max - dim.h_min) > 0.01  # it avalanched
+    assert np.abs(h_phys * w2g - h_dim).max() <= 1e-12 * np.abs(h_dim).max()
+    if exact:
+        assert np.array_equal(h_phys * w2g, h_dim) and np.array_equal(phys.rounds, dim.rounds)
+
+
+def test_w2g_changing_at_every_step_matches_the_plain_reference():
+    """ω²/g from 0.6 to 1.4 over 120 steps, one value per step (the kernel forgetting the bonds stable at
+    every phase whenever it changes), in two calls sharing one state: the reference's surfaces to 1e-12."""
+    p, grid, h = _small_case(radius=0.6)
+    steps = half = 60
+    phases, alphas = _steps(p, 2 * steps, 6.0)
+    w2gs = np.linspace(0.6, 1.4, 2 * steps)
+    state = automaton2d.KernelState.of(p, grid)
+    fast, frames, rounds = h.copy(), [], []
+    for part in (slice(0, half), slice(half, 2 * half)):
+        stats = automaton2d.advance(
+            fast, p, grid, phases[part], alphas[part], w2g=w2gs[part], frame_steps=np.arange(half), state=state
+        )
+        frames.append(stats.frames)
+        rounds.append(stats.rounds)
+    assert np.concatenate(rounds).max() > 1  # it avalanched
+    assert np.abs(np.concatenate(frames) - _reference_frames(p, grid, h, phases, w2gs=w2gs)).max() <= 1e-12
+
+
+def _same_stats(a, b):
+    return all(np.array_equal(getattr(a, k), getattr(b, k)) for k in ("h_min", "h_max", "frames", "rounds"))
+
+
+def _in_two_calls(p, grid, h, phases, alphas, state_of, between=lambda h: None, w2gs=1.0):
+    """Half the steps, ``between(h)``, the other half: each call with the state ``state_of()``; the second
+    call's stats (every surface kept)."""
+    half = phases.size // 2
+    w2gs = np.broadcast_to(w2gs, phases.shape)
+    automaton2d.advance(h, p, grid, phases[:half], alphas[:half], w2gs[:half], state=state_of())
+    between(h)
+    return automaton2d.advance(
+        h, p, grid, phases[half:], alphas[half:], w2gs[half:], frame_steps=np.arange(half), state=state_of()
+    )
+
+
+@pytest.mark.parametrize(
+    ("radius", "dR", "dphi_deg", "tilts", "w2gs", "marked"),
+    [
+        (1.0, 0.05, 0.6, (45.0, 45.0), (1.0, 1.0), 1),
+        (2.0, 0.1, 8.0, (45.0, 45.0), (1.0, 1.0), 1000),
+        (2.0, 0.1, 8.0, (45.0, 60.0), (1.0, 1.0), 1000),
+        (2.0, 0.1, 8.0, (45.0, 45.0), (1.0, 1.3), 1000),
+    ],
+    ids=["radius-1", "radius-2", "radius-2-tilt-changed", "radius-2-w2g-changed"],
+)
+def test_one_call_equals_two_calls_sharing_a_state_and_two_with_fresh_states(radius, dR, dphi_deg, tilts, w2gs, marked):
+    """The kernel's record of the bonds stable at every phase survives from one call to the next and only
+    spares work: one call of N steps from the level start at α = 45°, two of N/2 sharing one
+    :class:`KernelState` and two with fresh states give the same surfaces and rounds, to the bit; with the
+    same tilt and ω²/g in both halves, or another in the second (where the marks must be forgotten). The
+    first half leaves ``marked`` bonds or more marked stable at every phase since their cells last moved
+    (few on the disk of radius 1, most of it fluid-like or close to; more than a third on that of radius
+    2)."""
+    p, grid, h = _small_case(radius=radius, dR=dR)
+    steps = half = 300 if dphi_deg < 1 else 45
+    phases = np.radians(90 + dphi_deg * np.arange(1, 2 * steps + 1))
+    alphas = np.radians(np.repeat(tilts, steps))
+    w2gs = np.repeat(w2gs, steps)
+    whole_h, shared_h, fresh_h = h.copy(), h.copy(), h.copy()
+    whole = automaton2d.advance(whole_h, p, grid, phases, alphas, w2gs, frame_steps=np.arange(half, 2 * half))
+    state = automaton2d.KernelState.of(p, grid)
+    carried = []
+    shared = _in_two_calls(
+        p, grid, shared_h, phases, alphas, lambda: state, lambda h: carried.append(_n_safe(state)), w2gs
+    )
+    fresh = _in_two_calls(p, grid, fresh_h, phases, alphas, lambda: automaton2d.KernelState.of(p, grid), w2gs=w2gs)
+    assert whole.rounds.max() > 1 and np.ptp(whole.frames, axis=0).max() > 0.05  # it avalanched
+    assert carried[0] >= marked
+    assert np.array_equal(shared_h, whole_h) and np.array_equal(fresh_h, whole_h)
+    assert np.array_equal(shared.frames, whole.frames) and np.array_equal(shared.rounds, whole.rounds[half:])
+    assert _same_stats(shared, fresh)
+
+
+def _n_safe(state):
+    """How many bonds are marked stable at every phase since their cells last moved."""
+    return int((state.marks.safe > state.marks.bond_time).sum())
+
+
+def _cell_with_every_bond_safe(state):
+    """A cell of the mask all of whose bonds, and those whose cross slopes read it, are marked stable at every
+    phase since their cells last moved: the kernel would look at none of them (``_kernel2d._mark_moved``)."""
+    lat, marks = state.lattice, state.marks
+    for c in np.flatnonzero(lat.mask):
+        slots = np.array([lat.slot_of[d, c + s * lat.offs[d]] for d in range(lat.offs.size) for s in (0, 1, -1)])
+        if (slots < 0).any():
+            continue  # next to the wall
+        bonds = np.concatenate([slots, slots - 1])
+        bonds = bonds[~np.isin(bonds + 1, lat.seg_ptr)]  # no bond leaves the last cell of a segment
+        if (marks.safe[bonds] > marks.bond_time[bonds]).all():
+            return np.unravel_index(c, state.grid.mask.shape)
+    raise AssertionError("no cell has every bond safe")
+
+
+def test_a_surface_changed_between_calls_is_looked_at_anew():
+    """A heap dropped, between two calls sharing a state, on a cell all of whose bonds were found stable at
+    every phase: they are looked at again, and the result is that of a fresh state, to the bit."""
+    p, grid, h = _small_case(radius=2.0, dR=0.1)
+    phases, alphas = _steps(p, 90, 8.0)
+    state = automaton2d.KernelState.of(p, grid)
+    dropped = []
+
+    def drop(h):
+        if not dropped:  # the first of the two runs, with the shared state: pick the cell
+            dropped.append(_cell_with_every_bond_safe(state))
+        h[dropped[0]] += 0.5
+
+    shared_h, fresh_h = h.copy(), h.copy()
+    shared = _in_two_calls(p, grid, shared_h, phases, alphas, lambda: state, drop)
+    fresh = _in_two_calls(p, grid, fresh_h, phases, alphas, lambda: automaton2d.KernelState.of(p, grid), drop)
+    assert shared.h_max[dropped[0]] - shared.h_min[dropped[0]] > 0.1  # the heap slid
+    assert _same_stats(shared, fresh) and np.array_equal(shared_h, fresh_h)
+
+
+def test_advance_refuses_a_state_of_another_grid_or_rule_a_wrong_surface_and_step_indices_for_w2g():
+    p, grid, h = _small_case()
+    phases, alphas = _steps(p, 10)
+    state = automaton2d.KernelState.of(p, grid)
+    other = automaton2d.Grid.of(p.replace(dR=0.06))
+    with pytest.raises(ValueError, match="another grid"):
+        automaton2d.advance(automaton2d.initial_surface(p, other), p, other, phases, alphas, state=state)
+    for other in (p.replace(neighbours=4), p.replace(theta_f=30.0), p.replace(slope_tol=1e-9)):
+        with pytest.raises(ValueError, match="other parameters"):
+            automaton2d.advance(h.copy(), other, grid, phases, alphas, state=state)
+    with pytest.raises(ValueError, match="C-contiguous float64 array of shape"):
+        automaton2d.advance(h[:-1].copy(), p, grid, phases, alphas)
+    automaton2d.advance(h.copy(), p, automaton2d.Grid.of(p), phases, alphas, state=state)  # an equal grid is fine
+    with pytest.raises(TypeError, match="pass frame_steps=... by name"):
+        automaton2d.advance(h.copy(), p, grid, phases, alphas, np.arange(10))  # the former sixth argument
+
+
+def test_the_kernel_has_one_signature_whatever_arrays_advance_is_given():
+    """Scalar, per-step or read-only ω²/g, read-only or strided phases, frame steps as a tuple, a read-only
+    mask: ``automaton2d.advance`` hands the kernel writable C-contiguous copies of fixed dtypes, so it is
+    compiled for one signature. (A second one, compiled in a process that loaded the parallel callees from
+    Numba's cache, makes a cache entry that crashes the next process that loads it: Numba 0.68.)"""
+    p, grid, h = _small_case()
+    phases, alphas = _steps(p, 8)
+    mask = grid.mask.copy()
+    mask.flags.writeable = False
+    read_only_grid = automaton2d.Grid(mask, grid.x_off, grid.y_off, grid.dR)
+    calls = [
+        (grid, phases, {}),
+        (grid, phases, {"w2g": np.full(8, 1.0), "frame_steps": (1, 3)}),
+        (grid, np.broadcast_to(phases[:1], (8,)), {"w2g": np.broadcast_to(1.0, (8,))}),
+        (read_only_grid, np.repeat(phases, 2)[::2], {"w2g": [1.0] * 8, "frame_steps": np.arange(8)[::2]}),
+    ]
+    for g, ph, options in calls:
+        automaton2d.advance(h.copy(), p, g, ph, alphas, **options)
+    assert len(_kernel2d.advance.signatures) == 1, _kernel2d.advance.signatures
+    for callee in (_kernel2d.relax, _kernel2d._relax_group, _kernel2d._relax_segment):
+        assert len(callee.signatures) <= 1, callee.signatures  # none where advance came from the cache
 
 
 def test_mass_is_conserved_and_nothing_leaves_the_container():
@@ -157,7 +384,7 @@ def test_rectangle_with_the_axis_on_a_side_wall():
         (lambda: Container.rectangle(1.01, 1.0).cells(0.1), "width = 1.01 is not allowed"),
         (lambda: SurfaceParams(alpha=90), "alpha = 90 is out of range"),
         (lambda: SurfaceParams(dR=8.0), "dR = 8 is out of range"),
-        (lambda: SurfaceParams(rotations=0), "rotations = 0 is out of range"),
+        (lambda: SurfaceParams(max_rotations=0), "max_rotations = 0 is out of range"),
     ],
 )
 def test_bad_containers_and_parameters_are_refused_with_the_parameter_named(make, message):
@@ -166,7 +393,7 @@ def test_bad_containers_and_parameters_are_refused_with_the_parameter_named(make
 
 
 def test_parameters_survive_the_attribute_round_trip():
-    p = SurfaceParams(alpha=50, container=Container.rectangle(4, 2, axis_x=-2), sideways=False)
+    p = SurfaceParams(alpha=50, box=(4, 2), axis=(-2, 0), sideways=False)
     assert SurfaceParams.from_attrs(p.as_attrs()) == p
 
 
@@ -250,54 +477,69 @@ def test_bond_rule_cycles_without_a_stopping_margin_and_settles_with_one():
     assert _single_cell_motion(2.0)[1:] == [0.0, 0.0, 0.0]
 
 
-def test_run2d_dataset_carries_the_surface_the_kink_and_the_parameters(tmp_path):
-    from sandspin.simulate2d import run2d, save, summary2d
+def _equivalent_radius(ds, part=1.0):
+    """The radius of the circle (or of a ``part`` of one) with the area of the fluid-like region."""
+    dR = ds.attrs["spacing"]
+    return float(np.sqrt(int(ds.fluid.sum()) * dR**2 / (part * np.pi)))
 
-    p = SurfaceParams(alpha=60, dR=0.1, container=Container.disk(2.5), rotations=3, dphi_deg=3.0)
-    ds = run2d(p, frames=4)
-    assert ds.h_frames.sizes["frame"] == 4
-    assert ds.attrs["kink"] == "circle" and 0 < ds.attrs["R_k"] < 2.5
-    assert ds.attrs["kink_residual"] >= 0 and abs(ds.attrs["mass_drift"]) <= 1e-12
-    assert int(ds.fluid.sum()) > 0 and np.isnan(ds.h.values[~ds["mask"].values.astype(bool)]).all()
+
+def test_a_2d_run_carries_the_surface_the_kink_and_the_parameters(tmp_path):
+    """The kink's circle, fitted to the border of the fluid-like region, has that region's area (to the rms
+    distance of the border from the circle plus one cell), and lies outside R_c^φ, inside which no gradient is
+    stable at every phase."""
+    from sandspin.simulate import run, save, summary
+
+    p = SurfaceParams(alpha=60, dR=0.1, R_max=2.5, max_rotations=3, dphi_deg=3.0)
+    ds = run(p, frames=4)
+    assert ds.sizes["step"] == 4 and ds.attrs["kink"] == "circle"
+    R_k, residual = float(ds.R_k), float(ds.kink_residual)
+    assert R_k == pytest.approx(_equivalent_radius(ds), abs=residual * R_k + p.dR)
+    assert R_k > float(ds.R_c_phi) == pytest.approx(theory.azimuthal_critical_radius(60, 34))
+    assert residual >= 0 and abs(ds.attrs["mass_drift"]) <= 1e-12
+    assert np.isnan(ds.h.values[:, ~ds["mask"].values.astype(bool)]).all()
     # The kink borders the sand fluid-like in every rotation of the window (here all 3).
     assert ds.attrs["kink_window"] == 3 and int(ds.fluid_rotations.max()) == 3
     assert (ds.fluid_rotations.values[ds.fluid.values == 1] == 3).all()
     save(ds, tmp_path / "r.nc")
     back = xr.open_dataset(tmp_path / "r.nc")
     assert SurfaceParams.from_attrs(back.attrs) == p
-    assert summary2d(back)["R_k"] == pytest.approx(ds.attrs["R_k"])
+    assert summary(back)["R_k"] == pytest.approx(R_k)
 
 
 def test_cli_run2d_writes_the_run_and_figure_1_and_refuses_bad_input(tmp_path, capsys):
+    """The command line reports what the API computes, writes the folder, and refuses bad input."""
     import json
 
     from sandspin.cli import main
+    from sandspin.simulate import run, summary
 
-    args = ["run2d", "--alpha", "50", "--dR", "0.25", "--radius", "2", "--rotations", "2", "--dphi-deg", "6"]
+    args = ["run2d", "--alpha", "50", "--dR", "0.25", "--R-max", "2", "--rotations", "2", "--dphi-deg", "6"]
     assert main([*args, "--out", str(tmp_path), "--frames", "3", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     for key in ("png", "pdf", "nc", "csv", "gif", "run"):
         assert (tmp_path / out["paths"][key].split("/")[-1]).stat().st_size > 0
-    assert out["kink"] in ("circle", "none")
+    same = summary(run(SurfaceParams(alpha=50, dR=0.25, R_max=2, max_rotations=2, min_rotations=2, dphi_deg=6)))
+    assert {k: v for k, v in out.items() if k != "paths"} == same
     assert out["R_c_phi"] == pytest.approx(theory.azimuthal_critical_radius(50, 34))
-    assert main(["run2d", "--radius", "-1"]) == 2
-    assert "radius = -1.0 is out of range" in capsys.readouterr().err
+    assert main(["run2d", "--R-max", "-1"]) == 2
+    assert "R_max = -1.0 is out of range" in capsys.readouterr().err
     assert main(["run2d", "--box", "2", "2", "--axis", "3", "0"]) == 2
     assert "axis_x, axis_y = (3, 0) is out of range" in capsys.readouterr().err
-    with pytest.raises(SystemExit) as stop:
-        main(["run2d", "--kink-rotations", "0"])
-    assert stop.value.code == 2
+    assert main(["run2d", "--kink-rotations", "0"]) == 2
     assert "kink_rotations = 0 is out of range: allowed integer kink_rotations >= 1" in capsys.readouterr().err
 
 
 def test_a_box_spun_about_an_axis_on_its_side_wall_has_a_kink_centred_on_that_wall():
-    """The paper's rectangular box: the fluid-like region is a half disc on the wall through the axis."""
-    from sandspin.simulate2d import run2d
+    """The paper's rectangular box: the fluid-like region is a half disc on the wall through the axis, its
+    radius that of half a circle of the region's area (to the border's rms distance plus one cell)."""
+    from sandspin.simulate import run
 
-    box = Container.rectangle(3.5, 7.0, axis_x=-1.75)  # the axis on the wall x = 0, halfway along it
-    ds = run2d(SurfaceParams(alpha=45, dR=0.1, container=box, rotations=6))
-    a = ds.attrs
-    assert a["kink"] == "circle" and 1.0 < a["R_k"] < 2.5
-    assert abs(a["kink_x0"]) <= 3 * 0.1 and abs(a["kink_y0"]) <= 3 * 0.1  # centred on the wall
+    # The axis on the wall x = 0, halfway along it.
+    ds = run(SurfaceParams(alpha=45, dR=0.1, box=(3.5, 7.0), axis=(-1.75, 0.0), max_rotations=6))
+    assert ds.attrs["kink"] == "circle"
+    R_k, residual = float(ds.R_k), float(ds.kink_residual)
+    assert R_k == pytest.approx(_equivalent_radius(ds, part=0.5), abs=residual * R_k + 0.1)
+    assert R_k > float(ds.R_c_phi)
+    assert abs(float(ds.kink_x0)) <= 3 * 0.1 and abs(float(ds.kink_y0)) <= 3 * 0.1  # centred on the wall
     fluid = ds.fluid.values.astype(bool)
     assert fluid[:, 1].any() and not fluid[:, -2].any()  # against the axis wall, not the far one

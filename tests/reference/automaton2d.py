@@ -107,12 +107,15 @@ def slope_across(h, mask, j, i, pj, pi, length):
     return 0.0
 
 
-def bond_band(h, mask, j, i, dj, di, x_off, y_off, dr, up_x, up_y, n_z, tan, sideways):
-    """The band of the bond from ``(j, i)`` to ``(j + dj, i + di)``, with the kernel's arithmetic."""
+def bond_band(h, mask, j, i, dj, di, x_off, y_off, dr, up_x, up_y, n_z, tan, sideways, w2g=1.0):
+    """The band of the bond from ``(j, i)`` to ``(j + dj, i + di)``, with the kernel's arithmetic.
+
+    Its midpoint enters the load times ``w2g`` (ω²/g), as a dimensionless position.
+    """
     norm = math.sqrt(di * di + dj * dj)
     e_x, e_y = di / norm, dj / norm
     length = norm * dr
-    x_mid, y_mid = (i + x_off + 0.5 * di) * dr, (j + y_off + 0.5 * dj) * dr
+    x_mid, y_mid = (i + x_off + 0.5 * di) * dr * w2g, (j + y_off + 0.5 * dj) * dr * w2g
     b = (x_mid * e_x + y_mid * e_y) - (up_x * e_x + up_y * e_y)
     if not sideways:
         return cone_band(b, 0.0, n_z, 0.0, tan, length, sideways=False)
@@ -146,7 +149,7 @@ def _colour(dj, di, j, i):
     return ((i - j) // 2) % 2 if di == 1 else ((i + j) // 2) % 2
 
 
-def _relax_runs(h, mask, runs, dj, di, x_off, y_off, dr, up, n_z, tan_f, tan_s, sideways, tol, backward):
+def _relax_runs(h, mask, runs, dj, di, x_off, y_off, dr, up, n_z, tan_f, tan_s, sideways, tol, backward, w2g):
     """Relax each run in turn; True if a cell moved.
 
     A bond outside the band of ``tan_f`` is unstable; its violated bound is
@@ -157,11 +160,11 @@ def _relax_runs(h, mask, runs, dj, di, x_off, y_off, dr, up, n_z, tan_f, tan_s, 
         cells = [h[j][i] for j, i in run]
         los, his, unstable = [], [], False
         for k, (j, i) in enumerate(run[:-1]):
-            lo, hi = bond_band(h, mask, j, i, dj, di, x_off, y_off, dr, *up, n_z, tan_f, sideways)
+            lo, hi = bond_band(h, mask, j, i, dj, di, x_off, y_off, dr, *up, n_z, tan_f, sideways, w2g)
             d = cells[k + 1] - cells[k]
             below, above = d < lo - tol, d > hi + tol
             if (below or above) and tan_s < tan_f:
-                lo_s, hi_s = bond_band(h, mask, j, i, dj, di, x_off, y_off, dr, *up, n_z, tan_s, sideways)
+                lo_s, hi_s = bond_band(h, mask, j, i, dj, di, x_off, y_off, dr, *up, n_z, tan_s, sideways, w2g)
                 lo, hi = (lo_s if below and lo < lo_s <= hi else lo), (hi_s if above and lo <= hi_s < hi else hi)
             unstable |= below or above
             los.append(lo)
@@ -191,13 +194,15 @@ def relax(
     backward="front",
     tol=1e-12,
     max_rounds=100_000,
+    w2g=1.0,
 ):
     """Relax the nested list ``h`` in place at one phase; returns the number of rounds.
 
     Angles in radians; avalanches stop at ``theta_stop`` (default: ``theta_f``,
-    exactly marginal). Each round takes the directions x, y (and, with 8
-    neighbours, the two diagonals) in turn, and for each the runs of colour 0,
-    then of colour 1.
+    exactly marginal); positions times ``w2g`` (ω²/g) are the dimensionless
+    ones. Each round takes the directions x, y (and, with 8 neighbours, the
+    two diagonals) in turn, and for each the runs of colour 0, then of
+    colour 1.
     """
     sin_a = math.sin(alpha)
     up, n_z = (sin_a * math.sin(phase), sin_a * math.cos(phase)), math.cos(alpha)
@@ -211,17 +216,18 @@ def relax(
             for colour in (0, 1):
                 mine = [r for r in runs if _colour(dj, di, *r[0]) == colour]
                 moved |= _relax_runs(
-                    h, mask, mine, dj, di, x_off, y_off, dr, up, n_z, tan_f, tan_s, sideways, tol, backward
+                    h, mask, mine, dj, di, x_off, y_off, dr, up, n_z, tan_f, tan_s, sideways, tol, backward, w2g
                 )
         if not moved:
             return rnd + 1
     raise RuntimeError("no convergence")
 
 
-def run(h, mask, x_off, y_off, dr, phases, alpha, theta_f, **options):
-    """Relax ``h`` at each phase; returns the surface after every step."""
+def run(h, mask, x_off, y_off, dr, phases, alpha, theta_f, w2gs=None, **options):
+    """Relax ``h`` at each phase (and ``w2gs[k]``, ω²/g, default 1); returns the surface after every step."""
     out = []
-    for phase in phases:
-        relax(h, mask, x_off, y_off, dr, phase, alpha, theta_f, **options)
+    for k, phase in enumerate(phases):
+        w2g = 1.0 if w2gs is None else float(w2gs[k])
+        relax(h, mask, x_off, y_off, dr, phase, alpha, theta_f, w2g=w2g, **options)
         out.append([list(row) for row in h])
     return out

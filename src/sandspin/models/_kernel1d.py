@@ -15,10 +15,13 @@ metres and pass the current ``ω²/g``, so ω may change from step to step.
 """
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, types
 from numba.extending import overload
+
+from .. import _numba_cache  # noqa: F401  (before any cached function: where their caches live)
 
 #: Codes of the model choices, as the kernels see them.
 BETA_CODES = {"radial": 0, "eq6": 1}
@@ -40,25 +43,55 @@ def band_one(r, w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code):
     return lo, hi
 
 
-def line_band(ctx, k):
-    """``(lo, hi)`` of bond ``k`` of the line that ``ctx`` describes, inside compiled code only.
+class DiameterLine(NamedTuple):
+    """The 1D diameter at one step, as :func:`line_band` reads it.
 
-    Each kind of line registers an overload for its own ``ctx`` tuple: here the
-    1D diameter, ``(r_bond, w2g, dr, radial_pull, azimuthal, cos_a, tan_f,
-    beta_code)``; ``_kernel2d`` a segment of the 2D grid. (An overload, not a
-    function passed as an argument: Numba caches neither the caller of the
-    latter.)
+    Attributes
+    ----------
+    r_bond : ndarray
+        Positions of the bonds (:func:`advance`'s ``r_bond``), in the run's length unit.
+    w2g : float
+        ``ω²/g`` of the step, in the inverse unit.
+    dr : float
+        Site spacing: a bond's steps are slopes times ``dr``.
+    radial_pull, azimuthal : float
+        ``sin α sin φ`` and ``sin α cos φ`` of the step.
+    cos_a, tan_f : float
+        ``cos α`` and ``tan θ_f``.
+    beta_code : int
+        The β choice, a value of :data:`BETA_CODES`.
+    """
+
+    r_bond: np.ndarray
+    w2g: float
+    dr: float
+    radial_pull: float
+    azimuthal: float
+    cos_a: float
+    tan_f: float
+    beta_code: int
+
+
+def line_band(ctx, k):
+    """``(lo, hi)`` of bond ``k`` of the line that the record ``ctx`` describes, inside compiled code only.
+
+    Each kind of line registers an overload for its own record type: here the
+    1D diameter (:class:`DiameterLine`); ``_kernel2d`` a segment of the 2D
+    grid (``_kernel2d.SegmentLine``). An overload answers only for a
+    ``NamedTuple`` of its own class. (An overload, not a function passed as
+    an argument: Numba caches neither the caller of the latter.)
     """
     raise NotImplementedError("line_band runs inside compiled code only")
 
 
 @overload(line_band)
 def _line_band_1d(ctx, k):
-    if isinstance(ctx, types.BaseTuple) and len(ctx) == 8:
+    if isinstance(ctx, types.BaseNamedTuple) and ctx.instance_class is DiameterLine:
 
         def band(ctx, k):
-            r_bond, w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code = ctx
-            return band_one(r_bond[k], w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code)
+            return band_one(
+                ctx.r_bond[k], ctx.w2g, ctx.dr, ctx.radial_pull, ctx.azimuthal, ctx.cos_a, ctx.tan_f, ctx.beta_code
+            )
 
         return band
     return None
@@ -106,7 +139,7 @@ def _safe(h, k, lo_all, hi_all, tol):
 
 
 # Not cached itself: its callers' caches hold it, each compiled with the line_band of its own
-# lines, so no cache here can keep a 2D band that _kernel2d.py has since changed.
+# lines (and sandspin._numba_cache gives those caches a directory per source of both kernel files).
 @njit
 def _relax_range(
     h,
@@ -131,7 +164,8 @@ def _relax_range(
 
     Bonds outside the range are stable and need no look until a site next to
     them moves; then the range grows to take them in, with their band
-    (:func:`line_band` of ``ctx``) computed on the spot. The order of every
+    (:func:`line_band` of the record ``ctx``, a :class:`DiameterLine` or a
+    ``_kernel2d.SegmentLine``) computed on the spot. The order of every
     topple is that of a sweep over all bonds, so the result is the same to
     the bit.
     Returns the sweeps that moved grains, or -1 after ``max_sweeps``.
@@ -283,7 +317,7 @@ def advance(h, r_bond, dr, phases, alphas, w2gs, tan_f, beta_code, backward_code
             tol,
             backward_code,
             max_sweeps,
-            (r_bond, last_w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code),
+            DiameterLine(r_bond, last_w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code),
             counts,
         )
         if sweeps < 0:

@@ -4,28 +4,235 @@ The slow, obvious twin lives in ``tests/reference/automaton2d.py``; the tests
 hold the two to 1e-12. Rules and choices: docs/model.md, "The 2D surface".
 
 Grid (docs/physics.md conventions): ``h[j, i]`` is the height of the cell
-centred at ``x = (i + x_off) Δ``, ``y = (j + y_off) Δ`` relative to the axis,
-in units of ``g/ω²``. Cells outside the container's ``mask`` are ignored, and
-the grid has a frame of such cells, so every cell in the mask has all its
-neighbours in the array. Bonds join a cell to the next along one of the
-*directions* ``(dj, di)``: ``(0, 1)`` (x), ``(1, 0)`` (y) and, with 8
-neighbours, ``(1, 1)`` and ``(1, -1)``. A *segment* is a run of consecutive
-cells in the mask along one direction, held as flat indices ``j * nx + i``;
-the kernel relaxes segments one at a time with the 1D rules. A bond's step is
+centred at ``x = (i + x_off) Δ``, ``y = (j + y_off) Δ`` relative to the axis.
+Lengths are in any unit; ``w2g = ω²/g`` in the inverse unit turns a position
+into the dimensionless ``X = x ω²/g`` that the load depends on (as in
+``_kernel1d``): dimensionless runs measure lengths in ``g/ω²`` and pass
+``w2g = 1``, physical runs hold metres and pass the current ``ω²/g``. Slopes
+and so the steps' bands in units of a bond's length need no conversion.
+Cells outside the container's ``mask`` are ignored, and the grid has a
+frame of such cells, so every cell in the mask has all its neighbours in the
+array. Bonds join a cell to the next along one of the *directions*
+``(dj, di)``: ``(0, 1)`` (x), ``(1, 0)`` (y) and, with 8 neighbours,
+``(1, 1)`` and ``(1, -1)``. A *segment* is a run of consecutive cells in the
+mask along one direction, held as flat indices ``j * nx + i``; the kernel
+relaxes segments one at a time with the 1D rules. A bond's step is
 ``h[far end] - h[near end]`` and its band ``[lo, hi]`` the allowed steps.
 
 At phase Φ the frictionless normal (Eq. 5) in the bucket's Cartesian frame is
 ``n_h = (sin α sin Φ - X, sin α cos Φ - Y, cos α)``; along the +x axis this is
 the 1D model's diameter at phase Φ.
+
+The kernels take their state as typed records (``NamedTuple``, which Numba
+compiles to plain structs): :class:`Lattice` (the container and its
+segments), :class:`Rule` (the relaxation rule), :class:`Field` (the load of
+one step), :class:`Marks` (what was looked at, kept from step to step and
+from call to call), :class:`StepRecord` (what :func:`advance` reports) and
+:class:`SegmentLine` (one segment, as ``_kernel1d.line_band`` reads it).
 """
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange, types
 from numba.extending import overload
 
+from .. import _numba_cache  # noqa: F401  (before any cached function: where their caches live)
 from ._kernel1d import _relax_range, band_one, line_band
+
+
+class Lattice(NamedTuple):
+    """The container's cells and their segments, as the kernel reads them (``automaton2d.KernelState`` builds it).
+
+    Attributes
+    ----------
+    mask : ndarray of bool
+        Which cells are in the container, flat (cell ``j * nx + i``).
+    nx : int
+        Cells per row.
+    x_off, y_off : float
+        Position of cell ``(0, 0)``'s centre, in cells (``automaton2d.Grid``).
+    dr : float
+        The grid spacing, in the run's length unit.
+    directions : ndarray of int64, shape (n_directions, 2)
+        ``(dj, di)`` of each direction.
+    offs : ndarray of int64, shape (n_directions,)
+        The flat offset of one cell across each direction (along ``ẑ × e``).
+    seg_ptr, seg_cells : ndarray of int64
+        Segment ``s`` holds the flat cells ``seg_cells[seg_ptr[s]:seg_ptr[s+1]]``; an index into
+        ``seg_cells`` is a *slot*, and bond ``k`` of a segment has the slot of its cell ``k``.
+    groups, group_ptr : ndarray of int64
+        ``groups[group_ptr[g]:group_ptr[g+1]]`` are the segments of group ``g``: direction ``g // 2``,
+        colour ``g % 2``.
+    slot_of : ndarray of int64, shape (n_directions, n_cells)
+        The slot of each cell in its segment of each direction, -1 where it has none.
+    chunk_of, chunk_ptr : ndarray of int64
+        The chunk of :data:`_CHUNK` bonds of each slot; segment ``s`` has chunks
+        ``chunk_ptr[s] … chunk_ptr[s+1]-1``.
+    """
+
+    mask: np.ndarray
+    nx: int
+    x_off: float
+    y_off: float
+    dr: float
+    directions: np.ndarray
+    offs: np.ndarray
+    seg_ptr: np.ndarray
+    seg_cells: np.ndarray
+    groups: np.ndarray
+    group_ptr: np.ndarray
+    slot_of: np.ndarray
+    chunk_of: np.ndarray
+    chunk_ptr: np.ndarray
+
+
+class Rule(NamedTuple):
+    """The relaxation rule.
+
+    Attributes
+    ----------
+    tan_f : float
+        ``tan θ_f``: a bond outside its band of θ_f is unstable.
+    tan_s : float
+        ``tan θ_stop``: an unstable bond's avalanche stops at this band (``tan_s = tan_f``: exactly
+        marginal, the 1D rule).
+    sideways : bool
+        Whether a bond feels the part of ``n_h`` across it and the cross slope (:func:`cone_band`).
+    tol : float
+        Slack of the stability test, in height.
+    backward_code : int
+        Backward propagation, a value of ``_kernel1d.BACKWARD_CODES``.
+    max_sweeps : int
+        Most sweeps of one segment's relaxation.
+    """
+
+    tan_f: float
+    tan_s: float
+    sideways: bool
+    tol: float
+    backward_code: int
+    max_sweeps: int
+
+
+class Field(NamedTuple):
+    """The load of one step: ``n_h = (up_x - X, up_y - Y, n_z)`` at the dimensionless position ``(X, Y)``.
+
+    Attributes
+    ----------
+    up_x, up_y : float
+        ``sin α sin Φ`` and ``sin α cos Φ``.
+    sin_a, n_z : float
+        ``sin α`` and ``cos α``.
+    w2g : float
+        ``ω²/g`` of the step: ``X = x w2g`` for a position ``x`` in the run's length unit.
+    """
+
+    up_x: float
+    up_y: float
+    sin_a: float
+    n_z: float
+    w2g: float
+
+
+class Marks(NamedTuple):
+    """What :func:`relax` looked at, kept from step to step and from one call of :func:`advance` to the next.
+
+    Times are values of ``clock``, which only grows. :func:`new_marks` makes
+    the record of a lattice with every bond and segment unseen.
+
+    Attributes
+    ----------
+    bond_time : ndarray of int64, one per slot
+        When a cell that the bond's band reads last moved.
+    chunk_time : ndarray of int64, one per chunk
+        When a cell that a bond of the chunk reads last moved.
+    checked : ndarray of int64, one per slot
+        When the bond was last found stable.
+    safe : ndarray of int64, one per slot
+        When the bond was last found stable at every phase (:func:`stable_at_every_phase`).
+    chunk_safe : ndarray of int64, one per chunk
+        When all the chunk's bonds were last found stable at every phase.
+    done : ndarray of int64, one per segment
+        When the segment was last looked at.
+    seg_safe : ndarray of int64, one per segment
+        When all the segment's bonds were last found stable at every phase.
+    clock : ndarray of int64, shape (1,)
+        The current time.
+    tilt : ndarray of float, shape (2,)
+        ``(alpha, w2g)`` for which ``safe``, ``chunk_safe`` and ``seg_safe`` hold (NaN: none yet).
+    seen : ndarray of float, one per cell
+        The flat surface these marks describe: :func:`advance` marks as moved every cell of the mask
+        that differs from it (NaN at first: all), so a surface changed between calls is looked at anew.
+    no_counts : ndarray of int64, shape (0,)
+        An empty work counter for ``_kernel1d._relax_range``.
+    """
+
+    bond_time: np.ndarray
+    chunk_time: np.ndarray
+    checked: np.ndarray
+    safe: np.ndarray
+    chunk_safe: np.ndarray
+    done: np.ndarray
+    seg_safe: np.ndarray
+    clock: np.ndarray
+    tilt: np.ndarray
+    seen: np.ndarray
+    no_counts: np.ndarray
+
+
+class StepRecord(NamedTuple):
+    """What :func:`advance` writes: per-cell extremes, saved surfaces and relaxation rounds per step.
+
+    Attributes
+    ----------
+    h_min, h_max : ndarray of float, one per cell
+        The lowest and highest height of each cell (updated in place, from their values on entry).
+    frames : ndarray of float, shape (len(frame_steps), n_cells)
+        ``frames[f]`` receives the surface after step ``frame_steps[f]``.
+    rounds : ndarray of int64, one per step
+        The rounds each step took.
+    """
+
+    h_min: np.ndarray
+    h_max: np.ndarray
+    frames: np.ndarray
+    rounds: np.ndarray
+
+
+class SegmentLine(NamedTuple):
+    """One segment at one step, as ``_kernel1d.line_band`` reads it (the 2D overload, :func:`_line_band_2d`).
+
+    The flat surface ``h`` and ``mask``, the segment's flat ``cells`` and
+    geometry (:func:`_segment_geometry`: ``off``, ``j0``, ``i0``, ``e_x``,
+    ``e_y``, ``length``), its direction ``(dj, di)``, the lattice's
+    ``x_off``, ``y_off`` and ``dr``, the step's ``w2g`` and load (``up_x``,
+    ``up_y``, ``n_z``) and the rule's ``tan_f``, ``cos_f2 = cos² θ_f`` and
+    ``sideways``: the arguments of :func:`_midpoint` and :func:`_bond_band`.
+    """
+
+    h: np.ndarray
+    mask: np.ndarray
+    cells: np.ndarray
+    off: int
+    j0: int
+    i0: int
+    dj: int
+    di: int
+    x_off: float
+    y_off: float
+    dr: float
+    w2g: float
+    e_x: float
+    e_y: float
+    length: float
+    up_x: float
+    up_y: float
+    n_z: float
+    tan_f: float
+    cos_f2: float
+    sideways: bool
 
 
 @njit(cache=True, inline="always")
@@ -171,9 +378,13 @@ def _segment_geometry(cells, nx, dj, di, dr):
 
 
 @njit(cache=True, inline="always")
-def _midpoint(j0, i0, k, dj, di, x_off, y_off, dr):
-    """The midpoint of bond ``k`` of a segment that starts at cell ``(j0, i0)``."""
-    return (i0 + k * di + x_off + 0.5 * di) * dr, (j0 + k * dj + y_off + 0.5 * dj) * dr
+def _midpoint(j0, i0, k, dj, di, x_off, y_off, dr, w2g):
+    """The dimensionless midpoint ``(X, Y)`` of bond ``k`` of a segment that starts at cell ``(j0, i0)``.
+
+    Its position in the run's length unit times ``w2g = ω²/g`` (``w2g = 1``
+    leaves it as it is, to the bit).
+    """
+    return (i0 + k * di + x_off + 0.5 * di) * dr * w2g, (j0 + k * dj + y_off + 0.5 * dj) * dr * w2g
 
 
 #: Phases at which :func:`stable_at_every_phase` samples its test, and the step between them.
@@ -228,21 +439,31 @@ def stable_at_every_phase(s, q, m_x, m_y, e_x, e_y, sin_a, n_z, cos_f2):
 
 @overload(line_band)
 def _line_band_2d(ctx, k):
-    """:func:`_kernel1d.line_band` of bond ``k`` of a segment.
+    """:func:`_kernel1d.line_band` of bond ``k`` of a segment: the record ``ctx`` is a :class:`SegmentLine`.
 
-    ``ctx = (h, mask, cells, off, j0, i0, dj, di, x_off, y_off, dr, e_x, e_y,
-    length, up_x, up_y, n_z, tan_f, cos_f2, sideways)``: the segment, its
-    geometry (:func:`_segment_geometry`) and the arguments of :func:`_bond_band`.
+    The band of :func:`_bond_band` at the bond's dimensionless midpoint (:func:`_midpoint`).
     """
-    if isinstance(ctx, types.BaseTuple) and len(ctx) == 20:
+    if isinstance(ctx, types.BaseNamedTuple) and ctx.instance_class is SegmentLine:
 
         def band(ctx, k):
-            h, mask, cells, off, j0, i0, dj, di, x_off, y_off, dr = ctx[:11]
-            e_x, e_y, length, up_x, up_y, n_z, tan_f, cos_f2, sideways = ctx[11:]
-            x_mid, y_mid = _midpoint(j0, i0, k, dj, di, x_off, y_off, dr)
-            c, far = cells[k], cells[k + 1]
+            x_mid, y_mid = _midpoint(ctx.j0, ctx.i0, k, ctx.dj, ctx.di, ctx.x_off, ctx.y_off, ctx.dr, ctx.w2g)
             return _bond_band(
-                h, mask, c, far, off, x_mid, y_mid, e_x, e_y, length, up_x, up_y, n_z, tan_f, cos_f2, sideways
+                ctx.h,
+                ctx.mask,
+                ctx.cells[k],
+                ctx.cells[k + 1],
+                ctx.off,
+                x_mid,
+                y_mid,
+                ctx.e_x,
+                ctx.e_y,
+                ctx.length,
+                ctx.up_x,
+                ctx.up_y,
+                ctx.n_z,
+                ctx.tan_f,
+                ctx.cos_f2,
+                ctx.sideways,
             )
 
         return band
@@ -255,7 +476,7 @@ _CHUNK = 16
 
 
 @njit(cache=True, inline="always")
-def _mark_moved(c, grid, state, now):
+def _mark_moved(c, lattice, marks, now):
     """Record that cell ``c`` moved at ``now``: every bond whose band reads it may have changed.
 
     In each direction those are the two bonds of ``c``'s own segment that
@@ -263,10 +484,10 @@ def _mark_moved(c, grid, state, now):
     whose ends' cross slopes read ``c``. A slot with no bond (the last cell
     of a segment) may be marked too; nothing reads it. Threads relaxing one
     group all store the same ``now``, so the order of their stores does not
-    matter.
+    matter. ``c`` must be in the mask (its neighbours are then in the array).
     """
-    slot_of, offs, chunk_of = grid[5], grid[6], grid[7]
-    bond_time, chunk_time = state[0], state[1]
+    slot_of, offs, chunk_of = lattice.slot_of, lattice.offs, lattice.chunk_of
+    bond_time, chunk_time = marks.bond_time, marks.chunk_time
     for d in range(offs.shape[0]):
         for x in (c, c + offs[d], c - offs[d]):
             slot = slot_of[d, x]
@@ -279,29 +500,36 @@ def _mark_moved(c, grid, state, now):
 
 
 @njit(cache=True)
-def _relax_segment(h, grid, cells, slot0, chunk0, dj, di, field, rule, row, state, now, step_start, since):
+def _relax_segment(h, lattice, cells, slot0, chunk0, dj, di, field, rule, row, marks, now, step_start, since):
     """Check the bonds of one segment and relax it if one is unstable.
 
     A bond is looked at only if it may have changed: not while it is stable
-    at every phase (``safe``, :func:`stable_at_every_phase`) or was found
-    stable in this step (``checked``), until a cell its band reads moves
-    (``bond_time``, :func:`_mark_moved`). A chunk of bonds (from ``chunk0``)
-    is passed over whole while nothing it reads moved since all its bonds
-    were found safe, or since the segment's last look in this step
-    (``since``; -1 in a new step). A bond outside the band of ``tan_f`` is
-    unstable, and its violated bound moves to the stopping band's (``tan_s``)
-    where that lies inside. Then the 1D relaxation (``_kernel1d._relax_range``,
-    from the first to the last unstable bond, growing as grains move: the
-    same topples and backward propagation, in the order of a sweep over the
-    whole segment) brings every bond into its band, computed from the
-    neighbours as they were. Returns 1 if a cell moved, 0 if none did, 2 if
-    none did and every bond is safe, -1 if the relaxation did not converge.
+    at every phase (``marks.safe``, :func:`stable_at_every_phase`) or was
+    found stable in this step (``marks.checked``), until a cell its band
+    reads moves (``marks.bond_time``, :func:`_mark_moved`). A chunk of bonds
+    (from ``chunk0``) is passed over whole while nothing it reads moved since
+    all its bonds were found safe, or since the segment's last look in this
+    step (``since``; -1 in a new step). A bond outside the band of ``tan_f``
+    is unstable, and its violated bound moves to the stopping band's
+    (``tan_s``) where that lies inside. Then the 1D relaxation
+    (``_kernel1d._relax_range``, from the first to the last unstable bond,
+    growing as grains move: the same topples and backward propagation, in
+    the order of a sweep over the whole segment) brings every bond into its
+    band, computed from the neighbours as they were. Bond midpoints enter
+    the load as ``(X, Y)`` (:func:`_midpoint` with ``field.w2g``). Returns 1
+    if a cell moved, 0 if none did, 2 if none did and every bond is safe, -1
+    if the relaxation did not converge.
     """
-    mask, nx, x_off, y_off, dr = grid[0], grid[1], grid[2], grid[3], grid[4]
-    up_x, up_y, sin_a, n_z = field
-    tan_f, tan_s, sideways, tol, backward_code, max_sweeps = rule
-    bond_time, chunk_time, checked, safe, chunk_safe = state[:5]
-    no_counts = state[8]
+    mask, nx, x_off, y_off, dr = lattice.mask, lattice.nx, lattice.x_off, lattice.y_off, lattice.dr
+    up_x, up_y, sin_a, n_z, w2g = field.up_x, field.up_y, field.sin_a, field.n_z, field.w2g
+    tan_f, tan_s, sideways, tol = rule.tan_f, rule.tan_s, rule.sideways, rule.tol
+    bond_time, chunk_time, checked, safe, chunk_safe = (
+        marks.bond_time,
+        marks.chunk_time,
+        marks.checked,
+        marks.safe,
+        marks.chunk_safe,
+    )
     n = cells.shape[0]
     nb = n - 1
     buf, lo, hi, before = row[:n], row[n : 2 * n], row[2 * n : 3 * n], row[3 * n : 4 * n]
@@ -330,7 +558,7 @@ def _relax_segment(h, grid, cells, slot0, chunk0, dj, di, field, rule, row, stat
             if checked[slot] > t and checked[slot] >= step_start:
                 continue
             c, far = cells[k], cells[k + 1]
-            x_mid, y_mid = _midpoint(j0, i0, k, dj, di, x_off, y_off, dr)
+            x_mid, y_mid = _midpoint(j0, i0, k, dj, di, x_off, y_off, dr, w2g)
             b, n_cross, q = _bond_frame(h, mask, c, far, off, x_mid, y_mid, e_x, e_y, length, up_x, up_y, sideways)
             d = h[far] - h[c]
             if not inside_cone(d / length, q, b, n_cross, n_z, cos_f2):
@@ -363,7 +591,7 @@ def _relax_segment(h, grid, cells, slot0, chunk0, dj, di, field, rule, row, stat
             all_safe = False
     if first > last:
         return 2 if all_safe else 0
-    ctx = (
+    ctx = SegmentLine(
         h,
         mask,
         cells,
@@ -375,6 +603,7 @@ def _relax_segment(h, grid, cells, slot0, chunk0, dj, di, field, rule, row, stat
         x_off,
         y_off,
         dr,
+        w2g,
         e_x,
         e_y,
         length,
@@ -394,31 +623,31 @@ def _relax_segment(h, grid, cells, slot0, chunk0, dj, di, field, rule, row, stat
     bounds = np.empty(2, dtype=np.int64)
     bounds[0], bounds[1] = first, last
     # h itself changes only below, so the bands computed on the way read the neighbours as they were.
-    if _relax_range(buf, lo[:nb], hi[:nb], bounds, tol, backward_code, max_sweeps, ctx, no_counts) < 0:
+    if _relax_range(buf, lo[:nb], hi[:nb], bounds, tol, rule.backward_code, rule.max_sweeps, ctx, marks.no_counts) < 0:
         return -1
     moved = 0
     for k in range(n):
         if buf[k] != before[k]:
             h[cells[k]] = buf[k]
-            _mark_moved(cells[k], grid, state, now)
+            _mark_moved(cells[k], lattice, marks, now)
             moved = 1
     return moved
 
 
 @njit(cache=True, parallel=True)
-def _relax_group(h, grid, seg_ptr, seg_cells, group, dj, di, field, rule, state, now, step_start, scratch):
+def _relax_group(h, lattice, group, dj, di, field, rule, marks, now, step_start, scratch):
     """Relax, in parallel, the segments ``group`` of one direction that may have become unstable.
 
     The segments of a group never read each other's cells (a bond's cross
     slope looks only one cell to either side), so they relax independently
     and the result does not depend on the number of threads. A segment is
     skipped if nothing any of its bonds reads moved since it was looked at
-    in this step (``done``) or since all its bonds were found stable at every
-    phase (``seg_safe``). Returns the number of segments that moved, or -1 if
-    one did not converge.
+    in this step (``marks.done``) or since all its bonds were found stable at
+    every phase (``marks.seg_safe``). Returns the number of segments that
+    moved, or -1 if one did not converge.
     """
-    chunk_ptr = grid[8]
-    chunk_time, done, seg_safe = state[1], state[5], state[6]
+    seg_ptr, seg_cells, chunk_ptr = lattice.seg_ptr, lattice.seg_cells, lattice.chunk_ptr
+    chunk_time, done, seg_safe = marks.chunk_time, marks.done, marks.seg_safe
     moved = np.zeros(group.shape[0], dtype=np.int64)
     for g in prange(group.shape[0]):
         s = group[g]
@@ -432,7 +661,7 @@ def _relax_group(h, grid, seg_ptr, seg_cells, group, dj, di, field, rule, state,
         done[s] = now
         a, b = seg_ptr[s], seg_ptr[s + 1]
         m = _relax_segment(
-            h, grid, seg_cells[a:b], a, chunk_ptr[s], dj, di, field, rule, scratch[g], state, now, step_start, since
+            h, lattice, seg_cells[a:b], a, chunk_ptr[s], dj, di, field, rule, scratch[g], marks, now, step_start, since
         )
         if m == 2:
             seg_safe[s] = now
@@ -447,26 +676,25 @@ def _relax_group(h, grid, seg_ptr, seg_cells, group, dj, di, field, rule, state,
 
 
 @njit(cache=True)
-def relax(h, grid, directions, seg_ptr, seg_cells, groups, group_ptr, phase, alpha, rule, max_rounds, state, scratch):
+def relax(h, lattice, phase, alpha, w2g, rule, max_rounds, marks, scratch):
     """Relax the flat ``h`` at one phase until no bond in the mask moves.
 
-    A bond is unstable outside the band of ``tan_f``; an unstable bond's
-    avalanche stops at the band of ``tan_s`` (``tan_s = tan_f``: exactly
-    marginal, the 1D rule). One round relaxes, direction by direction, the
-    two groups (colours) of segments of each direction; a round that moves
-    nothing ends the step.
-
-    ``grid = (mask, nx, x_off, y_off, dr, slot_of, offs, chunk_of,
-    chunk_ptr)``: the container, the offsets of one cell across each
-    direction and the slot tables of ``automaton2d.Segments``. ``rule =
-    (tan_f, tan_s, sideways, tol, backward_code, max_sweeps)``. ``state``
-    (:func:`new_state`) carries the clock and the record of what was looked
-    at from step to step, for this tilt. Returns the number of rounds, or -1
-    if ``max_rounds`` passed or a segment did not converge.
+    A bond is unstable outside the band of ``rule.tan_f``; an unstable
+    bond's avalanche stops at the band of ``rule.tan_s``. One round relaxes,
+    direction by direction, the two groups (colours) of segments of each
+    direction of the :class:`Lattice`; a round that moves nothing ends the
+    step. ``w2g`` (``ω²/g`` of the step) turns positions into the
+    dimensionless ones of the load. ``marks`` (:class:`Marks`) carries the
+    clock and the record of what was looked at; its marks of bonds stable
+    at every phase must be for this ``alpha`` and ``w2g`` (:func:`advance`
+    sees to it). ``scratch`` holds 4 floats per cell of the longest segment
+    for each segment of the widest group. Returns the number of rounds, or
+    -1 if ``max_rounds`` passed or a segment did not converge.
     """
-    clock = state[7]
+    clock = marks.clock
     sin_a = math.sin(alpha)
-    field = (sin_a * math.sin(phase), sin_a * math.cos(phase), sin_a, math.cos(alpha))
+    field = Field(sin_a * math.sin(phase), sin_a * math.cos(phase), sin_a, math.cos(alpha), w2g)
+    directions, groups, group_ptr = lattice.directions, lattice.groups, lattice.group_ptr
     step_start = clock[0]
     now = step_start
     result = -1
@@ -475,7 +703,7 @@ def relax(h, grid, directions, seg_ptr, seg_cells, groups, group_ptr, phase, alp
         for g in range(group_ptr.shape[0] - 1):
             dj, di = directions[g // 2, 0], directions[g // 2, 1]
             group = groups[group_ptr[g] : group_ptr[g + 1]]
-            m = _relax_group(h, grid, seg_ptr, seg_cells, group, dj, di, field, rule, state, now, step_start, scratch)
+            m = _relax_group(h, lattice, group, dj, di, field, rule, marks, now, step_start, scratch)
             now += 1
             if m < 0:
                 clock[0] = now
@@ -488,86 +716,84 @@ def relax(h, grid, directions, seg_ptr, seg_cells, groups, group_ptr, phase, alp
     return result
 
 
-@njit(cache=True)
-def new_state(seg_ptr, chunk_ptr):
-    """The record :func:`relax` carries between steps, with every bond and segment unseen.
-
-    ``(bond_time, chunk_time, checked, safe, chunk_safe, done, seg_safe,
-    clock, no_counts)``, times of ``clock``: when a cell that each bond (one
-    slot per cell of ``seg_cells``) or chunk of bonds reads last moved, when
-    each bond was last found stable and stable at every phase, when each
-    chunk's bonds were all found stable at every phase, when each segment was
-    last looked at and found stable at every phase; and an empty work counter
-    for ``_relax_range``.
-    """
-    n_slots = seg_ptr[-1]
-    n_chunks = chunk_ptr[-1]
-    n_segments = seg_ptr.shape[0] - 1
-    return (
-        np.zeros(n_slots, dtype=np.int64),
-        np.zeros(n_chunks, dtype=np.int64),
-        np.zeros(n_slots, dtype=np.int64),
-        np.zeros(n_slots, dtype=np.int64),
-        np.zeros(n_chunks, dtype=np.int64),
-        np.zeros(n_segments, dtype=np.int64),
-        np.zeros(n_segments, dtype=np.int64),
-        np.ones(1, dtype=np.int64),
-        np.empty(0, dtype=np.int64),
+def new_marks(lattice):
+    """The :class:`Marks` of ``lattice`` with every bond and segment unseen (clock at 1, no tilt, no surface)."""
+    n_slots = int(lattice.seg_ptr[-1])
+    n_chunks = int(lattice.chunk_ptr[-1])
+    n_segments = lattice.seg_ptr.shape[0] - 1
+    return Marks(
+        bond_time=np.zeros(n_slots, dtype=np.int64),
+        chunk_time=np.zeros(n_chunks, dtype=np.int64),
+        checked=np.zeros(n_slots, dtype=np.int64),
+        safe=np.zeros(n_slots, dtype=np.int64),
+        chunk_safe=np.zeros(n_chunks, dtype=np.int64),
+        done=np.zeros(n_segments, dtype=np.int64),
+        seg_safe=np.zeros(n_segments, dtype=np.int64),
+        clock=np.ones(1, dtype=np.int64),
+        tilt=np.full(2, np.nan),
+        seen=np.full(lattice.mask.shape[0], np.nan),
+        no_counts=np.empty(0, dtype=np.int64),
     )
 
 
 @njit(cache=True)
-def advance(
-    h, grid, directions, seg_ptr, seg_cells, groups, group_ptr, phases, alphas, rule, max_rounds, stats, frame_steps
-):
-    """Relax the flat ``h`` at each phase, tracking each cell's lowest and highest height and saving frames.
+def advance(h, lattice, phases, alphas, w2gs, rule, max_rounds, marks, record, frame_steps):
+    """Relax the flat ``h`` at each ``(phase, alpha, w2g)`` in turn, tracking each cell's extremes and saving frames.
 
-    ``stats = (h_min, h_max, frames, rounds)``: ``frames[f]`` receives the
-    surface after step ``frame_steps[f]``, ``rounds[step]`` the rounds that
-    step took. Returns 0, or -1 as soon as a step did not converge. (It
-    lives beside :func:`relax` because Numba's cache of a function is not
-    refreshed when a function it calls, in another file, changes.)
+    ``record`` (:class:`StepRecord`) receives the extremes, the surfaces
+    after steps ``frame_steps`` (increasing) and the rounds of every step.
+    ``marks`` (:class:`Marks`, from :func:`new_marks` or an earlier call on
+    this lattice and rule) is carried on: the bonds it found stable at every
+    phase stay so while ``(alpha, w2g)`` stays what it was at the last step
+    (an earlier call's included), and are forgotten when either changes; the
+    cells of ``h`` that differ from the surface it last saw are marked as
+    moved first. The marks only spare work: the surfaces are those of fresh
+    marks, to the bit. Returns 0, or -1 as soon as a step did not converge
+    (then ``marks.seen`` is left as it was, so the next call looks anew at
+    every cell that moved).
+
+    Call it with one signature only (``automaton2d.advance`` passes writable
+    C-contiguous arrays of fixed dtypes): Numba 0.68 writes a cache entry
+    that crashes when loaded if a cached function is compiled for a second
+    signature in a process that loaded its parallel callee
+    (:func:`_relax_group`) from the cache. (Nor is Numba's cache of a
+    function refreshed when a function it calls in another file changes:
+    ``sandspin._numba_cache`` keys the cache directory by both kernel files'
+    sources.)
     """
-    h_min, h_max, frames, rounds = stats
     longest = 1
-    for s in range(seg_ptr.shape[0] - 1):
-        longest = max(longest, seg_ptr[s + 1] - seg_ptr[s])
+    for s in range(lattice.seg_ptr.shape[0] - 1):
+        longest = max(longest, lattice.seg_ptr[s + 1] - lattice.seg_ptr[s])
     widest = 1
-    for g in range(group_ptr.shape[0] - 1):
-        widest = max(widest, group_ptr[g + 1] - group_ptr[g])
+    for g in range(lattice.group_ptr.shape[0] - 1):
+        widest = max(widest, lattice.group_ptr[g + 1] - lattice.group_ptr[g])
     scratch = np.empty((widest, 4 * longest))
-    state = new_state(seg_ptr, grid[8])
-    safe, chunk_safe, seg_safe = state[3], state[4], state[6]
-    last_alpha = np.nan
+    # Cells changed since the marks last saw the surface (all of them, the first time) count as moved.
+    now = marks.clock[0]
+    changed = False
+    for c in range(h.shape[0]):
+        if lattice.mask[c] and not h[c] == marks.seen[c]:
+            _mark_moved(c, lattice, marks, now)
+            changed = True
+    if changed:
+        marks.clock[0] = now + 1
+    tilt = marks.tilt
     f = 0
     for step in range(phases.shape[0]):
-        if alphas[step] != last_alpha:
-            # "Stable at every phase" holds for one tilt.
-            last_alpha = alphas[step]
-            safe[:] = 0
-            chunk_safe[:] = 0
-            seg_safe[:] = 0
-        r = relax(
-            h,
-            grid,
-            directions,
-            seg_ptr,
-            seg_cells,
-            groups,
-            group_ptr,
-            phases[step],
-            alphas[step],
-            rule,
-            max_rounds,
-            state,
-            scratch,
-        )
-        rounds[step] = r
+        if not (alphas[step] == tilt[0] and w2gs[step] == tilt[1]):
+            # "Stable at every phase" holds for one tilt and one ω²/g.
+            tilt[0], tilt[1] = alphas[step], w2gs[step]
+            marks.safe[:] = 0
+            marks.chunk_safe[:] = 0
+            marks.seg_safe[:] = 0
+        r = relax(h, lattice, phases[step], alphas[step], w2gs[step], rule, max_rounds, marks, scratch)
+        record.rounds[step] = r
         if r < 0:
             return -1
-        np.minimum(h_min, h, h_min)
-        np.maximum(h_max, h, h_max)
+        np.minimum(record.h_min, h, record.h_min)
+        np.maximum(record.h_max, h, record.h_max)
         if f < frame_steps.shape[0] and frame_steps[f] == step:
-            frames[f] = h
+            record.frames[f] = h
             f += 1
+    marks.seen[:] = h
     return 0

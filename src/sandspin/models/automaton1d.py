@@ -74,9 +74,10 @@ def advance(h, params, phases, alphas, w2g=1.0, record=True, counts=None, out=No
     RuntimeError
         If a step needs more than ``params.max_sweeps`` relaxation sweeps.
     """
-    phases = np.ascontiguousarray(phases, dtype=float)
-    alphas = np.ascontiguousarray(alphas, dtype=float)
-    w2gs = np.ascontiguousarray(np.broadcast_to(np.asarray(w2g, dtype=float), phases.shape))
+    # Writable C-contiguous copies, so the kernel is only ever compiled for one signature (see _kernel2d.advance).
+    phases = np.array(phases, dtype=float)
+    alphas = np.array(alphas, dtype=float)
+    w2gs = np.array(np.broadcast_to(np.asarray(w2g, dtype=float), phases.shape))
     if out is None or not record:
         out = np.empty((phases.size if record else 0, h.size))
     worst = _kernel1d.advance(

@@ -1,19 +1,23 @@
 """The 2D surface automaton: h(x, y) in the bucket's frame, relaxed by Coulomb's cone.
 
-The grid of a container, the initial surfaces and :func:`advance`, which
-turns the bucket step by step with the compiled kernel (``_kernel2d``).
-Rules and choices: docs/model.md, "The 2D surface".
+The grid of a container, the initial surfaces, :class:`KernelState` (what
+the compiled kernel keeps from one call to the next) and :func:`advance`,
+which turns the bucket step by step with the compiled kernel
+(``_kernel2d``). Rules and choices: docs/model.md, "The 2D surface".
 
 Examples
 --------
 >>> import numpy as np
->>> from sandspin.params2d import Container, SurfaceParams
->>> p = SurfaceParams(alpha=45, dR=0.25, container=Container.disk(1.0))
+>>> from sandspin.params import SurfaceParams
+>>> p = SurfaceParams(alpha=45, dR=0.25, R_max=1.0)
 >>> g = Grid.of(p)
 >>> int(g.mask.sum())
 49
 >>> h = initial_surface(p, g)
->>> stats = advance(h, p, g, np.radians(90 + 0.6 * np.arange(1, 11)), np.full(10, np.radians(45)))
+>>> state = KernelState.of(p, g)
+>>> phases = np.radians(90 + 0.6 * np.arange(1, 21))
+>>> stats = advance(h, p, g, phases[:10], np.full(10, np.radians(45)), state=state)
+>>> stats = advance(h, p, g, phases[10:], np.full(10, np.radians(45)), state=state)
 >>> bool(abs(h[g.mask].sum() - initial_surface(p, g)[g.mask].sum()) < 1e-12)
 True
 """
@@ -117,9 +121,9 @@ class Grid:
 
     @classmethod
     def of(cls, params):
-        """The grid of ``params.container`` at spacing ``params.dR``."""
-        mask, x_off, y_off = params.container.cells(params.dR)
-        return cls(mask, x_off, y_off, params.dR)
+        """The grid of ``params.geometry`` (a :class:`~sandspin.params.Container`) at ``params.spacing``."""
+        mask, x_off, y_off = params.geometry.cells(params.spacing)
+        return cls(mask, x_off, y_off, params.spacing)
 
     @property
     def x(self):
@@ -141,23 +145,25 @@ class Grid:
         return Segments.of(self.mask, neighbours)
 
 
-def initial_surface(params, grid, surface=None, alpha=None):
-    """The surface before spinning, mean height ``params.fill`` over the container (0 outside).
+def initial_surface(params, grid, surface=None, alpha=None, fill=None):
+    """The surface before spinning, mean height ``fill`` over the container (0 outside).
 
     ``"level"``: the free surface of the bucket tilted at rest by ``alpha``
     and seen at phase ``phase0_deg``, ``h = fill - tan α (sin φ0 x + cos φ0 y)``
     (along the +x axis, the 1D model's level start). ``"cone"``: a conical
-    heap at the angle of repose, apex on the axis.
+    heap at the angle of repose, apex on the axis. The defaults are those of
+    a dimensionless run (its ``init``, ``alpha`` and ``fill``).
     """
     surface = {"tilt": "level", "spin-then-tilt": "cone"}[params.init] if surface is None else surface
     alpha = params.alpha if alpha is None else alpha
+    fill = params.fill if fill is None else fill
     x, y = np.meshgrid(grid.x, grid.y)
     if surface == "level":
         p0 = math.radians(params.phase0_deg)
-        h = params.fill - math.tan(math.radians(alpha)) * (math.sin(p0) * x + math.cos(p0) * y)
+        h = fill - math.tan(math.radians(alpha)) * (math.sin(p0) * x + math.cos(p0) * y)
     else:
         cone = -math.tan(math.radians(params.theta_f)) * np.hypot(x, y)
-        h = params.fill + cone - cone[grid.mask].mean()
+        h = fill + cone - cone[grid.mask].mean()
     return np.where(grid.mask, h, 0.0)
 
 
@@ -171,46 +177,134 @@ class StepStats:
     rounds: np.ndarray
 
 
-def advance(h, params, grid, phases, alphas, frame_steps=()):
+def _rule(params, grid):
+    """The kernel's :class:`~sandspin.models._kernel2d.Rule` of ``params`` on ``grid`` (tolerance in height)."""
+    return _kernel2d.Rule(
+        tan_f=math.tan(math.radians(params.theta_f)),
+        tan_s=math.tan(math.radians(params.theta_f - params.stop_margin_deg)),
+        sideways=bool(params.sideways),
+        tol=float(params.slope_tol * grid.dR),
+        backward_code=int(_kernel1d.BACKWARD_CODES[params.backward]),
+        max_sweeps=int(params.max_sweeps),
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class KernelState:
+    """What the compiled kernel keeps between calls of :func:`advance`, for one grid and one rule.
+
+    Make it once with :meth:`of` and pass it as ``state=`` to every call:
+    the segments are not built again, and the kernel's record of the bonds
+    that are stable at every phase (and need no look until a neighbour
+    moves) carries on from one call to the next instead of being learnt
+    anew. That record only spares work: the surfaces are those of a fresh
+    state, to the bit. It is forgotten when the tilt or ``ω²/g`` changes,
+    and the cells of ``h`` that differ from the surface the last call left
+    count as moved, so ``h`` may be changed, or another surface passed,
+    between calls.
+
+    Attributes
+    ----------
+    grid : Grid
+        The grid it was made for.
+    neighbours : int
+        4 or 8, as ``params.neighbours``.
+    segments : Segments
+        The segments of ``grid`` for ``neighbours``.
+    lattice : sandspin.models._kernel2d.Lattice
+        The grid and its segments as the kernel reads them.
+    rule : sandspin.models._kernel2d.Rule
+        The relaxation rule of the parameters it was made for.
+    marks : sandspin.models._kernel2d.Marks
+        The kernel's record of what it looked at (arrays updated in place by each call).
+    """
+
+    grid: Grid
+    neighbours: int
+    segments: Segments
+    lattice: _kernel2d.Lattice
+    rule: _kernel2d.Rule
+    marks: _kernel2d.Marks
+
+    @classmethod
+    def of(cls, params, grid):
+        """A fresh state for ``grid`` and the rule of ``params`` (neighbours, θ_f, stopping margin, sideways,
+        tolerance, backward propagation, sweeps), with every bond unseen."""
+        segs = grid.segments(params.neighbours)
+        nx = grid.mask.shape[1]
+        lattice = _kernel2d.Lattice(
+            mask=np.array(grid.mask, dtype=bool).reshape(-1),  # a writable copy: one kernel signature
+            nx=int(nx),
+            x_off=float(grid.x_off),
+            y_off=float(grid.y_off),
+            dr=float(grid.dR),
+            directions=segs.directions,
+            offs=np.array([di * nx - dj for dj, di in segs.directions], dtype=np.int64),
+            seg_ptr=segs.ptr,
+            seg_cells=segs.cells,
+            groups=segs.groups,
+            group_ptr=segs.gptr,
+            slot_of=segs.slots,
+            chunk_of=segs.chunk_of,
+            chunk_ptr=segs.chunk_ptr,
+        )
+        return cls(grid, int(params.neighbours), segs, lattice, _rule(params, grid), _kernel2d.new_marks(lattice))
+
+    def check(self, params, grid):
+        """Raise ``ValueError`` unless this state was made for ``grid`` (or an equal one) and the rule of ``params``."""
+        g = self.grid
+        same_grid = grid is g or (
+            (grid.x_off, grid.y_off, grid.dR) == (g.x_off, g.y_off, g.dR) and np.array_equal(grid.mask, g.mask)
+        )
+        if not same_grid:
+            raise ValueError("state was made for another grid: make one with KernelState.of(params, grid)")
+        if int(params.neighbours) != self.neighbours or _rule(params, grid) != self.rule:
+            raise ValueError(
+                "state was made for other parameters (neighbours, theta_f, stop_margin_deg, sideways, slope_tol, "
+                "backward or max_sweeps): make one with KernelState.of(params, grid)"
+            )
+
+
+def advance(h, params, grid, phases, alphas, w2g=1.0, frame_steps=(), state=None):
     """Turn the bucket through ``phases`` at tilts ``alphas`` (radians), relaxing ``h`` in place.
 
+    ``w2g`` is ``ω²/g`` in the inverse length unit of the run, one value or
+    one per step: 1 for a dimensionless run (lengths in ``g/ω²``), the
+    current ``ω²/g`` (1/m) for a physical one whose grid spacing and heights
+    are in metres; the load at a bond depends on its position times ``w2g``.
     ``frame_steps`` (increasing step indices) selects the surfaces to keep.
-    Returns the :class:`StepStats` of these steps.
+    ``state`` (:class:`KernelState`, made for ``params`` and ``grid``) is
+    carried on from an earlier call; ``None`` makes a fresh one (and
+    forgets it). Returns the :class:`StepStats` of these steps.
 
     Raises
     ------
     RuntimeError
         If a step needs more than ``params.max_rounds`` rounds of relaxation.
+    TypeError
+        If ``w2g`` is an array of integers (step indices meant for ``frame_steps``, which comes seventh).
+    ValueError
+        If ``h`` is not a writable C-contiguous float array of the grid's shape, ``w2g`` has neither one
+        value nor one per step, or ``state`` was made for another grid or rule.
     """
-    phases = np.ascontiguousarray(phases, dtype=float)
-    alphas = np.ascontiguousarray(alphas, dtype=float)
-    frame_steps = np.asarray(frame_steps, dtype=np.int64)
-    if not h.flags.c_contiguous:
-        raise ValueError("h must be C-contiguous: it is relaxed in place")
+    if np.ndim(w2g) and np.asarray(w2g).dtype.kind in "biu":
+        # Step indices where frame_steps came sixth, before w2g did.
+        raise TypeError(f"w2g must be floats (omega^2/g), not {np.asarray(w2g).dtype}: pass frame_steps=... by name")
+    # Writable C-contiguous copies, so the kernel is only ever compiled for one signature (_kernel2d.advance).
+    phases = np.array(phases, dtype=float)
+    alphas = np.array(alphas, dtype=float)
+    w2gs = np.array(np.broadcast_to(np.asarray(w2g, dtype=float), phases.shape))
+    frame_steps = np.array(frame_steps, dtype=np.int64)
+    if not h.flags.c_contiguous or not h.flags.writeable or h.dtype != np.float64 or h.shape != grid.mask.shape:
+        raise ValueError(
+            f"h must be a writable C-contiguous float64 array of shape {grid.mask.shape}: it is relaxed in place"
+        )
+    if state is None:
+        state = KernelState.of(params, grid)
+    else:
+        state.check(params, grid)
     stats = StepStats(h.copy(), h.copy(), np.empty((frame_steps.size, *h.shape)), np.empty(phases.size, np.int64))
-    segs = grid.segments(params.neighbours)
-    nx = grid.mask.shape[1]
-    offs = np.array([di * nx - dj for dj, di in segs.directions], dtype=np.int64)
-    lattice = (
-        grid.mask.reshape(-1),
-        nx,
-        float(grid.x_off),
-        float(grid.y_off),
-        grid.dR,
-        segs.slots,
-        offs,
-        segs.chunk_of,
-        segs.chunk_ptr,
-    )
-    rule = (
-        math.tan(math.radians(params.theta_f)),
-        math.tan(math.radians(params.theta_f - params.stop_margin_deg)),
-        params.sideways,
-        params.slope_tol * grid.dR,
-        _kernel1d.BACKWARD_CODES[params.backward],
-        params.max_sweeps,
-    )
-    record = (
+    record = _kernel2d.StepRecord(
         stats.h_min.reshape(-1),
         stats.h_max.reshape(-1),
         stats.frames.reshape(frame_steps.size, h.size),
@@ -218,16 +312,13 @@ def advance(h, params, grid, phases, alphas, frame_steps=()):
     )
     status = _kernel2d.advance(
         h.reshape(-1),
-        lattice,
-        segs.directions,
-        segs.ptr,
-        segs.cells,
-        segs.groups,
-        segs.gptr,
+        state.lattice,
         phases,
         alphas,
-        rule,
+        w2gs,
+        state.rule,
         params.max_rounds,
+        state.marks,
         record,
         frame_steps,
     )
