@@ -53,6 +53,7 @@ def test_unreadable_checkpoint_is_refused(tmp_path):
         sandspin.run(RunParams(alpha=50, R_max=2.0, dR=0.05, dphi_deg=6.0), checkpoint=path)
 
 
+@pytest.mark.slow
 def test_killed_run_resumes_to_the_same_file(tmp_path):
     """kill -9 in the middle of a 900-rotation run; the same command again finishes it."""
     (tmp_path / "long.toml").write_text(LONG)

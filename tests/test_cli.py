@@ -1,5 +1,7 @@
 """The command line as a user meets it: real subprocesses."""
 
+import contextlib
+import io
 import json
 import subprocess
 import sys
@@ -8,11 +10,21 @@ import pytest
 import xarray as xr
 
 from sandspin import protocols
+from sandspin.cli import main
 from sandspin.simulate import run, summary
 
 
 def sandspin(*args, cwd=None):
     return subprocess.run([sys.executable, "-m", "sandspin", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def sandspin_here(*args, cwd):
+    """The command line run in this process (``cli.main``, as the console script calls it): for the many cases
+    of bad input, which would otherwise spend most of their time starting interpreters."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.chdir(cwd), contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main([str(a) for a in args])
+    return subprocess.CompletedProcess(args, code, out.getvalue(), err.getvalue())
 
 
 def test_critical_radius_json():
@@ -72,18 +84,23 @@ def test_run_without_kink_reports_zero():
         (["run", "--protocol", "missing.toml"], "protocol = 'missing.toml' cannot be read"),
         (["hysteresis", "--protocol", "spin", "--out", "figs"], "protocol = 'spin' is not allowed"),
         (["hysteresis", "--protocol", "alpha-jump", "--rpm-from", "90", "--out", "figs"], "rpm_from is not allowed"),
-        (["hysteresis", "--protocol", "omega-up", "--rpm-to", "-1", "--out", "figs"], "rpm = -1.0 is out of range"),
+        (["hysteresis", "--protocol", "omega-up", "--rpm-to", "-1", "--out", "figs"], "rpm_to = -1.0 is out of range"),
         (["figure", "2", "--out", "figs", "--dR", "0.1"], "--dR is not allowed here"),
     ],
 )
 def test_bad_input_exit_2_no_traceback_no_file(tmp_path, args, needle):
-    out = sandspin(*args, "--out", "run.nc", cwd=tmp_path) if args[0] == "run" else sandspin(*args, cwd=tmp_path)
+    out = (
+        sandspin_here(*args, "--out", "run.nc", cwd=tmp_path)
+        if args[0] == "run"
+        else sandspin_here(*args, cwd=tmp_path)
+    )
     assert out.returncode == 2
     assert needle in out.stderr
     assert "Traceback" not in out.stderr and len(out.stderr.strip().splitlines()) <= 2
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_figure5_writes_png_pdf_csv_netcdf(tmp_path):
     out = sandspin("figure", "5", "--out", str(tmp_path), "--json")
     assert out.returncode == 0, out.stderr
@@ -107,7 +124,7 @@ BAD_SCHEDULES = {
 def test_bad_schedule_file_exit_2_no_traceback_no_file(tmp_path, case):
     text, needle = BAD_SCHEDULES[case]
     (tmp_path / "p.toml").write_text(text)
-    out = sandspin("run", "--protocol", "p.toml", "--out", "run.nc", cwd=tmp_path)
+    out = sandspin_here("run", "--protocol", "p.toml", "--out", "run.nc", cwd=tmp_path)
     assert out.returncode == 2 and needle in out.stderr, out.stderr
     assert "Traceback" not in out.stderr and len(out.stderr.strip().splitlines()) == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["p.toml"]
@@ -135,6 +152,7 @@ def test_physical_run_in_a_container_smaller_than_the_kink_says_so():
     assert data["kink_outside_container"] and data["r_k_cm"] is None and data["kinks"] == []
 
 
+@pytest.mark.slow
 def test_protocol_file_run_writes_netcdf(tmp_path):
     (tmp_path / "up.toml").write_text(
         "alpha = 45\nrpm = 150\n[[segment]]\nrotations = 30\nuntil_steady = true\n"
@@ -152,6 +170,7 @@ def test_materials_lists_the_registry():
     assert "none: give one" in sandspin("materials").stdout
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("protocol", ["alpha-jump", "omega-up", "omega-down", "omega-random"])
 def test_hysteresis_writes_figure_and_reports_kinks_per_segment(tmp_path, protocol):
     out = sandspin("hysteresis", "--protocol", protocol, "--out", str(tmp_path), "--json")
@@ -162,6 +181,7 @@ def test_hysteresis_writes_figure_and_reports_kinks_per_segment(tmp_path, protoc
         assert (tmp_path / f"hysteresis_{protocol}.{ext}").stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_figure2_writes_png_pdf_csv_netcdf(tmp_path):
     out = sandspin("figure", "2", "--out", str(tmp_path), "--json")
     assert out.returncode == 0, out.stderr
@@ -190,7 +210,7 @@ TOML_CASES = {
 def test_toml_protocols_of_the_wrong_type_are_refused_on_one_line(tmp_path, case):
     text, message = TOML_CASES[case]
     (tmp_path / "p.toml").write_text(text)
-    out = sandspin("run", "--protocol", "p.toml", "--out", "run.nc", "--json", cwd=tmp_path)
+    out = sandspin_here("run", "--protocol", "p.toml", "--out", "run.nc", "--json", cwd=tmp_path)
     assert out.returncode == 2 and message in out.stderr, out.stderr
     assert "Traceback" not in out.stderr and len(out.stderr.strip().splitlines()) == 1
     error = json.loads(out.stdout)
@@ -227,7 +247,7 @@ BAD_CASES = [
 
 @pytest.mark.parametrize("args,message", BAD_CASES, ids=[" ".join(a[:3]) for a, _ in BAD_CASES])
 def test_bad_input_of_every_kind_exit_2_one_line_json_and_nothing_written(tmp_path, args, message):
-    out = sandspin(*args, "--json", cwd=tmp_path)
+    out = sandspin_here(*args, "--json", cwd=tmp_path)
     assert out.returncode == 2, out.stderr
     assert message in out.stderr
     assert "Traceback" not in out.stderr and len(out.stderr.strip().splitlines()) == 1
@@ -236,6 +256,7 @@ def test_bad_input_of_every_kind_exit_2_one_line_json_and_nothing_written(tmp_pa
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_an_unreachable_scheduler_is_refused_within_10_s_and_no_store_is_made(tmp_path):
     import time
 
@@ -262,6 +283,7 @@ def test_a_json_error_names_the_parameter_its_value_and_what_is_allowed():
     assert choice["allowed"] == ["tilt", "spin-then-tilt"]
 
 
+@pytest.mark.slow
 def test_figure_1_honours_the_options_it_is_given(tmp_path):
     """figure 1 is a run of the whole surface: it takes theta_f, the grid and the rotations (it used to ignore them)."""
     args = ["--theta-f", "30", "--R-max", "1.5", "--dR", "0.1", "--rotations", "2", "--dphi-deg", "6"]

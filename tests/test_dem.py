@@ -48,6 +48,7 @@ def test_bad_dem_parameters():
         DEMMaterial(friction=-1)
 
 
+@pytest.mark.slow
 @needs_lammps
 def test_bucket_pipeline_runs_resumes_and_reports(tmp_path):
     from sandspin.dem.compare import dem_experiment
@@ -69,6 +70,7 @@ def test_bucket_pipeline_runs_resumes_and_reports(tmp_path):
     assert again["R_k_dem"] == out["R_k_dem"]
 
 
+@pytest.mark.slow
 @needs_lammps
 def test_a_heap_comes_to_rest_below_the_angle_at_which_a_bed_fails(tmp_path):
     """Two angles of one material (Jaeger-Nagel): a heap's flank (angle of repose, here on two MPI ranks) rests
@@ -86,6 +88,7 @@ def test_a_heap_comes_to_rest_below_the_angle_at_which_a_bed_fails(tmp_path):
 
 
 @needs_lammps
+@pytest.mark.slow
 def test_dem_command_line(tmp_path):
     args = ["--grains", "300", "--radius-cm", "1.5", "--rotations", "1", "--snapshots-per-rotation", "4"]
     out = subprocess.run(

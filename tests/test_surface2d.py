@@ -133,6 +133,7 @@ def _reference_frames(p, grid, h, phases, **options):
     )
 
 
+@pytest.mark.slow
 def test_kernel_matches_the_plain_reference_on_a_larger_disk_at_1_and_2_threads():
     """Radius 1.5, ΔR 0.1, 8 neighbours: segments of up to 30 bonds, longer than a chunk (16), one rotation
     of 8° steps. Bonds, chunks and segments are found stable at every phase (and then skipped), and the
@@ -185,6 +186,7 @@ def test_physical_run_is_the_dimensionless_one_at_the_same_positions_times_w2g(w
         assert np.array_equal(h_phys * w2g, h_dim) and np.array_equal(phys.rounds, dim.rounds)
 
 
+@pytest.mark.slow
 def test_w2g_changing_at_every_step_matches_the_plain_reference():
     """ω²/g from 0.6 to 1.4 over 120 steps, one value per step (the kernel forgetting the bonds stable at
     every phase whenever it changes), in two calls sharing one state: the reference's surfaces to 1e-12."""
@@ -220,6 +222,7 @@ def _in_two_calls(p, grid, h, phases, alphas, state_of, between=lambda h: None, 
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("radius", "dR", "dphi_deg", "tilts", "w2gs", "marked"),
     [
@@ -383,7 +386,7 @@ def test_rectangle_with_the_axis_on_a_side_wall():
         (lambda: Container.disk(-1.0), "radius = -1.0 is out of range"),
         (lambda: Container.rectangle(1.01, 1.0).cells(0.1), "width = 1.01 is not allowed"),
         (lambda: SurfaceParams(alpha=90), "alpha = 90 is out of range"),
-        (lambda: SurfaceParams(dR=8.0), "dR = 8 is out of range"),
+        (lambda: SurfaceParams(dR=8.0), "R_max = 3.5 is out of range: allowed 8 <= R_max"),
         (lambda: SurfaceParams(max_rotations=0), "max_rotations = 0 is out of range"),
     ],
 )

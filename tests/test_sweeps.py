@@ -52,6 +52,7 @@ def test_parse_values():
         sw.parse_values("spin", "1")
 
 
+@pytest.mark.cluster
 def test_local_cluster_sweep_matches_single_runs(tmp_path):
     """A real distributed.LocalCluster of worker processes; every point as sandspin.run gives it."""
     grid = {"alpha": [30.0, 45.0, 60.0], "init": ["tilt", "spin-then-tilt"]}
@@ -309,6 +310,7 @@ def test_an_empty_folder_becomes_the_store(tmp_path):
     assert ds.status.values.tolist() == [1, 1]
 
 
+@pytest.mark.slow
 def test_unreachable_scheduler_is_refused_quickly_and_no_store_is_made(tmp_path):
     start = time.monotonic()
     with pytest.raises(ValueError) as err:

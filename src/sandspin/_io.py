@@ -33,3 +33,20 @@ def atomic_path(path):
         if os.path.exists(tmp):
             os.remove(tmp)
         raise
+
+
+def check_folder(name, path):
+    """Refuse ``path`` (a file to write) when its folder does not exist, before any work is done.
+
+    Examples
+    --------
+    >>> check_folder("out", "/no/such/folder/run.nc")
+    Traceback (most recent call last):
+    ...
+    ValueError: out = '/no/such/folder/run.nc' is not allowed: its folder '/no/such/folder' does not exist
+    """
+    if path is None:
+        return
+    folder = os.path.dirname(os.path.abspath(os.fspath(path)))
+    if not os.path.isdir(folder):
+        raise ValueError(f"{name} = {os.fspath(path)!r} is not allowed: its folder {folder!r} does not exist")

@@ -16,6 +16,7 @@ import re
 import sys
 from dataclasses import fields
 
+from ._io import check_folder
 from ._version import __version__
 from .dem.params import DEMRun
 from .params import (
@@ -391,13 +392,13 @@ def _schedule(args):
 
 def _run_dataset(args, model):
     """The run ``sandspin run`` and ``run2d`` describe: validated first, then computed."""
-    from .simulate import check_folder, run
-
     check_folder("checkpoint", args.checkpoint)
     if args.rpm is not None or args.protocol is not None:
         params, schedule = _experiment(args, model=model), _schedule(args)
     else:
         params, schedule = _run_params(args, model=model, **_given(args, "alpha", "init")), None
+    from .simulate import run  # once the input is known to be good: it brings Numba and xarray
+
     return run(
         params,
         schedule,
@@ -409,12 +410,12 @@ def _run_dataset(args, model):
 
 
 def _run(args):
-    from .simulate import check_folder, save, summary
-
     if args.out and not args.out.endswith(".nc"):
         raise ValueError(f"out = {args.out!r} is not allowed: the file name must end in .nc")
     check_folder("out", args.out)
     ds = _run_dataset(args, _model_of(args))
+    from .simulate import save, summary
+
     if args.out:
         save(ds, args.out)
     out = summary(ds)

@@ -26,12 +26,11 @@ True
 """
 
 import math
-import os
 
 import numpy as np
 
 from . import kinks
-from ._io import atomic_path
+from ._io import atomic_path, check_folder
 from .dataset import build_dataset
 from .drive import drive, is_steady, schedule_for
 from .models.base import model_for
@@ -93,15 +92,6 @@ def run(params=None, schedule=None, progress=False, checkpoint=None, checkpoint_
     model = model_for(params, frames=frames)
     trace = drive(params, schedule, progress, checkpoint, checkpoint_every, model=model)
     return build_dataset(model, schedule, trace)
-
-
-def check_folder(name, path):
-    """Refuse ``path`` (a file to write) when its folder does not exist, before any work is done."""
-    if path is None:
-        return
-    folder = os.path.dirname(os.path.abspath(os.fspath(path)))
-    if not os.path.isdir(folder):
-        raise ValueError(f"{name} = {os.fspath(path)!r} is not allowed: its folder {folder!r} does not exist")
 
 
 def concentric(ds, segment=None, tolerance=None):

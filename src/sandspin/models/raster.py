@@ -12,9 +12,9 @@ Examples
 >>> h = model.initial("level", 45.0, 2.0)
 >>> int(model.grid.mask.sum()), h.shape
 (49, (11, 11))
->>> stats = model.advance(h, np.radians(90 + 0.6 * np.arange(1, 11)), np.full(10, np.radians(45)), 1.0)
->>> stats.frames.shape
-(1, 11, 11)
+>>> stats, kept = model.advance(h, np.radians(90 + 0.6 * np.arange(1, 11)), np.full(10, np.radians(45)), 1.0)
+>>> stats.frames.shape, kept.tolist()   # the last step's surface is always kept
+((1, 11, 11), [9])
 """
 
 from collections import deque
@@ -109,8 +109,7 @@ class RasterModel:
         self.geometry = params.geometry
         # The kink is that of a window of rotations: it cannot be steady before the window is full.
         self.min_rotations = max(params.min_rotations, params.kink_rotations)
-        mask, x_off, y_off = self.geometry.cells(params.spacing)
-        self.grid = automaton2d.Grid(mask, x_off, y_off, params.spacing)
+        self.grid = automaton2d.Grid.of(params)
         self.frames = int(frames)
         self._state = automaton2d.KernelState.of(params, self.grid)
 
