@@ -110,13 +110,17 @@ def test_store_of_another_sweep_is_refused(tmp_path):
         sw.sweep(path, {"alpha": [40.0, 55.0]}, QUICK, workers=1, processes=False)
 
 
+def _uninterrupted(folder, grid, points):
+    """The store of ``grid`` run to its end in one go."""
+    out = cli("sweep", *grid, "--store", "whole.zarr", "--json", cwd=folder)
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout)["computed"] == points
+    return folder / "whole.zarr"
+
+
 @pytest.fixture(scope="module")
 def uninterrupted(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("whole")
-    out = cli("sweep", *CLI_GRID, "--store", "whole.zarr", "--json", cwd=folder)
-    assert out.returncode == 0, out.stderr
-    assert json.loads(out.stdout)["computed"] == 60
-    return folder / "whole.zarr"
+    return _uninterrupted(tmp_path_factory.mktemp("whole"), CLI_GRID, 60)
 
 
 #: A 2D sweep of 12 small surfaces: a disk of radius 1, 21 cells across.
@@ -128,11 +132,7 @@ CLI_GRID_2D = [
 
 @pytest.fixture(scope="module")
 def uninterrupted_2d(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("whole2d")
-    out = cli("sweep", *CLI_GRID_2D, "--store", "whole.zarr", "--json", cwd=folder)
-    assert out.returncode == 0, out.stderr
-    assert json.loads(out.stdout)["computed"] == 12
-    return folder / "whole.zarr"
+    return _uninterrupted(tmp_path_factory.mktemp("whole2d"), CLI_GRID_2D, 12)
 
 
 def _kill_midway(grid, store, at_least):

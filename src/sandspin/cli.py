@@ -67,16 +67,16 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
-def _count(name):
-    """The parser of an option that takes an integer >= 1, checked here so the message names it."""
+def _count(name, low=1):
+    """The parser of an option that takes an integer >= ``low``, checked here so the message names it."""
 
     def parse(text):
         try:
             value = int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{name} = {text!r} is not an integer") from None
-        if value < 1:
-            raise argparse.ArgumentTypeError(f"{name} = {value} is out of range: allowed integer {name} >= 1")
+        if value < low:
+            raise argparse.ArgumentTypeError(f"{name} = {value} is out of range: allowed integer {name} >= {low}")
         return value
 
     return parse
@@ -150,25 +150,10 @@ def _surface_options(p, model_choice=True, frames=0):
     )
     p.add_argument(
         "--frames",
-        type=_count_or_zero("frames"),
+        type=_count("frames", low=0),
         default=frames,
         help=f"2D: surfaces of the last rotation to keep (default {frames})",
     )
-
-
-def _count_or_zero(name):
-    """The parser of an option that takes an integer >= 0."""
-
-    def parse(text):
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} = {text!r} is not an integer") from None
-        if value < 0:
-            raise argparse.ArgumentTypeError(f"{name} = {value} is out of range: allowed integer {name} >= 0")
-        return value
-
-    return parse
 
 
 def _given(args, *names):
@@ -668,7 +653,11 @@ def _usage_error(message):
     name = flag.lstrip("-").replace("-", "_")
     value = re.search(r"invalid .*?: '(.*?)'", detail) or re.search(r" = '?(.*?)'? is ", detail)
     choices = re.search(r"\(choose from (.*)\)", detail)
-    allowed = [c.strip().strip("'") for c in choices.group(1).split(",")] if choices else detail
+    stated = re.search(r"allowed (.*)", detail)
+    if choices:
+        allowed = [c.strip().strip("'") for c in choices.group(1).split(",")]
+    else:
+        allowed = stated.group(1) if stated else detail
     return ParameterError(message, name, value.group(1) if value else None, allowed)
 
 
