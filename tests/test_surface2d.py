@@ -92,21 +92,8 @@ def test_kernel_matches_the_plain_reference_on_a_small_disk(neighbours):
     steps = 60
     phases = np.radians(90 + 6.0 * np.arange(1, steps + 1))
     stats = automaton2d.advance(h.copy(), p, grid, phases, np.full(steps, np.radians(45)), frame_steps=np.arange(steps))
-    slow = ref.run(
-        h.tolist(),
-        grid.mask.tolist(),
-        grid.x_off,
-        grid.y_off,
-        grid.dR,
-        phases,
-        math.radians(45),
-        THETA_F,
-        theta_stop=math.radians(p.theta_f - p.stop_margin_deg),
-        neighbours=neighbours,
-        tol=p.slope_tol * grid.dR,
-    )
     assert stats.rounds.max() > 1  # it avalanched
-    assert np.abs(stats.frames - np.array(slow)).max() <= 1e-12
+    assert np.abs(stats.frames - _reference_frames(p, grid, h, phases)).max() <= 1e-12
 
 
 def _steps(p, steps, dphi_deg=0.6):
