@@ -231,17 +231,31 @@ def _twice(x):
 
 def test_kernels_cache_in_a_directory_of_this_version_and_of_the_kernel_sources():
     """Numba's cache of every kernel, and of any function decorated after them, lives in
-    ``<root>/sandspin/numba-<version>-<hash of both kernel files>``: an edit to either file is a new directory."""
+    ``<root>/sandspin/numba-<version>-<hash of the kernel files>``: an edit to any of them is a new directory."""
     from sandspin import _numba_cache
     from sandspin._version import __version__
-    from sandspin.models import _kernel2d
+    from sandspin.models import _kernel2d, _kernel_dual, _kernel_sweep
 
     if _numba_cache.CACHE_DIR is None:
         pytest.skip("no writable cache directory here: Numba's default is in use")
-    assert [p.name for p in _numba_cache.KERNEL_FILES] == ["_kernel1d.py", "_kernel2d.py"]
+    assert [p.name for p in _numba_cache.KERNEL_FILES] == [
+        "_kernel1d.py",
+        "_kernel2d.py",
+        "_kernel_sweep.py",
+        "_kernel_dual.py",
+    ]
     sources = [p.read_bytes() for p in _numba_cache.KERNEL_FILES]
     assert Path(_numba_cache.CACHE_DIR).name == _numba_cache.cache_key(__version__, sources)
-    for kernel in (_kernel1d.advance, _kernel1d.band_steps, _kernel2d.advance, _kernel2d.relax, _kernel2d.cone_band):
+    kernels = (
+        _kernel1d.advance,
+        _kernel1d.band_steps,
+        _kernel2d.advance,
+        _kernel2d.relax,
+        _kernel2d.cone_band,
+        _kernel_sweep.advance,
+        _kernel_dual.project,
+    )
+    for kernel in kernels:
         assert Path(kernel._cache._cache_path).is_relative_to(_numba_cache.CACHE_DIR)
     assert Path(numba.njit(cache=True)(_twice)._cache._cache_path).is_relative_to(_numba_cache.CACHE_DIR)
 

@@ -70,12 +70,12 @@ def test_one_dataset_schema_for_every_model(name):
 
 
 def test_a_one_row_strip_without_sideways_motion_is_the_1d_model_through_the_same_driver():
-    """The whole-surface model on a strip one cell wide, sideways motion off, stopping exactly at θ_f,
+    """The whole-surface model on a strip one cell wide, sideways motion off, the paper's rule along the line,
     gives the diameter's profile at every step of the last rotation, through the same driver."""
     n, dR = 40, 0.025
     line = RunParams(alpha=45, dR=dR, R_max=n * dR, fill=2.0, dphi_deg=3.0)
     strip = SurfaceParams(
-        alpha=45, dR=dR, box=((2 * n + 1) * dR, dR), fill=2.0, dphi_deg=3.0, sideways=False, stop_margin_deg=0.0
+        alpha=45, dR=dR, box=((2 * n + 1) * dR, dR), fill=2.0, dphi_deg=3.0, sideways=False, line_map="paper"
     )
     schedule = protocols.Schedule([protocols.Segment(5)], alpha=45.0)
     one = drive(line, schedule)

@@ -1,4 +1,4 @@
-"""The 2D surface automaton against its references, the 1D model and conservation of mass."""
+"""The bond-clip 2D automaton (``rule = "bond-clip"``) against its references, the 1D model and conservation of mass."""
 
 import math
 
@@ -9,7 +9,15 @@ import xarray as xr
 from reference import automaton2d as ref
 from sandspin import theory
 from sandspin.models import _kernel1d, _kernel2d, automaton1d, automaton2d
-from sandspin.params import Container, RunParams, SurfaceParams
+from sandspin.params import Container, RunParams
+from sandspin.params import SurfaceParams as _SurfaceParams
+
+
+def SurfaceParams(**kw):  # noqa: N802  (this file tests the bond-clip rule: its parameters, that rule)
+    return _SurfaceParams(**{"rule": "bond-clip", **kw})
+
+
+SurfaceParams.from_attrs = _SurfaceParams.from_attrs
 
 THETA_F = math.radians(34.0)
 TAN_F = math.tan(THETA_F)
@@ -504,6 +512,7 @@ def test_cli_run2d_writes_the_run_and_figure_1_and_refuses_bad_input(tmp_path, c
     from sandspin.simulate import run, summary
 
     args = ["run2d", "--alpha", "50", "--dR", "0.25", "--R-max", "2", "--rotations", "2", "--dphi-deg", "6"]
+    args += ["--rule", "bond-clip"]
     assert main([*args, "--out", str(tmp_path), "--frames", "3", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     for key in ("png", "pdf", "nc", "csv", "gif", "run"):

@@ -5,8 +5,8 @@ size only. The cache of a function is therefore not refreshed when a
 function it calls from *another* file changes: ``_kernel2d``'s cached
 ``advance`` holds the compiled ``_kernel1d._relax_range`` and the 2D
 ``line_band`` overload, and would keep running the old ones after
-``_kernel1d.py`` is edited. Importing this module, which both kernel modules
-do before any ``@njit(cache=True)`` decoration, points
+``_kernel1d.py`` is edited. Importing this module, which every kernel module
+does before any ``@njit(cache=True)`` decoration, points
 ``numba.config.CACHE_DIR`` at ::
 
     <root>/sandspin/numba-<version>-<hash>
@@ -51,6 +51,8 @@ from ._version import __version__
 KERNEL_FILES = (
     Path(__file__).parent / "models" / "_kernel1d.py",
     Path(__file__).parent / "models" / "_kernel2d.py",
+    Path(__file__).parent / "models" / "_kernel_sweep.py",
+    Path(__file__).parent / "models" / "_kernel_dual.py",
 )
 
 

@@ -22,7 +22,9 @@ from .dem.params import DEMRun
 from .params import (
     BACKWARD_CHOICES,
     INIT_CHOICES,
+    LINE_MAPS,
     NEIGHBOURS,
+    RULES,
     ExperimentParams,
     RunParams,
     SurfaceExperimentParams,
@@ -122,7 +124,7 @@ def _bucket_options(p):
 
 
 #: The options only the whole surface (2D) takes, as parameter names.
-_SURFACE_ONLY = ("box", "axis", "neighbours", "kink_rotations", "stop_margin_deg", "frames")
+_SURFACE_ONLY = ("box", "axis", "neighbours", "rule", "line_map", "kink_rotations", "stop_margin_deg", "frames")
 
 
 def _surface_options(p, model_choice=True, frames=0):
@@ -139,6 +141,16 @@ def _surface_options(p, model_choice=True, frames=0):
         "--neighbours", type=int, choices=NEIGHBOURS, help=f"2D: bonds per cell, 4 or 8 (default {_SURFACE.neighbours})"
     )
     p.add_argument(
+        "--rule",
+        choices=RULES,
+        help="2D: projection (default): each step the nearest stable surface; bond-clip: the earlier rule",
+    )
+    p.add_argument(
+        "--line-map",
+        choices=LINE_MAPS,
+        help="2D projection rule: exact (default) or the paper's 1D rule along each line",
+    )
+    p.add_argument(
         "--kink-rotations",
         type=_count("kink_rotations"),
         help=f"2D: kink: border of sand fluid-like in each of the last N rotations (default {_SURFACE.kink_rotations})",
@@ -146,7 +158,7 @@ def _surface_options(p, model_choice=True, frames=0):
     p.add_argument(
         "--stop-margin-deg",
         type=float,
-        help=f"2D: avalanches stop this far below theta_f (default {_SURFACE.stop_margin_deg:g})",
+        help="2D bond-clip rule: avalanches stop this far below theta_f (default 2)",
     )
     p.add_argument(
         "--frames",
@@ -184,7 +196,7 @@ def _model_of(args, default="1d"):
 
 
 def _surface_kwargs(args):
-    kw = _given(args, "neighbours", "kink_rotations", "stop_margin_deg")
+    kw = _given(args, "neighbours", "rule", "line_map", "kink_rotations", "stop_margin_deg")
     box, axis = getattr(args, "box", None), getattr(args, "axis", None)
     if box is not None:
         kw["box"] = tuple(box)

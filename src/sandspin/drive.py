@@ -178,7 +178,7 @@ def drive(params, schedule, progress=False, checkpoint=None, every=10, stop_afte
                 bar.update(math.ceil((n - state.done) / spr))
                 break
             if checkpoint is not None and len(state.history) % every == 0:
-                save_checkpoint(checkpoint, state, params, schedule)
+                save_checkpoint(checkpoint, state, params, schedule, model)
             if stop_after is not None and len(state.history) >= stop_after:
                 bar.close()
                 return state
@@ -217,8 +217,9 @@ _LISTS = (
 )
 
 
-def save_checkpoint(path, state, params, schedule):
-    """Write ``state`` to ``path`` (NumPy ``.npz``) atomically: the old checkpoint stays until the new is whole."""
+def save_checkpoint(path, state, params, schedule, model):
+    """Write ``state`` and ``model``'s kernel state to ``path`` (NumPy ``.npz``) atomically: the old checkpoint
+    stays until the new is whole."""
     meta = {
         "identity": _identity(params, schedule),
         "sandspin_version": __version__,
@@ -229,12 +230,14 @@ def save_checkpoint(path, state, params, schedule):
     arrays.update({f"window_{k}": v for k, v in state.window.arrays().items()})
     for i, end in enumerate(state.ends):
         arrays.update({f"end{i}_{k}": v for k, v in end.arrays().items()})
+    arrays.update({f"kernel_{k}": v for k, v in model.kernel_arrays().items()})
     with atomic_path(path) as tmp, open(tmp, "wb") as f:
         np.savez(f, meta=np.array(json.dumps(meta)), **arrays)
 
 
 def load_checkpoint(path, params, schedule, model):
-    """The :class:`DriveState` saved at ``path``; refused if it belongs to another run."""
+    """The :class:`DriveState` saved at ``path`` (and ``model``'s kernel state); refused if it belongs to another
+    run."""
     try:
         with np.load(path, allow_pickle=False) as data:
             meta = json.loads(str(data["meta"]))
@@ -256,4 +259,5 @@ def load_checkpoint(path, params, schedule, model):
     for k in (*_SCALARS, *_LISTS):
         setattr(state, k, meta[k])
     state.segment_steady = [bool(x) for x in state.segment_steady]
+    model.restore_kernel({k[len("kernel_") :]: v for k, v in arrays.items() if k.startswith("kernel_")})
     return state

@@ -13,8 +13,15 @@ from ..simulate import run
 FIGURE3_ALPHAS = np.arange(0.0, 90.0, 1.0)
 
 
-def figure3_data(alphas=FIGURE3_ALPHAS, params=None, progress=False):
+#: Tilts of the whole surface's series (each a 2D run).
+SURFACE_ALPHAS = np.arange(35.0, 90.0, 5.0)
+
+
+def figure3_data(alphas=FIGURE3_ALPHAS, params=None, progress=False, surface=None, surface_alphas=SURFACE_ALPHAS):
     """``R_k(α)`` from the automaton with ``R_c(α)`` and ``R_c^φ(α)``.
+
+    With ``surface`` (:class:`~sandspin.params.SurfaceParams`), the whole surface's kink radius at
+    ``surface_alphas`` too: ``R_k_surface`` along ``alpha_surface``.
 
     Examples
     --------
@@ -43,7 +50,29 @@ def figure3_data(alphas=FIGURE3_ALPHAS, params=None, progress=False):
     out["R_c_phi"] = ("alpha", theory.azimuthal_critical_radius(alphas, params.theta_f))
     for k in ("R_k", "R_k_left", "R_k_right", "R_c", "R_c_phi", "break_R_left", "break_R_right"):
         out[k].attrs["units"] = "g/omega^2"
+    if surface is not None:
+        radii = [
+            float(run(surface.replace(alpha=float(a))).R_k)
+            for a in tqdm(surface_alphas, desc="Figure 3, 2D", unit="tilt", disable=not progress, leave=False)
+        ]
+        out = with_surface_series(out, surface_alphas, radii, surface)
     return out
+
+
+def with_surface_series(ds, alphas, radii, surface):
+    """``ds`` with the whole surface's kink radii ``radii`` at ``alphas`` (runs of ``surface``) as a series."""
+    ds = ds.copy()
+    ds.coords["alpha_surface"] = ("alpha_surface", np.asarray(alphas, dtype=float), {"units": "degree"})
+    ds["R_k_surface"] = (
+        "alpha_surface",
+        np.asarray(radii, dtype=float),
+        {
+            "units": "g/omega^2",
+            "long_name": f"whole-surface kink radius ({surface.rule} rule, dR = {surface.dR:g}, "
+            f"{surface.max_rotations} rotations)",
+        },
+    )
+    return ds
 
 
 def plot_figure3(ds):
@@ -54,6 +83,10 @@ def plot_figure3(ds):
     ax.plot(fine, theory.critical_radius(fine, theta_f), "k-", lw=1.5, label=r"$R_c$ (Eq. 7)")
     ax.plot(fine, theory.azimuthal_critical_radius(fine, theta_f), "k:", lw=1.0, label=r"$R_c^{\phi}$ (azimuthal)")
     ax.plot(ds.alpha, ds.R_k, "o-", ms=3.5, mfc="white", color="tab:blue", lw=0.8, label=r"$R_k$ simulation")
+    if "R_k_surface" in ds:
+        ax.plot(
+            ds.alpha_surface, ds.R_k_surface, "s-", ms=4.5, color="tab:red", lw=0.8, label=r"$R_k$ whole surface (2D)"
+        )
     ax.axvline(theta_f, color="0.6", lw=0.8, ls="--")
     ax.text(theta_f + 0.8, 0.05, r"$\alpha=\theta_f$", color="0.4", fontsize=8)
     ax.set(xlim=(0, 90), ylim=(0, None), xlabel=r"tilt $\alpha$ (degrees)", ylabel=r"$R = r\omega^2/g$")
@@ -63,4 +96,5 @@ def plot_figure3(ds):
 
 
 def figure3_table(ds):
-    return ds.to_dataframe().reset_index()
+    """The 1D series as a table, one row per tilt (the whole surface's series is in the NetCDF file)."""
+    return ds.drop_dims("alpha_surface", errors="ignore").to_dataframe().reset_index()

@@ -70,6 +70,12 @@ class SurfaceModel(Protocol):
     def window_from_arrays(self, arrays: dict) -> Window:
         """The window a checkpoint held."""
 
+    def kernel_arrays(self) -> dict:
+        """What the kernel carries from step to step and the surfaces depend on (a checkpoint keeps it)."""
+
+    def restore_kernel(self, arrays: dict):
+        """Take back what :meth:`kernel_arrays` gave."""
+
     def rotation_kink(self, window: Window) -> dict:
         """After a full rotation: ``{"radius": …}`` (the run's length unit) and any extras, JSON-ready."""
 

@@ -91,6 +91,12 @@ class DiameterModel:
     def window_from_arrays(self, arrays):
         return LineWindow(self.params.steps_per_rotation, *(arrays[k] for k in _WINDOW_FIELDS))
 
+    def kernel_arrays(self):
+        return {}  # the 1D kernel starts every call afresh
+
+    def restore_kernel(self, arrays):
+        pass
+
     def rotation_kink(self, window):
         """The mean radius of the two sides' border of the fluid-like run around the axis."""
         fluid = kinks.fluid_map(window.h, self.params.fluid_threshold)

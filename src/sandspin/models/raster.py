@@ -23,7 +23,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import kinks, kinks2d
-from . import automaton2d
+from . import automaton2d, sweeping
+
+#: The module that steps each 2D rule: ``advance`` and a state class with ``of(params, grid)``.
+_RULES = {"projection": (sweeping, sweeping.SweepState), "bond-clip": (automaton2d, automaton2d.KernelState)}
 
 
 @dataclass
@@ -95,6 +98,9 @@ class SurfaceWindow:
 class RasterModel:
     """The 2D automaton on the container of ``params`` (:class:`~sandspin.models.base.SurfaceModel`).
 
+    ``params.rule`` picks the step: the projection of a sweeping process (:mod:`~sandspin.models.sweeping`,
+    default) or the earlier bond clipping (:mod:`~sandspin.models.automaton2d`).
+
     ``frames`` surfaces of each rotation are kept, evenly spaced, and always
     the last step's. The kernel's record of which bonds are safe lives in
     the model and survives from one call of :meth:`advance` to the next.
@@ -111,7 +117,8 @@ class RasterModel:
         self.min_rotations = max(params.min_rotations, params.kink_rotations)
         self.grid = automaton2d.Grid.of(params)
         self.frames = int(frames)
-        self._state = automaton2d.KernelState.of(params, self.grid)
+        self._stepper, state_class = _RULES[params.rule]
+        self._state = state_class.of(params, self.grid)
 
     def initial(self, surface, alpha, fill):
         return automaton2d.initial_surface(self.params, self.grid, surface, alpha, fill)
@@ -124,7 +131,7 @@ class RasterModel:
     def advance(self, h, phases, alphas, w2g, record=True):
         """Relax ``h`` through the steps; returns ``(StepStats, kept step indices)``."""
         kept = self._kept(len(phases)) if record else np.empty(0, dtype=np.int64)
-        stats = automaton2d.advance(
+        stats = self._stepper.advance(
             h, self.params, self.grid, phases, alphas, w2g=w2g, frame_steps=kept, state=self._state
         )
         return stats, kept
@@ -141,6 +148,17 @@ class RasterModel:
             rounds=int(arrays["rounds"]),
             regions=deque(arrays["regions"], maxlen=self.params.kink_rotations),
         )
+
+    def kernel_arrays(self):
+        """The projection's forest (its warm start, which the surfaces depend on to the last bit); nothing of the
+        bond-clip kernel, whose record only spares work."""
+        forest = getattr(self._state, "forest", None)
+        return {} if forest is None else {f"forest_{k}": v for k, v in forest._asdict().items()}
+
+    def restore_kernel(self, arrays):
+        forest = getattr(self._state, "forest", None)
+        for k, v in arrays.items():
+            getattr(forest, k.removeprefix("forest_"))[...] = v
 
     def region(self, window):
         """The fluid-like region around the axis in the window's last rotation."""

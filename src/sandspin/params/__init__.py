@@ -11,7 +11,7 @@ module             holds
 """
 
 from .geometry import Container, Diameter
-from .options import BACKWARD_CHOICES, INIT_CHOICES, NEIGHBOURS, ModelOptions, SurfaceOptions
+from .options import BACKWARD_CHOICES, INIT_CHOICES, LINE_MAPS, NEIGHBOURS, RULES, ModelOptions, SurfaceOptions
 from .runs import ExperimentParams, RunParams, SurfaceExperimentParams, SurfaceParams
 from .units import STANDARD_GRAVITY, omega_squared_over_g
 
@@ -19,6 +19,8 @@ __all__ = [
     "BACKWARD_CHOICES",
     "INIT_CHOICES",
     "NEIGHBOURS",
+    "RULES",
+    "LINE_MAPS",
     "STANDARD_GRAVITY",
     "Container",
     "Diameter",

@@ -12,13 +12,17 @@ from abc import ABC, abstractmethod
 from dataclasses import asdict, dataclass, fields, replace
 from typing import ClassVar
 
-from .._validate import check_choice, check_int, check_number
+from .._validate import ParameterError, check_choice, check_int, check_number
 from ..theory import BETA_CHOICES
 from .geometry import Container, Diameter
 
 INIT_CHOICES = ("tilt", "spin-then-tilt")
 BACKWARD_CHOICES = ("front", "next-but-one")
 NEIGHBOURS = (4, 8)
+#: The 2D rules: the projection of a sweeping process (default), or the earlier bond clipping.
+RULES = ("projection", "bond-clip")
+#: The projection rule's map of one line: its exact projection, or the paper's 1D rule.
+LINE_MAPS = ("exact", "paper")
 
 
 @dataclass(frozen=True)
@@ -158,11 +162,22 @@ class SurfaceOptions:
         anywhere inside or on the wall (same unit as ``box``).
     neighbours : {4, 8}
         Bonds to the 4 cells beside a cell, or to the 8 around it.
-    stop_margin_deg : float
-        An avalanche stops at ``theta_f - stop_margin_deg``: a bond is
-        unstable outside the band of θ_f and relaxes to the band of the
-        stopping angle. ``0`` makes bonds exactly marginal, as in 1D; without
-        a gap the 2D rule cycles (docs/model.md).
+    rule : {"projection", "bond-clip"}
+        ``"projection"`` (default): each step moves the surface to the
+        nearest one whose every bond lies in the band its direction allows
+        (a sweeping process, ``sandspin.models.sweeping``).
+        ``"bond-clip"``: the earlier rule, the 1D rules along every line with
+        a cross slope (``sandspin.models.automaton2d``), kept for comparison;
+        its kink radius moves with the grid (docs/model.md).
+    line_map : {"exact", "paper"}
+        Of the projection rule: each line is projected exactly (default), or
+        relaxed by the paper's 1D rule (half-excess topples and backward
+        propagation), which along one row is the 1D model.
+    stop_margin_deg : float or None
+        Of the bond-clip rule: an avalanche stops at ``theta_f -
+        stop_margin_deg`` (default 2°; without a gap that rule cycles,
+        docs/model.md). ``None`` takes the rule's default; the projection
+        rule has no stopping margin (0 only).
     sideways : bool
         ``False`` lets each bond feel only the part of ``n_h`` in its own
         vertical plane, with no cross slope: along one row that is the 1D
@@ -184,7 +199,9 @@ class SurfaceOptions:
     box: tuple | None = None
     axis: tuple = (0.0, 0.0)
     neighbours: int = 8
-    stop_margin_deg: float = 2.0
+    rule: str = "projection"
+    line_map: str = "exact"
+    stop_margin_deg: float | None = None
     sideways: bool = True
     kink_rotations: int = 10
     max_rounds: int = 10_000
@@ -202,10 +219,22 @@ class SurfaceOptions:
         if isinstance(self.neighbours, bool) or self.neighbours not in NEIGHBOURS:
             raise ValueError(f"neighbours = {self.neighbours!r} is not allowed: choose 4 or 8")
         set_("neighbours", int(self.neighbours))
+        check_choice("rule", self.rule, RULES)
+        check_choice("line_map", self.line_map, LINE_MAPS)
+        if self.stop_margin_deg is None:
+            set_("stop_margin_deg", 2.0 if self.rule == "bond-clip" else 0.0)
         set_(
             "stop_margin_deg",
             check_number("stop_margin_deg", self.stop_margin_deg, 0.0, self.theta_f, high_open=True, unit="degrees"),
         )
+        if self.rule == "projection" and self.stop_margin_deg != 0.0:
+            raise ParameterError(
+                f"stop_margin_deg = {self.stop_margin_deg:g} is out of range: allowed 0 with rule = 'projection' "
+                "(a stopping margin belongs to rule = 'bond-clip')",
+                "stop_margin_deg",
+                self.stop_margin_deg,
+                "0 with rule = 'projection'",
+            )
         if not isinstance(self.sideways, bool) and type(self.sideways).__name__ != "bool_":
             raise ValueError(f"sideways = {self.sideways!r} is not allowed: choose True or False")
         set_("sideways", bool(self.sideways))

@@ -27,7 +27,7 @@ sandspin._validate.ParameterError: alpha = 95 is out of range: allowed 0 <= alph
 ('sand', 34.0, 351)
 >>> s = SurfaceParams()
 >>> s.geometry.shape, s.geometry.radius, s.dR, s.max_rotations
-('disk', 3.5, 0.05, 30)
+('disk', 3.5, 0.05, 50)
 """
 
 import math
@@ -194,12 +194,12 @@ class SurfaceParams(SurfaceOptions, RunParams):
         default disk).
     R_max : float
         Radius of the disk (default 3.5, wide enough for the 2D kink at 45°,
-        which lies near R = 1.8); with ``box`` the rectangle replaces it.
+        which lies near R = 1.16); with ``box`` the rectangle replaces it.
     max_rotations : int
-        Rotations at the tilt (default 30: at α = 45° the kink's radius
-        settles within about 5, the shape of its border within 20;
-        docs/model.md). A dimensionless 2D run turns them all: one rotation's
-        fluid-like region is too ragged to tell from it when the kink is steady.
+        Rotations at the tilt (default 50: with the projection rule the
+        kink's radius shrinks for a long time, from 1.25 after 30 rotations
+        to 1.16 after 50 at α = 45°; docs/model.md). A dimensionless 2D run
+        turns them all.
     min_rotations : int
         Fewest rotations of a segment that waits for a steady kink (default 1;
         the 2D model waits at least ``kink_rotations`` anyway).
@@ -210,7 +210,7 @@ class SurfaceParams(SurfaceOptions, RunParams):
 
     dR: float = 0.05
     R_max: float = 3.5
-    max_rotations: int = 30
+    max_rotations: int = 50
     min_rotations: int = 1
     fill: float = 2.0
 

@@ -1,0 +1,289 @@
+"""Numba kernels of the whole surface as a sweeping process: the band of a bond direction, and the step.
+
+At each step every bond gets the band of steps that Coulomb's cone allows along its direction
+(:func:`direction_band`, heights do not enter), and the surface is moved to the nearest surface (in the L²
+sense) whose every bond lies in its band, Moreau's catching-up step of a sweeping process
+(``_kernel_dual.project``). The other line map relaxes every line (run of cells along a direction) by the
+paper's 1D rule, direction after direction, until nothing moves. Rules and choices: docs/model.md, "The
+whole surface as a sweeping process"; the slow, obvious twin is ``tests/reference/sweeping2d.py``.
+
+Conventions as in ``_kernel2d``: flat cells ``j * nx + i``; a bond joins the cells of slots ``s`` and ``s + 1``
+of its line, its step is ``h[far] - h[near]``, its band ``[lo, hi]`` the allowed steps. At phase Φ the
+frictionless normal is ``n_h = (sin α sin Φ - X, sin α cos Φ - Y, cos α)`` with ``X = x ω²/g``.
+"""
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit, prange, types
+from numba.extending import overload
+
+from .. import _numba_cache  # noqa: F401  (before any cached function: where their caches live)
+from ._kernel1d import _relax_range, band_one, line_band
+from ._kernel_dual import project
+
+
+class Lines(NamedTuple):
+    """The container's lines, grouped by direction, as the kernel reads them (``sweeping.SweepState`` builds it).
+
+    Attributes
+    ----------
+    cells : ndarray of int64, one per slot
+        The flat cell of each slot; line ``k`` holds slots ``line_ptr[k] … line_ptr[k+1]-1``.
+    line_ptr : ndarray of int64
+        Where each line starts, and the end of the last.
+    family_ptr : ndarray of int64
+        The lines of direction ``f`` are ``family_ptr[f] … family_ptr[f+1]-1``.
+    along, across : ndarray of float, one per slot
+        The midpoint of the bond from slot ``s`` to ``s + 1`` projected on the direction ``e`` and on
+        ``p = ẑ × e``, in the run's length unit (meaningless at a line's last slot).
+    e : ndarray of float, shape (n_directions, 2)
+        The unit vector ``(e_x, e_y)`` of each direction.
+    length : ndarray of float, one per direction
+        The length of its bonds.
+    n_cells : int
+        Cells of the flat grid (mask or not).
+    """
+
+    cells: np.ndarray
+    line_ptr: np.ndarray
+    family_ptr: np.ndarray
+    along: np.ndarray
+    across: np.ndarray
+    e: np.ndarray
+    length: np.ndarray
+    n_cells: int
+
+
+class Rule(NamedTuple):
+    """The rule of the projection.
+
+    Attributes
+    ----------
+    tan_f, sin_f : float
+        ``tan θ_f`` and ``sin θ_f``.
+    sideways : bool
+        Whether a bond's band is that of Coulomb's cone projected on its vertical plane (the support
+        function of the stable gradients along the bond) or Eq. 3 in that plane alone.
+    exact : bool
+        The line map: the exact projection of a line (True) or the paper's 1D rule (False).
+    tol : float
+        Slack of the stability test, in height.
+    backward_code : int
+        Backward propagation of the paper's rule, a value of ``_kernel1d.BACKWARD_CODES``.
+    max_sweeps : int
+        Most rounds of the projection, or sweeps over the directions of the paper's rule, in one step.
+    max_iter : int
+        Most sweeps of the paper's rule along one line.
+    """
+
+    tan_f: float
+    sin_f: float
+    sideways: bool
+    exact: bool
+    tol: float
+    backward_code: int
+    max_sweeps: int
+    max_iter: int
+
+
+class Bands(NamedTuple):
+    """The bands of one line, as ``_kernel1d.line_band`` reads them for the paper's rule (computed beforehand)."""
+
+    lo: np.ndarray
+    hi: np.ndarray
+
+
+@overload(line_band)
+def _line_band_sweep(ctx, k):
+    if isinstance(ctx, types.BaseNamedTuple) and ctx.instance_class is Bands:
+
+        def band(ctx, k):
+            return ctx.lo[k], ctx.hi[k]
+
+        return band
+    return None
+
+
+@njit(cache=True, inline="always")
+def direction_band(along, across, e_x, e_y, length, w2g, up_x, up_y, cos_a, tan_f, sin_f, sideways):
+    """``(lo, hi)``: the steps allowed along a bond, the band of the gradients Coulomb's cone allows.
+
+    The surface is stable where its normal ``(-∇h, 1)`` lies within θ_f of ``n_h``. A slope ``s`` along the
+    bond is possible for some cross slope exactly when the cone's projection on the bond's vertical plane
+    holds the direction ``(-s, 1)``: the projection of a cone of half-angle θ_f whose axis leaves that plane
+    by γ is a wedge about ``n_h``'s own projection of half-angle θ'' with ``sin θ'' = sin θ_f / cos γ``
+    (the whole half-plane where that reaches 1). Without sideways motion θ'' = θ_f, Eq. 3 in the plane.
+    """
+    pull = up_x * e_x + up_y * e_y
+    tan_b = tan_f
+    if sideways:
+        n_e = pull - along * w2g
+        n_p = (up_y * e_x - up_x * e_y) - across * w2g
+        in_plane = n_e * n_e + cos_a * cos_a
+        s2 = sin_f * sin_f * (in_plane + n_p * n_p) / in_plane
+        if s2 >= 1.0:
+            return -np.inf, np.inf
+        tan_b = math.sqrt(s2 / (1.0 - s2))
+    return band_one(along, w2g, length, pull, 0.0, cos_a, tan_b, 0)
+
+
+@njit(cache=True)
+def _line_bands(lines, f, first, last, w2g, up_x, up_y, cos_a, rule, lo, hi):
+    e_x, e_y, length = lines.e[f, 0], lines.e[f, 1], lines.length[f]
+    for s in range(first, last):
+        lo[s], hi[s] = direction_band(
+            lines.along[s],
+            lines.across[s],
+            e_x,
+            e_y,
+            length,
+            w2g,
+            up_x,
+            up_y,
+            cos_a,
+            rule.tan_f,
+            rule.sin_f,
+            rule.sideways,
+        )
+
+
+@njit(cache=True)
+def _relax_line(h, lines, line, rule, lo, hi, out, no_counts):
+    """Relax line ``line`` by the paper's 1D rule into ``out``; returns how far it moved, or -1 if it failed."""
+    first = lines.line_ptr[line]
+    last = lines.line_ptr[line + 1] - 1
+    for s in range(first, last + 1):
+        out[s] = h[lines.cells[s]]
+    bounds = np.empty(2, dtype=np.int64)
+    bounds[0], bounds[1] = 0, last - first - 1
+    band = Bands(lo[first:last], hi[first:last])
+    sweeps = _relax_range(
+        out[first : last + 1], band.lo, band.hi, bounds, rule.tol, rule.backward_code, rule.max_iter, band, no_counts
+    )
+    if sweeps < 0:
+        return -1.0
+    moved = 0.0
+    for s in range(first, last + 1):
+        moved = max(moved, abs(out[s] - h[lines.cells[s]]))
+    return moved
+
+
+@njit(cache=True, parallel=True)
+def _sweep_family(h, lines, f, rule, lo, hi, out, stamp, visited, now, first_sweep, moves, no_counts):
+    """Relax every line of direction ``f`` that a cell moved on since its last visit (all in a step's first sweep)."""
+    l0 = lines.family_ptr[f]
+    for q in prange(lines.family_ptr[f + 1] - l0):
+        line = l0 + q
+        first, last = lines.line_ptr[line], lines.line_ptr[line + 1] - 1
+        moves[line] = 0.0
+        if not first_sweep:
+            dirty = False
+            for s in range(first, last + 1):
+                dirty |= stamp[lines.cells[s]] > visited[line]
+            if not dirty:
+                continue
+        visited[line] = now
+        moved = _relax_line(h, lines, line, rule, lo, hi, out, no_counts)
+        moves[line] = moved
+        if moved > 0.0:
+            for s in range(first, last + 1):
+                c = lines.cells[s]
+                if out[s] != h[c]:
+                    h[c] = out[s]
+                    stamp[c] = now
+
+
+@njit(cache=True, parallel=True)
+def all_bands(lines, w2g, phase, alpha, rule, lo, hi):
+    """Fill ``lo``/``hi`` with the band of every bond at ``(phase, alpha, w2g)`` (:func:`direction_band`)."""
+    sin_a = math.sin(alpha)
+    cos_a = math.cos(alpha)
+    up_x = sin_a * math.sin(phase)
+    up_y = sin_a * math.cos(phase)
+    for f in range(lines.family_ptr.shape[0] - 1):
+        for line in prange(lines.family_ptr[f], lines.family_ptr[f + 1]):
+            _line_bands(
+                lines, f, lines.line_ptr[line], lines.line_ptr[line + 1] - 1, w2g, up_x, up_y, cos_a, rule, lo, hi
+            )
+
+
+@njit(cache=True)
+def _relax_by_lines(h, lines, rule, work):
+    """The paper's rule along every line, direction after direction, until a sweep moves nothing."""
+    lo, hi, out, stamp, visited, moves, clock, no_counts = work
+    for sweep in range(rule.max_sweeps):
+        worst = 0.0
+        for f in range(lines.family_ptr.shape[0] - 1):
+            clock[0] += 1
+            _sweep_family(h, lines, f, rule, lo, hi, out, stamp, visited, clock[0], sweep == 0, moves, no_counts)
+            for line in range(lines.family_ptr[f], lines.family_ptr[f + 1]):
+                if moves[line] < 0.0:
+                    return -1
+                worst = max(worst, moves[line])
+        if worst <= rule.tol:
+            return sweep + 1
+    return -1
+
+
+def new_work(lines):
+    """The scratch of :func:`advance` for ``lines``: bands, a line buffer, time stamps, one sweep's moves."""
+    n_slots = lines.cells.shape[0]
+    n_lines = lines.line_ptr.shape[0] - 1
+    return (
+        np.empty(n_slots),
+        np.empty(n_slots),
+        np.empty(n_slots),
+        np.zeros(lines.n_cells, dtype=np.int64),
+        np.zeros(n_lines, dtype=np.int64),
+        np.zeros(n_lines),
+        np.zeros(1, dtype=np.int64),
+        np.empty(0, dtype=np.int64),
+    )
+
+
+@njit(cache=True)
+def advance(
+    h,
+    lines,
+    phases,
+    alphas,
+    w2gs,
+    rule,
+    work,
+    forest,
+    graph,
+    dual_work,
+    marked,
+    h_min,
+    h_max,
+    frames,
+    rounds,
+    frame_steps,
+):
+    """Step ``h`` through every ``(phase, alpha, w2g)``, tracking each cell's extremes and keeping frames.
+
+    Each step computes the bands and then projects ``h`` exactly (``rule.exact``, ``_kernel_dual.project``,
+    the forest carried on from step to step) or relaxes it by the paper's rule along the lines.
+    ``h_min``/``h_max`` are updated in place, ``frames[f]`` receives the surface after step
+    ``frame_steps[f]`` and ``rounds`` the rounds (projection) or sweeps (lines) of every step. Returns 0, or
+    -1 as soon as a step did not converge.
+    """
+    lo, hi = work[0], work[1]
+    f = 0
+    for k in range(phases.shape[0]):
+        all_bands(lines, w2gs[k], phases[k], alphas[k], rule, lo, hi)
+        if rule.exact:
+            n = project(h, lo, hi, rule.tol, forest, graph, dual_work, marked, rule.max_sweeps)
+        else:
+            n = _relax_by_lines(h, lines, rule, work)
+        rounds[k] = n
+        if n < 0:
+            return -1
+        np.minimum(h_min, h, h_min)
+        np.maximum(h_max, h, h_max)
+        if f < frame_steps.shape[0] and frame_steps[f] == k:
+            frames[f] = h
+            f += 1
+    return 0

@@ -1,0 +1,195 @@
+"""The whole surface as a sweeping process (``sandspin.models.sweeping``): bands, the exact projection, the rule.
+
+References: ``tests/reference/sweeping2d.py`` (bands by a search over normals, the projection by a
+general QP solver) and the 1D automaton (``sandspin.models.automaton1d``).
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from reference import sweeping2d as ref
+from sandspin.models import _kernel1d, _kernel_sweep, automaton1d, sweeping
+from sandspin.models.automaton2d import Grid, initial_surface
+from sandspin.params import RunParams, SurfaceParams
+
+
+def _steps(alpha, steps, dphi_deg=0.6, start=1):
+    phases = np.radians(90 + dphi_deg * np.arange(start, start + steps))
+    return phases, np.full(steps, np.radians(alpha))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_direction_band_is_the_slopes_that_coulombs_cone_allows(seed):
+    """The closed form (cone projected on the bond's vertical plane) against a search over tangent planes."""
+    rng = np.random.default_rng(seed)
+    theta = math.radians(34)
+    for _ in range(10):
+        n = np.array([rng.normal(0, 0.8), rng.normal(0, 0.8), rng.uniform(0.3, 1.0)])
+        angle = rng.uniform(0, 2 * math.pi)
+        e = (math.cos(angle), math.sin(angle))
+        # The kernel's arguments: n_h = (up_x - X, up_y - Y, cos α) with X, Y the midpoint (w2g = 1).
+        up_x, up_y, X, Y = 0.3, -0.2, 0.3 - n[0], -0.2 - n[1]
+        along, across = X * e[0] + Y * e[1], -X * e[1] + Y * e[0]
+        lo, hi = _kernel_sweep.direction_band(
+            along, across, e[0], e[1], 1.0, 1.0, up_x, up_y, n[2], math.tan(theta), math.sin(theta), True
+        )
+        want = ref.direction_band_by_search(n, e, theta)
+        for got, expected in zip((lo, hi), want, strict=True):
+            if math.isinf(expected):
+                assert got == expected or abs(got) > 1e3
+            else:
+                assert got == pytest.approx(expected, abs=1e-7 * max(1.0, abs(expected)))
+
+
+def test_without_sideways_motion_the_band_is_eq3():
+    """With sideways motion off a bond along +x gets the 1D band (``band_one``) to the bit."""
+    t, s = math.tan(math.radians(34)), math.sin(math.radians(34))
+    for r in np.linspace(-2, 2, 41):
+        for phase in np.radians([0, 37, 90, 200, 270]):
+            up_x, up_y = math.sin(math.radians(45)) * math.sin(phase), math.sin(math.radians(45)) * math.cos(phase)
+            got = _kernel_sweep.direction_band(
+                r, 0.7, 1.0, 0.0, 0.05, 1.0, up_x, up_y, math.cos(math.radians(45)), t, s, False
+            )
+            want = _kernel1d.band_one(r, 1.0, 0.05, up_x, up_y, math.cos(math.radians(45)), t, 0)
+            assert got == want
+
+
+def _disk(alpha=45.0, dR=0.25, radius=1.5, **kw):
+    p = SurfaceParams(alpha=alpha, dR=dR, R_max=radius, **kw)
+    grid = Grid.of(p)
+    return p, grid, initial_surface(p, grid)
+
+
+@pytest.mark.parametrize("alpha", [45.0, 60.0, 80.0])
+def test_each_step_is_the_projection_a_qp_solver_finds(alpha):
+    """From the surfaces of a run, one step of the kernel and Clarabel's QP agree to its accuracy."""
+    p, grid, h = _disk(alpha)
+    phases, alphas = _steps(alpha, 40)
+    state = sweeping.SweepState.of(p, grid)
+    stats = sweeping.advance(h, p, grid, phases, alphas, frame_steps=np.arange(40), state=state)
+    for k in (0, 1, 20, 39):
+        before = initial_surface(p, grid) if k == 0 else stats.frames[k - 1]
+        want = ref.project_by_qp(before, grid.mask, ref.bands(grid, 8, phases[k], alphas[k], math.radians(34)))
+        moved = np.abs(before - stats.frames[k]).max()
+        assert moved > 1e-4 or k > 0  # the first step avalanches
+        assert np.abs(stats.frames[k] - want)[grid.mask].max() <= 1e-6  # Clarabel solves to about 1e-8
+
+
+def test_a_step_meets_the_karush_kuhn_tucker_conditions():
+    """The multipliers the kernel keeps certify its surface: h - h0 is the divergence of grains moved across
+    bonds at their bounds, each of its bound's sign, and every bond is within its band."""
+    p, grid, h = _disk(60.0, dR=0.1, radius=2.0)
+    state = sweeping.SweepState.of(p, grid)
+    phases, alphas = _steps(60.0, 301)
+    sweeping.advance(h, p, grid, phases[:300], alphas[:300], state=state)
+    h0 = h.copy()
+    sweeping.advance(h, p, grid, phases[300:], alphas[300:], state=state)
+    lam, side, g = state.forest.lam, state.forest.side, state.graph
+    change = np.zeros(h.size)
+    np.add.at(change, g.near[g.bonds], lam[g.bonds])
+    np.add.at(change, g.far[g.bonds], -lam[g.bonds])
+    assert np.abs(change - (h - h0).reshape(-1)).max() <= 1e-12
+    held = side[g.bonds] != 0
+    assert held.sum() > 50  # a real avalanche
+    assert (lam[g.bonds][~held] == 0).all()
+    assert (lam[g.bonds] * side[g.bonds] >= -1e-12).all()
+    assert sweeping.violation(h, p, grid, phases[300], alphas[300]) <= p.slope_tol * p.dR
+    lo, hi = np.empty(side.size), np.empty(side.size)
+    _kernel_sweep.all_bands(state.lines, 1.0, phases[300], alphas[300], state.rule, lo, hi)
+    step = h.reshape(-1)[g.far[g.bonds]] - h.reshape(-1)[g.near[g.bonds]]
+    bound = np.where(side[g.bonds] > 0, hi[g.bonds], lo[g.bonds])
+    assert np.abs(step - bound)[held].max() <= 1e-12
+
+
+def test_every_step_ends_stable_with_theta_f_alone_and_mass_is_kept():
+    """No stopping margin: after every step of 20 rotations every bond lies in its band, and Σh stays."""
+    p, grid, h = _disk(45.0, dR=0.2, radius=2.0)
+    mass = h[grid.mask].sum()
+    state = sweeping.SweepState.of(p, grid)
+    steps = 20 * 600
+    phases, alphas = _steps(45.0, steps)
+    for start in range(0, steps, 600):
+        stats = sweeping.advance(
+            h,
+            p,
+            grid,
+            phases[start : start + 600],
+            alphas[start : start + 600],
+            frame_steps=np.arange(0, 600, 50),
+            state=state,
+        )
+        for f, k in enumerate(range(0, 600, 50)):
+            assert sweeping.violation(stats.frames[f], p, grid, phases[start + k], alphas[start + k]) <= 1e-12
+    assert abs(h[grid.mask].sum() - mass) / mass <= 1e-12
+    assert stats.rounds.max() <= 3
+
+
+def test_below_the_threshold_the_surface_settles_and_its_creep_dies_out():
+    """At α = 30° < θ_f spinning up moves sand outwards in the first rotation; after it the surface only creeps,
+    less in each rotation (bonds left exactly at their bounds are pushed by the band's turn, ever less as the
+    surface nears one stable at every phase; docs/model.md)."""
+    p, grid, h = _disk(30.0, dR=0.1, radius=2.0)
+    moves = []
+    for r in range(6):
+        before = h.copy()
+        sweeping.advance(h, p, grid, *_steps(30.0, 600, start=1 + 600 * r))
+        moves.append(np.abs(h - before).max())
+    assert moves[0] > 0.5
+    assert all(b < a for a, b in zip(moves[1:], moves[2:], strict=False))
+    assert moves[-1] < 1e-3 * moves[0]
+
+
+def _strip(line_map, n=60, dR=0.02, alpha=45.0):
+    p1 = RunParams(alpha=alpha, dR=dR, R_max=n * dR, fill=2.0)
+    p2 = SurfaceParams(alpha=alpha, dR=dR, box=((2 * n + 1) * dR, dR), sideways=False, line_map=line_map)
+    grid = Grid.of(p2)
+    return p1, p2, grid
+
+
+def test_one_row_with_the_papers_line_map_is_the_1d_model():
+    p1, p2, grid = _strip("paper")
+    h1, h2 = automaton1d.initial_profile(p1), initial_surface(p2, grid)
+    np.testing.assert_array_equal(h2[1, 1:-1], h1)
+    steps = 900
+    phases, alphas = _steps(45.0, steps)
+    record = automaton1d.advance(h1, p1, phases, alphas)
+    stats = sweeping.advance(h2, p2, grid, phases, alphas, frame_steps=np.arange(steps))
+    assert np.abs(stats.frames[:, 1, 1:-1] - record).max() <= 1e-12
+    assert np.ptp(record[-300:], axis=0).max() > 0.05  # the strip really avalanched
+
+
+def test_the_exact_line_map_conserves_mass_and_differs_from_the_papers_rule():
+    """Along one row the exact projection is another map than the paper's topples: both keep the mass."""
+    _, p, grid = _strip("exact")
+    _, q, _ = _strip("paper")
+    phases, alphas = _steps(45.0, 300)
+    h, k = initial_surface(p, grid), initial_surface(q, grid)
+    sweeping.advance(h, p, grid, phases, alphas)
+    sweeping.advance(k, q, grid, phases, alphas)
+    assert abs(h.sum() - k.sum()) <= 1e-12 * abs(k.sum())
+    assert np.abs(h - k).max() > 1e-3
+
+
+def test_a_state_is_for_one_grid_and_rule():
+    p, grid, h = _disk()
+    state = sweeping.SweepState.of(p, grid)
+    with pytest.raises(ValueError, match="other parameters"):
+        sweeping.advance(h, p.replace(theta_f=30.0), grid, *_steps(45.0, 2), state=state)
+    with pytest.raises(ValueError, match="another grid"):
+        q = p.replace(R_max=1.0)
+        sweeping.advance(initial_surface(q, Grid.of(q)), q, Grid.of(q), *_steps(45.0, 2), state=state)
+
+
+def test_rule_options_are_checked():
+    from sandspin._validate import ParameterError
+
+    assert SurfaceParams().rule == "projection" and SurfaceParams().stop_margin_deg == 0.0
+    assert SurfaceParams(rule="bond-clip").stop_margin_deg == 2.0
+    with pytest.raises(ParameterError, match="rule = 'clip' is not allowed"):
+        SurfaceParams(rule="clip")
+    with pytest.raises(ParameterError, match="line_map"):
+        SurfaceParams(line_map="nearest")
+    with pytest.raises(ValueError, match="stop_margin_deg = 2 is out of range: allowed 0 with rule = 'projection'"):
+        SurfaceParams(stop_margin_deg=2.0)
