@@ -7,6 +7,7 @@ import pytest
 import xarray as xr
 
 from reference import automaton2d as ref
+from reference.kinks import equivalent_radius
 from sandspin import theory
 from sandspin.models import _kernel1d, _kernel2d, automaton1d, automaton2d
 from sandspin.params import Container, RunParams
@@ -475,12 +476,6 @@ def test_bond_rule_cycles_without_a_stopping_margin_and_settles_with_one():
     assert _single_cell_motion(2.0)[1:] == [0.0, 0.0, 0.0]
 
 
-def _equivalent_radius(ds, part=1.0):
-    """The radius of the circle (or of a ``part`` of one) with the area of the fluid-like region."""
-    dR = ds.attrs["spacing"]
-    return float(np.sqrt(int(ds.fluid.sum()) * dR**2 / (part * np.pi)))
-
-
 def test_a_2d_run_carries_the_surface_the_kink_and_the_parameters(tmp_path):
     """The kink's circle, fitted to the border of the fluid-like region, has that region's area (to the rms
     distance of the border from the circle plus one cell), and lies outside R_c^φ, inside which no gradient is
@@ -491,7 +486,7 @@ def test_a_2d_run_carries_the_surface_the_kink_and_the_parameters(tmp_path):
     ds = run(p, frames=4)
     assert ds.sizes["step"] == 4 and ds.attrs["kink"] == "circle"
     R_k, residual = float(ds.R_k), float(ds.kink_residual)
-    assert R_k == pytest.approx(_equivalent_radius(ds), abs=residual * R_k + p.dR)
+    assert R_k == pytest.approx(equivalent_radius(ds), abs=residual * R_k + p.dR)
     assert R_k > float(ds.R_c_phi) == pytest.approx(theory.azimuthal_critical_radius(60, 34))
     assert residual >= 0 and abs(ds.attrs["mass_drift"]) <= 1e-12
     assert np.isnan(ds.h.values[:, ~ds["mask"].values.astype(bool)]).all()
@@ -537,7 +532,7 @@ def test_a_box_spun_about_an_axis_on_its_side_wall_has_a_kink_centred_on_that_wa
     ds = run(SurfaceParams(alpha=45, dR=0.1, box=(3.5, 7.0), axis=(-1.75, 0.0), max_rotations=6))
     assert ds.attrs["kink"] == "circle"
     R_k, residual = float(ds.R_k), float(ds.kink_residual)
-    assert R_k == pytest.approx(_equivalent_radius(ds, part=0.5), abs=residual * R_k + 0.1)
+    assert R_k == pytest.approx(equivalent_radius(ds, part=0.5), abs=residual * R_k + 0.1)
     assert R_k > float(ds.R_c_phi)
     assert abs(float(ds.kink_x0)) <= 3 * 0.1 and abs(float(ds.kink_y0)) <= 3 * 0.1  # centred on the wall
     fluid = ds.fluid.values.astype(bool)

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from reference import sweeping2d as ref
+from reference.kinks import equivalent_radius
 from sandspin.models import _kernel1d, _kernel_sweep, automaton1d, sweeping
 from sandspin.models.automaton2d import Grid, initial_surface
 from sandspin.params import RunParams, SurfaceParams
@@ -193,3 +194,23 @@ def test_rule_options_are_checked():
         SurfaceParams(line_map="nearest")
     with pytest.raises(ValueError, match="stop_margin_deg = 2 is out of range: allowed 0 with rule = 'projection'"):
         SurfaceParams(stop_margin_deg=2.0)
+
+
+@pytest.mark.slow
+def test_the_default_rule_gives_a_circle_about_the_axis_and_a_half_disc_on_a_side_wall():
+    """Two short runs of the projection rule (ΔR = 0.1, 20 rotations): the fluid-like region is a disk centred
+    on the axis, and in the paper's rectangular box spun about a point of its wall, half a disk on that wall;
+    each circle's radius is that of its region's area to the border's rms distance plus one cell."""
+    from sandspin.simulate import run
+
+    disk = run(SurfaceParams(alpha=45, dR=0.1, max_rotations=20))
+    box = run(SurfaceParams(alpha=45, dR=0.1, box=(3.5, 7.0), axis=(-1.75, 0.0), max_rotations=20))
+    for ds, part in ((disk, 1.0), (box, 0.5)):
+        assert ds.attrs["kink"] == "circle"
+        R_k, residual = float(ds.R_k), float(ds.kink_residual)
+        assert residual < 0.05
+        assert R_k == pytest.approx(equivalent_radius(ds, part), abs=residual * R_k + 0.1)
+        assert math.hypot(float(ds.kink_x0), float(ds.kink_y0)) <= 0.1  # within a cell of the axis
+    assert float(disk.R_k) > float(disk.R_c_phi)
+    fluid = box.fluid.values.astype(bool)
+    assert fluid[:, 1].any() and not fluid[:, -2].any()  # against the axis wall, not the far one

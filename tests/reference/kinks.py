@@ -22,3 +22,11 @@ def outward_angle_jump(h, i, reach, dr, side):
     inside = [slope(i - side * (j + 1)) for j in range(reach)]
     outside = [slope(i + side * j) for j in range(reach)]
     return math.degrees(math.atan(median(outside)) - math.atan(median(inside)))
+
+
+def equivalent_radius(ds, part=1.0):
+    """The radius of the circle (or of a ``part`` of one) with the area of a 2D run's fluid-like region."""
+    import numpy as np
+
+    dR = ds.attrs["spacing"]
+    return float(np.sqrt(int(ds.fluid.sum()) * dR**2 / (part * np.pi)))
