@@ -293,3 +293,19 @@ def test_figure_1_honours_the_options_it_is_given(tmp_path):
     assert numbers["theta_f"] == 30.0 and numbers["total_rotations"] == 2 and numbers["model"] == "2d"
     attrs = xr.load_dataset(tmp_path / "figure1.nc").attrs
     assert (attrs["theta_f"], attrs["R_max"], attrs["dR"], attrs["max_rotations"]) == (30.0, 1.5, 0.1, 2)
+
+
+def test_figure_3_takes_the_whole_surface_as_its_own_series(tmp_path, capsys):
+    """``--surface-dR`` adds the 2D kink radius at 35…85° to Figure 3 (a coarse grid here, 2 rotations each),
+    and belongs to figure 3 alone."""
+    import json
+
+    from sandspin.cli import main
+
+    args = ["figure", "3", "--out", str(tmp_path), "--dR", "0.05", "--R-max", "2", "--dphi-deg", "6"]
+    assert main([*args, "--surface-dR", "0.5", "--rotations", "2", "--json"]) == 0
+    numbers = json.loads(capsys.readouterr().out)["numbers"]
+    assert numbers["alpha_surface"] == list(range(35, 90, 5))
+    assert len(numbers["R_k_surface"]) == 11
+    assert main(["figure", "2", "--out", str(tmp_path), "--surface-dR", "0.1"]) == 2
+    assert "--surface-dR is not allowed here: it belongs to figure 3" in capsys.readouterr().err

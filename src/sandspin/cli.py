@@ -278,6 +278,11 @@ def build_parser():
     p = sub.add_parser("figure", help="make one of the paper's figures (1: the whole surface, run2d's defaults)")
     p.add_argument("number", type=int, choices=(1, 2, 3, 5), help="figure number")
     p.add_argument("--out", required=True, help="folder for PNG, PDF, CSV and NetCDF")
+    p.add_argument(
+        "--surface-dR",
+        type=float,
+        help="figure 3: add the whole surface's R_k at alpha = 35...85 (11 2D runs on a grid of this spacing)",
+    )
     _bucket_options(p)
     _grid_options(p)
     _model_options(p)
@@ -473,12 +478,18 @@ def _run_text(out):
 def _figure(args):
     from .reproduce import make_figure
 
+    if args.surface_dR is not None and args.number != 3:
+        raise ValueError("--surface-dR is not allowed here: it belongs to figure 3")
     if args.number == 1:
         result = make_figure(1, args.out, progress=_tty(args), surface=_run_params(args, model="2d"))
     elif args.number == 2:
         result = make_figure(2, args.out, experiment=_experiment(args), progress=_tty(args), rotations=args.rotations)
     else:
-        result = make_figure(args.number, args.out, _run_params(args), progress=_tty(args))
+        params = _run_params(args)
+        surface = None
+        if args.surface_dR is not None:
+            surface = SurfaceParams(dR=args.surface_dR, theta_f=params.theta_f, **_model_kwargs(args))
+        result = make_figure(args.number, args.out, params, progress=_tty(args), surface=surface)
     return result, "\n".join(result["paths"].values())
 
 

@@ -42,7 +42,8 @@ def make_figure(
 ):
     """Compute and write Figure ``number`` (1, 2, 3 or 5); returns its paths and numbers.
 
-    Figure 1 runs the 2D automaton with ``surface`` (default ``SurfaceParams()``).
+    Figure 1 runs the 2D automaton with ``surface`` (default ``SurfaceParams()``); Figure 3 adds the whole
+    surface's kink radius at 35…85° as its own series when ``surface`` is given (11 runs of it).
 
     Figure 2 runs ``experiment`` (a bucket in physical units) at ``rpms``, each
     for at most ``rotations``;
@@ -64,9 +65,12 @@ def make_figure(
             for a in ds.alpha.values
         }
     elif number == 3:
-        ds = figures.figure3_data(alphas, params, progress=progress)
+        ds = figures.figure3_data(alphas, params, progress=progress, surface=surface)
         paths = figures.write_figure(figures.plot_figure3(ds), ds, folder, "figure3", figures.figure3_table(ds))
         numbers = {"alpha": ds.alpha.values.tolist(), "R_k": ds.R_k.values.tolist(), "R_c": ds.R_c.values.tolist()}
+        if surface is not None:
+            numbers["alpha_surface"] = ds.alpha_surface.values.tolist()
+            numbers["R_k_surface"] = ds.R_k_surface.values.tolist()
     elif number == 5:
         ds = figures.figure5_data(params=params)
         paths = figures.write_figure(figures.plot_figure5(ds), ds, folder, "figure5", figures.figure5_table(ds))

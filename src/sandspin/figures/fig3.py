@@ -82,7 +82,7 @@ def plot_figure3(ds):
     theta_f = float(ds.attrs["theta_f"])
     ax.plot(fine, theory.critical_radius(fine, theta_f), "k-", lw=1.5, label=r"$R_c$ (Eq. 7)")
     ax.plot(fine, theory.azimuthal_critical_radius(fine, theta_f), "k:", lw=1.0, label=r"$R_c^{\phi}$ (azimuthal)")
-    ax.plot(ds.alpha, ds.R_k, "o-", ms=3.5, mfc="white", color="tab:blue", lw=0.8, label=r"$R_k$ simulation")
+    ax.plot(ds.alpha, ds.R_k, "o-", ms=3.5, mfc="white", color="tab:blue", lw=0.8, label=r"$R_k$ automaton (diameter)")
     if "R_k_surface" in ds:
         ax.plot(
             ds.alpha_surface, ds.R_k_surface, "s-", ms=4.5, color="tab:red", lw=0.8, label=r"$R_k$ whole surface (2D)"
