@@ -170,7 +170,7 @@ def tables():
         key=lambda r: (r["params"]["alpha"], r["params"].get("dphi_deg", 0.6)),
     ):
         print(f"| {r['params']['alpha']:g}° | {r['params'].get('dphi_deg', 0.6):g}° | " + _row(r) + " |")
-    print("\n| α | 2D R_k " + head[7:] + " 1D R_k | R_c | R_c^φ |\n|---|---|---|---|---|---|---|---|---|---|")
+    print("\n| α | 2D " + head[2:] + " 1D R_k | R_c | R_c^φ |\n|---|---|---|---|---|---|---|---|---|")
     from sandspin.params import RunParams
     from sandspin.simulate import run as run_1d
 

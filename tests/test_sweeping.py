@@ -140,6 +140,12 @@ def test_below_the_threshold_the_surface_settles_and_its_creep_dies_out():
     assert moves[0] > 0.5
     assert all(b < a for a, b in zip(moves[1:], moves[2:], strict=False))
     assert moves[-1] < 1e-3 * moves[0]
+    # Creep is not flow: the run finds no fluid-like region and no kink (fluid_between's floor, 1 % of a cell).
+    from sandspin.simulate import run
+
+    ds = run(p.replace(max_rotations=12, kink_rotations=4))
+    assert float(ds.R_k) == 0.0 and not ds.fluid.values.any()
+    assert 0.0 < float(ds.height_range.max()) < 0.01 * p.dR
 
 
 def _strip(line_map, n=60, dR=0.02, alpha=45.0):

@@ -57,18 +57,23 @@ def fluid_map(record, threshold=0.01):
     return fluid_between(low, high, threshold)
 
 
-def fluid_between(low, high, threshold=0.01, mask=None):
+def fluid_between(low, high, threshold=0.01, mask=None, floor=0.0):
     """Fluid-like sites or cells, from each one's lowest and highest height over a rotation.
 
     The one fluid map of every model: a site is fluid-like when its height
     range exceeds ``threshold`` times the largest range on the surface
-    (within ``mask``, if given). A surface on which no height moved by more
-    than rounding (1e-12 of the heights' scale) is solid everywhere.
+    (within ``mask``, if given) and ``floor``. A surface on which no height
+    moved by more than rounding (1e-12 of the heights' scale) is solid
+    everywhere. The whole surface passes ``floor = threshold · ΔR``: a
+    surface that only creeps (by less than 1 % of a cell a rotation) has no
+    fluid-like region (docs/model.md).
 
     Examples
     --------
     >>> fluid_between(np.zeros(4), np.array([0.0, 0.5, 1.0, 0.001])).tolist()
     [False, True, True, False]
+    >>> fluid_between(np.zeros(3), np.array([0.0, 1e-5, 2e-5]), floor=5e-4).tolist()
+    [False, False, False]
     """
     span = high - low
     inside = (lambda a: a) if mask is None else (lambda a: a[mask])
@@ -76,7 +81,7 @@ def fluid_between(low, high, threshold=0.01, mask=None):
     top = float(inside(span).max(initial=0.0))
     if top <= scale:
         return np.zeros(span.shape, dtype=bool)
-    fluid = span > threshold * top
+    fluid = span > max(threshold * top, floor)
     return fluid if mask is None else fluid & mask
 
 
