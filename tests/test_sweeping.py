@@ -204,13 +204,13 @@ def test_rule_options_are_checked():
 
 @pytest.mark.slow
 def test_the_default_rule_gives_a_circle_about_the_axis_and_a_half_disc_on_a_side_wall():
-    """Two short runs of the projection rule (ΔR = 0.1, 20 rotations): the fluid-like region is a disk centred
+    """Two runs of the projection rule (ΔR = 0.1, the default 50 rotations): the fluid-like region is a disk centred
     on the axis, and in the paper's rectangular box spun about a point of its wall, half a disk on that wall;
     each circle's radius is that of its region's area to the border's rms distance plus one cell."""
     from sandspin.simulate import run
 
-    disk = run(SurfaceParams(alpha=45, dR=0.1, max_rotations=20))
-    box = run(SurfaceParams(alpha=45, dR=0.1, box=(3.5, 7.0), axis=(-1.75, 0.0), max_rotations=20))
+    disk = run(SurfaceParams(alpha=45, dR=0.1))
+    box = run(SurfaceParams(alpha=45, dR=0.1, box=(3.5, 7.0), axis=(-1.75, 0.0)))
     for ds, part in ((disk, 1.0), (box, 0.5)):
         assert ds.attrs["kink"] == "circle"
         R_k, residual = float(ds.R_k), float(ds.kink_residual)
