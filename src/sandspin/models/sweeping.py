@@ -3,9 +3,10 @@
 The default 2D rule (``rule = "projection"``). At each step the surface becomes its L² projection onto the
 surfaces whose every bond step lies in its band, the band of a bond direction being the slopes along it
 that Coulomb's cone allows for some slope across (the support function of the stable gradients). The
-projection conserves mass, is unique (no order of sweeping, no cycling) and is found by Dykstra's algorithm
-over the bond directions with each line projected exactly (``_kernel_sweep``). Rules and choices:
-docs/model.md, "The whole surface as a sweeping process".
+projection conserves mass, is unique (no order of sweeping, no cycling) and is found exactly by a dual
+active-set method on the forest of bonds held at a bound (``_kernel_dual``), warm-started from the previous
+step's forest; the paper's 1D rule along every line is the other line map (``_kernel_sweep``). Rules and
+choices: docs/model.md, "The whole surface as a sweeping process".
 
 Examples
 --------
