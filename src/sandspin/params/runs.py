@@ -231,11 +231,16 @@ class SurfaceExperimentParams(SurfaceOptions, ExperimentParams):
     ``box`` and ``axis`` are in cm, like ``radius_cm`` (the disk's radius).
     The default grid is 1 mm, about ``ΔR = 0.06`` at 230 rpm: the paper's
     beaker is then 105 cells across (the 1D default of 0.3 mm would make
-    351² cells).
+    351² cells). A segment that waits for a steady kink turns at least
+    ``min_rotations = 50``: the kink shrinks for that long, by less than a
+    cell a rotation, which the steady test alone takes for steady (at 45°
+    and 230 rpm it stopped after 11 rotations at R_k = 1.48 against 1.16;
+    docs/model.md).
     """
 
     box_unit = CM
     dr_mm: float = 1.0
+    min_rotations: int = 50
 
     def __post_init__(self):
         super().__post_init__()
