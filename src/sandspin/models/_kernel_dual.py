@@ -62,7 +62,6 @@ class Work(NamedTuple):
     clock: np.ndarray
     queue: np.ndarray
     queued: np.ndarray
-    touched: np.ndarray
 
 
 class Graph(NamedTuple):
@@ -101,20 +100,19 @@ def new_forest(n_slots, n_cells):
 def new_work(n_slots, n_cells):
     cell = lambda dtype=np.float64: np.zeros(n_cells, dtype)  # noqa: E731
     return Work(
-        cell(),
-        cell(),
-        cell(),
-        cell(np.int64),
-        cell(np.int64),
-        cell(np.int64),
-        cell(np.int64),
-        cell(np.int64),
-        cell(np.int64),
-        cell(np.int64),
-        np.zeros(1, np.int64),
-        np.zeros(n_slots, np.int64),
-        np.zeros(n_slots, np.bool_),
-        np.zeros(n_slots, np.int64),
+        h0=cell(),
+        offset=cell(),
+        below=cell(),
+        order1=cell(np.int64),
+        par1=cell(np.int64),
+        size1=cell(np.int64),
+        order2=cell(np.int64),
+        par2=cell(np.int64),
+        size2=cell(np.int64),
+        stamp=cell(np.int64),
+        clock=np.zeros(1, np.int64),
+        queue=np.zeros(n_slots, np.int64),
+        queued=np.zeros(n_slots, np.bool_),
     )
 
 

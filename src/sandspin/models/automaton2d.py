@@ -135,6 +135,13 @@ class Grid:
         """Cell centres along y (rows)."""
         return (np.arange(self.mask.shape[0]) + self.y_off) * self.dR
 
+    def same_as(self, other):
+        """Whether ``other`` is this grid or an equal one (the same cells at the same positions)."""
+        return other is self or (
+            (other.x_off, other.y_off, other.dR) == (self.x_off, self.y_off, self.dR)
+            and np.array_equal(other.mask, self.mask)
+        )
+
     def n_bonds(self, neighbours=4):
         """Bonds between neighbouring cells that are both in the container."""
         m = self.mask
@@ -252,17 +259,34 @@ class KernelState:
 
     def check(self, params, grid):
         """Raise ``ValueError`` unless this state was made for ``grid`` (or an equal one) and the rule of ``params``."""
-        g = self.grid
-        same_grid = grid is g or (
-            (grid.x_off, grid.y_off, grid.dR) == (g.x_off, g.y_off, g.dR) and np.array_equal(grid.mask, g.mask)
-        )
-        if not same_grid:
+        if not self.grid.same_as(grid):
             raise ValueError("state was made for another grid: make one with KernelState.of(params, grid)")
         if int(params.neighbours) != self.neighbours or _rule(params, grid) != self.rule:
             raise ValueError(
                 "state was made for other parameters (neighbours, theta_f, stop_margin_deg, sideways, slope_tol, "
                 "backward or max_sweeps): make one with KernelState.of(params, grid)"
             )
+
+
+def step_arguments(h, grid, phases, alphas, w2g, frame_steps):
+    """The arguments of a 2D ``advance`` as its kernel takes them, and a fresh :class:`StepStats` for its record.
+
+    Writable C-contiguous copies, so each kernel is only ever compiled for one signature (``_kernel2d.advance``).
+    Refuses integer ``w2g`` (step indices meant for ``frame_steps``) and an ``h`` the kernel cannot change in place.
+    """
+    if np.ndim(w2g) and np.asarray(w2g).dtype.kind in "biu":
+        # Step indices where frame_steps came sixth, before w2g did.
+        raise TypeError(f"w2g must be floats (omega^2/g), not {np.asarray(w2g).dtype}: pass frame_steps=... by name")
+    phases = np.array(phases, dtype=float)
+    alphas = np.array(alphas, dtype=float)
+    w2gs = np.array(np.broadcast_to(np.asarray(w2g, dtype=float), phases.shape))
+    frame_steps = np.array(frame_steps, dtype=np.int64)
+    if not h.flags.c_contiguous or not h.flags.writeable or h.dtype != np.float64 or h.shape != grid.mask.shape:
+        raise ValueError(
+            f"h must be a writable C-contiguous float64 array of shape {grid.mask.shape}: it is changed in place"
+        )
+    stats = StepStats(h.copy(), h.copy(), np.empty((frame_steps.size, *h.shape)), np.empty(phases.size, np.int64))
+    return phases, alphas, w2gs, frame_steps, stats
 
 
 def advance(h, params, grid, phases, alphas, w2g=1.0, frame_steps=(), state=None):
@@ -287,23 +311,11 @@ def advance(h, params, grid, phases, alphas, w2g=1.0, frame_steps=(), state=None
         If ``h`` is not a writable C-contiguous float array of the grid's shape, ``w2g`` has neither one
         value nor one per step, or ``state`` was made for another grid or rule.
     """
-    if np.ndim(w2g) and np.asarray(w2g).dtype.kind in "biu":
-        # Step indices where frame_steps came sixth, before w2g did.
-        raise TypeError(f"w2g must be floats (omega^2/g), not {np.asarray(w2g).dtype}: pass frame_steps=... by name")
-    # Writable C-contiguous copies, so the kernel is only ever compiled for one signature (_kernel2d.advance).
-    phases = np.array(phases, dtype=float)
-    alphas = np.array(alphas, dtype=float)
-    w2gs = np.array(np.broadcast_to(np.asarray(w2g, dtype=float), phases.shape))
-    frame_steps = np.array(frame_steps, dtype=np.int64)
-    if not h.flags.c_contiguous or not h.flags.writeable or h.dtype != np.float64 or h.shape != grid.mask.shape:
-        raise ValueError(
-            f"h must be a writable C-contiguous float64 array of shape {grid.mask.shape}: it is relaxed in place"
-        )
+    phases, alphas, w2gs, frame_steps, stats = step_arguments(h, grid, phases, alphas, w2g, frame_steps)
     if state is None:
         state = KernelState.of(params, grid)
     else:
         state.check(params, grid)
-    stats = StepStats(h.copy(), h.copy(), np.empty((frame_steps.size, *h.shape)), np.empty(phases.size, np.int64))
     record = _kernel2d.StepRecord(
         stats.h_min.reshape(-1),
         stats.h_max.reshape(-1),

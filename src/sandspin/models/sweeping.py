@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _kernel1d, _kernel_dual, _kernel_sweep
-from .automaton2d import Grid, StepStats
+from .automaton2d import Grid, step_arguments
 
 
 def lines_of(grid, neighbours):
@@ -141,11 +141,7 @@ class SweepState:
 
     def check(self, params, grid):
         """Raise ``ValueError`` unless this state was made for ``grid`` and the rule of ``params``."""
-        g = self.grid
-        same = grid is g or (
-            (grid.x_off, grid.y_off, grid.dR) == (g.x_off, g.y_off, g.dR) and np.array_equal(grid.mask, g.mask)
-        )
-        if not same:
+        if not self.grid.same_as(grid):
             raise ValueError("state was made for another grid: make one with SweepState.of(params, grid)")
         if int(params.neighbours) != self.neighbours or rule_of(params, grid) != self.rule:
             raise ValueError("state was made for other parameters: make one with SweepState.of(params, grid)")
@@ -160,25 +156,19 @@ def advance(h, params, grid, phases, alphas, w2g=1.0, frame_steps=(), state=None
     Raises
     ------
     RuntimeError
-        If a step needs more than ``params.max_rounds`` sweeps, or a line more than ``params.max_sweeps``
-        active-set iterations.
+        If a step needs more than ``params.max_rounds`` rounds (or the paper's line map more than
+        ``params.max_sweeps`` sweeps along a line).
+    TypeError
+        If ``w2g`` is an array of integers (step indices meant for ``frame_steps``).
     ValueError
         If ``h`` is not a writable C-contiguous float array of the grid's shape, or ``state`` was made for
         another grid or rule.
     """
-    phases = np.array(phases, dtype=float)
-    alphas = np.array(alphas, dtype=float)
-    w2gs = np.array(np.broadcast_to(np.asarray(w2g, dtype=float), phases.shape))
-    frame_steps = np.array(frame_steps, dtype=np.int64)
-    if not h.flags.c_contiguous or not h.flags.writeable or h.dtype != np.float64 or h.shape != grid.mask.shape:
-        raise ValueError(
-            f"h must be a writable C-contiguous float64 array of shape {grid.mask.shape}: it is projected in place"
-        )
+    phases, alphas, w2gs, frame_steps, stats = step_arguments(h, grid, phases, alphas, w2g, frame_steps)
     if state is None:
         state = SweepState.of(params, grid)
     else:
         state.check(params, grid)
-    stats = StepStats(h.copy(), h.copy(), np.empty((frame_steps.size, *h.shape)), np.empty(phases.size, np.int64))
     status = _kernel_sweep.advance(
         h.reshape(-1),
         state.lines,
