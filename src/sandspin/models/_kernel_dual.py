@@ -213,14 +213,14 @@ def _excess(h, lo, hi, graph, s):
 
 
 @njit(cache=True)
-def _bring_to_bound(b, sgn, h, lo, hi, forest, graph, work, mark, marked):
+def _bring_to_bound(b, sgn, h, lo, hi, forest, graph, work, marked):
     """Move grains across bond ``b`` until it sits at its bound (``sgn`` 1: upper), then add it to the forest.
 
-    Cells whose height changed are recorded in ``marked`` (``mark`` counts them). Returns the number of
+    Cells whose height changed are recorded in ``marked``, as many as it holds. Returns the number of
     recorded cells, or -1 when no move can bring the bond to its bound (no stable surface).
     """
     p, q = graph.near[b], graph.far[b]
-    n_marked = mark
+    n_marked = 0
     for _ in range(4 * graph.bonds.shape[0] + 8):
         work.clock[0] += 1
         now1 = work.clock[0]
@@ -283,8 +283,7 @@ def _bring_to_bound(b, sgn, h, lo, hi, forest, graph, work, mark, marked):
         if drop < 0:
             _link(forest, graph, b, sgn)
             return n_marked
-        forest.lam[drop] = 0.0
-        _unlink(forest, graph, drop)
+        _unlink(forest, graph, drop)  # its multiplier reached 0
     return -1
 
 
@@ -336,7 +335,7 @@ def project(h, lo, hi, tol, forest, graph, work, marked, max_rounds):
             amount, sgn = _excess(h, lo, hi, graph, b)
             if amount <= tol:
                 continue
-            n_marked = _bring_to_bound(b, sgn, h, lo, hi, forest, graph, work, 0, marked)
+            n_marked = _bring_to_bound(b, sgn, h, lo, hi, forest, graph, work, marked)
             if n_marked < 0:
                 return -1
             complete &= n_marked < marked.shape[0]
