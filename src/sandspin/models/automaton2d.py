@@ -257,6 +257,13 @@ class KernelState:
         )
         return cls(grid, int(params.neighbours), segs, lattice, _rule(params, grid), _kernel2d.new_marks(lattice))
 
+    def arrays(self):
+        """Nothing for a checkpoint: the record only spares work, and a fresh one gives the same surfaces."""
+        return {}
+
+    def restore(self, arrays):
+        """Nothing to take back (:meth:`arrays`)."""
+
     def check(self, params, grid):
         """Raise ``ValueError`` unless this state was made for ``grid`` (or an equal one) and the rule of ``params``."""
         if not self.grid.same_as(grid):

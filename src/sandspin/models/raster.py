@@ -150,15 +150,10 @@ class RasterModel:
         )
 
     def kernel_arrays(self):
-        """The projection's forest (its warm start, which the surfaces depend on to the last bit); nothing of the
-        bond-clip kernel, whose record only spares work."""
-        forest = getattr(self._state, "forest", None)
-        return {} if forest is None else {f"forest_{k}": v for k, v in forest._asdict().items()}
+        return self._state.arrays()
 
     def restore_kernel(self, arrays):
-        forest = getattr(self._state, "forest", None)
-        for k, v in arrays.items():
-            getattr(forest, k.removeprefix("forest_"))[...] = v
+        self._state.restore(arrays)
 
     def region(self, window):
         """The fluid-like region around the axis in the window's last rotation."""

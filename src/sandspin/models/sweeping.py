@@ -139,6 +139,15 @@ class SweepState:
             _kernel_dual.new_work(n_slots, n_cells),
         )
 
+    def arrays(self):
+        """The forest, as a checkpoint keeps it: the surfaces depend on the warm start to the last bit."""
+        return {f"forest_{k}": v for k, v in self.forest._asdict().items()}
+
+    def restore(self, arrays):
+        """Take back the forest that :meth:`arrays` gave."""
+        for k, v in arrays.items():
+            getattr(self.forest, k.removeprefix("forest_"))[...] = v
+
     def check(self, params, grid):
         """Raise ``ValueError`` unless this state was made for ``grid`` and the rule of ``params``."""
         if not self.grid.same_as(grid):
