@@ -2,12 +2,13 @@
 
 1. The rate on the default disk (radius 3.5, ΔR = 0.05, 141 cells across) at α = 45° once its fluid region has
    formed: bond updates per second, counted as bonds × rounds of the projection per step (each round looks at
-   every bond), and the ratio to the plain reference of the same rule (tests/reference/sweeping2d.py: bands in
-   pure Python, the projection by cvxpy's Clarabel) on the same steps.
+   every bond), the median over five rotations timed one by one (and their range), and the ratio to the plain
+   reference of the same rule (tests/reference/sweeping2d.py: bands in pure Python, the projection by cvxpy's
+   Clarabel) on the same steps.
 2. A 201 × 201 disk (ΔR = 0.035) run to its steady kink against today's bond-clip kernel for 10 rotations on the
    same machine, in the same process.
 
-    python benchmarks/kernel_sweep.py [--steady-rotations 30] [--skip-201]
+    python benchmarks/kernel_sweep.py [--steady-rotations 50] [--skip-201]
 """
 
 import argparse
@@ -28,7 +29,7 @@ def _steps(alpha, start, n):
     return np.radians(90 + 0.6 * np.arange(start, start + n)), np.full(n, np.radians(alpha))
 
 
-def rate(alpha=45.0, dR=0.05, warm_rotations=3, reference_steps=5):
+def rate(alpha=45.0, dR=0.05, warm_rotations=3, reference_steps=5, blocks=5):
     p = SurfaceParams(alpha=alpha, dR=dR)
     grid = automaton2d.Grid.of(p)
     h = automaton2d.initial_surface(p, grid)
@@ -36,23 +37,27 @@ def rate(alpha=45.0, dR=0.05, warm_rotations=3, reference_steps=5):
     sweeping.advance(h, p, grid, *_steps(alpha, 1, warm_rotations * 600), state=state)
     n_bonds = state.graph.bonds.size
     start = warm_rotations * 600 + 1
-    t0 = time.perf_counter()
-    stats = sweeping.advance(h, p, grid, *_steps(alpha, start, 600), state=state)
-    kernel = time.perf_counter() - t0
-    updates = n_bonds * stats.rounds.sum()
-    phases, alphas = _steps(alpha, start + 600, reference_steps)
+    rates, seconds, rounds = [], [], []
+    for block in range(blocks):  # one rotation each: the rate's spread on a shared machine
+        t0 = time.perf_counter()
+        stats = sweeping.advance(h, p, grid, *_steps(alpha, start + 600 * block, 600), state=state)
+        seconds.append(time.perf_counter() - t0)
+        rounds.append(stats.rounds.sum())
+        rates.append(n_bonds * rounds[-1] / seconds[-1])
+    per_step = float(np.median(seconds)) / 600
+    phases, alphas = _steps(alpha, start + 600 * blocks, reference_steps)
     h_ref = h.copy()
     t0 = time.perf_counter()
     frames = ref.run(h_ref, grid, 8, phases, alphas[0], np.radians(p.theta_f))
     reference = (time.perf_counter() - t0) / reference_steps
     stats = sweeping.advance(h, p, grid, phases, alphas, frame_steps=np.arange(reference_steps), state=state)
     agree = float(np.abs(stats.frames - frames)[:, grid.mask].max())
-    per_step = kernel / 600
     return {
         "cells": int(grid.mask.sum()),
         "bonds": int(n_bonds),
-        "rounds_per_step": float(updates / n_bonds / 600),
-        "bond_updates_per_s": updates / kernel,
+        "rounds_per_step": float(np.sum(rounds) / (600 * blocks)),
+        "bond_updates_per_s": float(np.median(rates)),
+        "rate_range": (float(min(rates)), float(max(rates))),
         "kernel_s_per_step": per_step,
         "reference_s_per_step": reference,
         "ratio": reference / per_step,
@@ -82,14 +87,15 @@ def against_bond_clip(steady_rotations):
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--steady-rotations", type=int, default=30)
+    parser.add_argument("--steady-rotations", type=int, default=50)
     parser.add_argument("--skip-201", action="store_true")
     args = parser.parse_args()
     print(f"machine: {machine()}")
     r = rate()
     print(
         f"default disk: {r['cells']} cells, {r['bonds']} bonds, {r['rounds_per_step']:.2f} rounds a step: "
-        f"{r['bond_updates_per_s']:.3g} bond updates/s, {1e3 * r['kernel_s_per_step']:.2f} ms a step; "
+        f"{r['bond_updates_per_s']:.3g} bond updates/s (median of 5 rotations; "
+        f"{r['rate_range'][0]:.3g} to {r['rate_range'][1]:.3g}), {1e3 * r['kernel_s_per_step']:.2f} ms a step; "
         f"plain reference {r['reference_s_per_step']:.2f} s a step: ratio {r['ratio']:.0f}x "
         f"(surfaces agree to {r['kernel_vs_reference']:.1e})"
     )

@@ -104,6 +104,31 @@ def test_a_step_meets_the_karush_kuhn_tucker_conditions():
     assert np.abs(step - bound)[held].max() <= 1e-12
 
 
+def test_a_restored_forest_is_indexed_as_the_steps_left_it():
+    """A checkpoint keeps the forest's state alone; its indexes rebuilt from it are those the steps kept (the
+    list of held bonds up to order), and the run goes on to the same surface to the bit."""
+    p, grid, h = _disk(60.0, dR=0.1, radius=2.0)
+    phases, alphas = _steps(60.0, 400)
+    state = sweeping.SweepState.of(p, grid)
+    sweeping.advance(h, p, grid, phases[:300], alphas[:300], state=state)
+    f, g = state.forest, state.graph
+    n = f.count[0]
+    assert n > 50 and set(f.members[:n]) == set(np.flatnonzero(f.side))
+    assert (f.place[f.members[:n]] == np.arange(n)).all()
+    for c in np.flatnonzero(f.deg):
+        for q in range(f.deg[c]):
+            assert {c, f.nbr[c, q]} == {g.near[f.adj[c, q]], g.far[f.adj[c, q]]}
+    fresh = sweeping.SweepState.of(p, grid)
+    fresh.restore({k: v.copy() for k, v in state.arrays().items()})
+    assert fresh.forest.count[0] == n and set(fresh.forest.members[:n]) == set(f.members[:n])
+    listed = np.arange(f.nbr.shape[1]) < f.deg[:, None]  # beyond deg[c]: what earlier bonds left
+    np.testing.assert_array_equal(fresh.forest.nbr[listed], f.nbr[listed])
+    h_restored = h.copy()
+    sweeping.advance(h, p, grid, phases[300:], alphas[300:], state=state)
+    sweeping.advance(h_restored, p, grid, phases[300:], alphas[300:], state=fresh)
+    assert np.array_equal(h_restored, h)
+
+
 def test_every_step_ends_stable_with_theta_f_alone_and_mass_is_kept():
     """No stopping margin: after every step of 20 rotations every bond lies in its band, and Σh stays."""
     p, grid, h = _disk(45.0, dR=0.2, radius=2.0)

@@ -18,7 +18,7 @@ process"; the slow, obvious twin is ``tests/reference/sweeping2d.py``.
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from .. import _numba_cache  # noqa: F401  (before any cached function: where their caches live)
 
@@ -37,13 +37,25 @@ class Forest(NamedTuple):
         ``1``: held at its upper bound, ``-1``: at its lower, ``0``: not in the forest.
     adj : ndarray of int64, shape (n_cells, 8)
         The forest's bonds (slots) at each cell, ``deg[c]`` of them.
+    nbr : ndarray of int64, shape (n_cells, 8)
+        The cell at the other end of each of them (a walk over a tree then reads no bond's cells).
     deg : ndarray of int64, one per cell
+    members : ndarray of int64, one per slot
+        The forest's bonds, ``count[0]`` of them first (in no order), so that a step's work on the forest
+        goes over its bonds, not over the lattice.
+    place : ndarray of int64, one per slot
+        Where a bond of the forest is in ``members``.
+    count : ndarray of int64, one element
     """
 
     lam: np.ndarray
     side: np.ndarray
     adj: np.ndarray
+    nbr: np.ndarray
     deg: np.ndarray
+    members: np.ndarray
+    place: np.ndarray
+    count: np.ndarray
 
 
 class Work(NamedTuple):
@@ -54,9 +66,11 @@ class Work(NamedTuple):
     below: np.ndarray
     order1: np.ndarray
     par1: np.ndarray
+    up1: np.ndarray
     size1: np.ndarray
     order2: np.ndarray
     par2: np.ndarray
+    up2: np.ndarray
     size2: np.ndarray
     stamp: np.ndarray
     clock: np.ndarray
@@ -93,8 +107,32 @@ def new_forest(n_slots, n_cells):
         np.zeros(n_slots),
         np.zeros(n_slots, np.int8),
         np.zeros((n_cells, _DEGREE), np.int64),
+        np.zeros((n_cells, _DEGREE), np.int64),
         np.zeros(n_cells, np.int64),
+        np.zeros(n_slots, np.int64),
+        np.zeros(n_slots, np.int64),
+        np.zeros(1, np.int64),
     )
+
+
+#: The fields of a :class:`Forest` that hold its state; the others index them (:func:`index_forest`).
+FOREST_STATE = ("lam", "side", "adj", "deg")
+
+
+def index_forest(forest, graph):
+    """Rebuild the forest's indexes (``nbr``, ``members``, ``place``, ``count``) from its state, in place.
+
+    The order of ``members`` differs from the one the steps left, which no result depends on: the bonds
+    leave the forest by slot and the trees are laid out from their lowest cell.
+    """
+    held = np.flatnonzero(forest.side != 0)
+    forest.members[: held.size] = held
+    forest.place[held] = np.arange(held.size)
+    forest.count[0] = held.size
+    for c in np.flatnonzero(forest.deg):
+        for q in range(forest.deg[c]):
+            s = forest.adj[c, q]
+            forest.nbr[c, q] = graph.far[s] if graph.near[s] == c else graph.near[s]
 
 
 def new_work(n_slots, n_cells):
@@ -105,9 +143,11 @@ def new_work(n_slots, n_cells):
         below=cell(),
         order1=cell(np.int64),
         par1=cell(np.int64),
+        up1=cell(np.int64),
         size1=cell(np.int64),
         order2=cell(np.int64),
         par2=cell(np.int64),
+        up2=cell(np.int64),
         size2=cell(np.int64),
         stamp=cell(np.int64),
         clock=np.zeros(1, np.int64),
@@ -116,16 +156,16 @@ def new_work(n_slots, n_cells):
     )
 
 
-@njit(cache=True, inline="always")
-def _other(graph, s, v):
-    return graph.far[s] if graph.near[s] == v else graph.near[s]
-
-
 @njit(cache=True)
 def _link(forest, graph, s, side):
     forest.side[s] = side
-    for c in (graph.near[s], graph.far[s]):
+    forest.place[s] = forest.count[0]
+    forest.members[forest.count[0]] = s
+    forest.count[0] += 1
+    p, q = graph.near[s], graph.far[s]
+    for c, other in ((p, q), (q, p)):
         forest.adj[c, forest.deg[c]] = s
+        forest.nbr[c, forest.deg[c]] = other
         forest.deg[c] += 1
 
 
@@ -133,61 +173,81 @@ def _link(forest, graph, s, side):
 def _unlink(forest, graph, s):
     forest.side[s] = 0
     forest.lam[s] = 0.0
+    forest.count[0] -= 1
+    last = forest.members[forest.count[0]]
+    forest.members[forest.place[s]] = last
+    forest.place[last] = forest.place[s]
     for c in (graph.near[s], graph.far[s]):
         n = forest.deg[c]
         for q in range(n):
             if forest.adj[c, q] == s:
                 forest.adj[c, q] = forest.adj[c, n - 1]
+                forest.nbr[c, q] = forest.nbr[c, n - 1]
                 forest.deg[c] = n - 1
                 break
 
 
 @njit(cache=True)
-def _tree(forest, graph, root, order, par, size, stamp, now):
-    """Breadth first over the tree of ``root``: ``order``, each node's bond to its parent, subtree sizes."""
+def _tree(forest, root, order, par, up, size, stamp, now):
+    """Breadth first over the tree of ``root``: ``order``, each node's bond to its parent and that parent
+    (``par``, ``up``), subtree sizes."""
     order[0] = root
     par[root] = -1
+    up[root] = -1
     stamp[root] = now
     head, tail = 0, 1
     while head < tail:
         v = order[head]
         head += 1
         for q in range(forest.deg[v]):
-            s = forest.adj[v, q]
-            w = _other(graph, s, v)
+            w = forest.nbr[v, q]
             if stamp[w] != now:
                 stamp[w] = now
-                par[w] = s
+                par[w] = forest.adj[v, q]
+                up[w] = v
                 order[tail] = w
                 tail += 1
     for q in range(tail):
         size[order[q]] = 1
     for q in range(tail - 1, 0, -1):
         v = order[q]
-        size[_other(graph, par[v], v)] += size[v]
+        size[up[v]] += size[v]
     return tail
 
 
 @njit(cache=True)
-def solve_forest(h, h0, lo, hi, forest, graph, work):
-    """``h`` and the forest's multipliers from ``h0``: each tree a rigid block at its mean height."""
-    stamp, order, par, offset, below = work.stamp, work.order1, work.par1, work.offset, work.below
-    work.clock[0] += 1
-    now = work.clock[0]
-    for c0 in graph.cells:
-        if forest.deg[c0] == 0:  # most cells: a block of one
-            h[c0] = h0[c0]
+def solve_forest(h, h0, lo, hi, forest, graph, work, seeds):
+    """``h`` on trees of the forest, and their multipliers, from ``h0``: each tree a rigid block at its mean height.
+
+    The trees are those of the cells ``seeds`` (cells outside the forest among them are set to ``h0``), or
+    every tree if ``seeds`` is empty; other cells are left as they are (``project`` keeps them at ``h0``
+    outside the forest). Each tree is laid out from its lowest cell, so that its sums are taken in one
+    order whichever cell finds it.
+    """
+    stamp, order, par, up, offset, below = work.stamp, work.order1, work.par1, work.up1, work.offset, work.below
+    start = work.clock[0] + 1
+    every = seeds.shape[0] == 0
+    for k in range(graph.cells.shape[0] if every else seeds.shape[0]):
+        root = graph.cells[k] if every else seeds[k]
+        if forest.deg[root] == 0:
+            h[root] = h0[root]
             continue
-        if stamp[c0] == now:
+        if stamp[root] >= start:
             continue
-        n = _tree(forest, graph, c0, order, par, work.size1, stamp, now)
-        offset[c0] = 0.0
-        total = h0[c0]
+        work.clock[0] += 1
+        n = _tree(forest, root, order, par, up, work.size1, stamp, work.clock[0])
+        lowest = root if every else order[:n].min()  # the scan over every cell meets the lowest first
+        if lowest != root:
+            root = lowest
+            work.clock[0] += 1
+            _tree(forest, root, order, par, up, work.size1, stamp, work.clock[0])
+        offset[root] = 0.0
+        total = h0[root]
         for q in range(1, n):
             w = order[q]
             s = par[w]
             step = hi[s] if forest.side[s] > 0 else lo[s]
-            offset[w] = offset[_other(graph, s, w)] + (step if w == graph.far[s] else -step)
+            offset[w] = offset[up[w]] + (step if w == graph.far[s] else -step)
             total += h0[w] - offset[w]
         level = total / n
         for q in range(n):
@@ -198,7 +258,35 @@ def solve_forest(h, h0, lo, hi, forest, graph, work):
             v = order[q]
             s = par[v]
             forest.lam[s] = below[v] if v == graph.near[s] else -below[v]
-            below[_other(graph, s, v)] += below[v]
+            below[up[v]] += below[v]
+
+
+@njit(cache=True)
+def _unlink_where(forest, graph, lo, hi, tol, infinite, cells):
+    """Drop the forest's bonds whose multiplier has the wrong sign (``infinite``: whose bound is infinite).
+
+    They go in the order of their slots, so each cell's list of bonds, and with it the order of every walk,
+    stays what it would be for any listing of the forest. Their cells are written to ``cells``; returns how
+    many there are.
+    """
+    n = 0
+    dropped = np.empty(forest.count[0], np.int64)
+    for k in range(forest.count[0]):
+        s = forest.members[k]
+        if infinite:
+            wrong = forest.side[s] > 0 and hi[s] == np.inf or forest.side[s] < 0 and lo[s] == -np.inf
+        else:
+            wrong = forest.side[s] * forest.lam[s] < -tol
+        if wrong:
+            dropped[n] = s
+            n += 1
+    dropped = np.sort(dropped[:n])
+    for k in range(n):
+        s = dropped[k]
+        _unlink(forest, graph, s)
+        cells[2 * k] = graph.near[s]
+        cells[2 * k + 1] = graph.far[s]
+    return 2 * n
 
 
 @njit(cache=True, inline="always")
@@ -210,6 +298,39 @@ def _excess(h, lo, hi, graph, s):
     if d < lo[s]:
         return lo[s] - d, -1
     return 0.0, 0
+
+
+#: Pieces of the lattice the scan for broken bonds is cut into, for its threads.
+_PIECES = 8
+
+
+@njit(cache=True, parallel=True)
+def _broken_bonds(h, lo, hi, tol, forest, graph, queue, queued):
+    """Put every bond outside the forest that breaks its band by more than ``tol`` in ``queue``, by slot.
+
+    The slots are scanned in contiguous pieces, in parallel (a slot with ``far = -1`` ends a line and is no
+    bond), each piece listing its bonds at its own place in ``queue``; the lists are then closed up.
+    ``queued`` is true for these bonds; it must be false for every other (as a finished ``project`` leaves
+    it). Returns their number.
+    """
+    n_slots = graph.near.shape[0]
+    found = np.zeros(_PIECES, np.int64)
+    for piece in prange(_PIECES):
+        first = n_slots * piece // _PIECES
+        n = 0
+        for s in range(first, n_slots * (piece + 1) // _PIECES):
+            if graph.far[s] >= 0 and forest.side[s] == 0 and _excess(h, lo, hi, graph, s)[0] > tol:
+                queue[first + n] = s
+                queued[s] = True
+                n += 1
+        found[piece] = n
+    n_queue = found[0]
+    for piece in range(1, _PIECES):
+        first = n_slots * piece // _PIECES
+        for k in range(found[piece]):  # to the left: a forward copy is safe
+            queue[n_queue + k] = queue[first + k]
+        n_queue += found[piece]
+    return n_queue
 
 
 @njit(cache=True)
@@ -224,7 +345,7 @@ def _bring_to_bound(b, sgn, h, lo, hi, forest, graph, work, marked):
     for _ in range(4 * graph.bonds.shape[0] + 8):
         work.clock[0] += 1
         now1 = work.clock[0]
-        n1 = _tree(forest, graph, p, work.order1, work.par1, work.size1, work.stamp, now1)
+        n1 = _tree(forest, p, work.order1, work.par1, work.up1, work.size1, work.stamp, now1)
         if work.stamp[q] == now1:
             # b closes a loop: turn grains round it (no height changes) until a loop bond drops out.
             best, drop = np.inf, -1
@@ -236,20 +357,20 @@ def _bring_to_bound(b, sgn, h, lo, hi, forest, graph, work, marked):
                     t = -forest.lam[e] / rate
                     if t < best:
                         best, drop = t, e
-                v = _other(graph, e, v)
+                v = work.up1[v]
             if drop < 0:
                 return -1
             v = q
             while v != p:
                 e = work.par1[v]
                 forest.lam[e] += best * (sgn if v == graph.near[e] else -sgn)
-                v = _other(graph, e, v)
+                v = work.up1[v]
             forest.lam[b] += sgn * best
             _unlink(forest, graph, drop)
             continue
         work.clock[0] += 1
         now2 = work.clock[0]
-        n2 = _tree(forest, graph, q, work.order2, work.par2, work.size2, work.stamp, now2)
+        n2 = _tree(forest, q, work.order2, work.par2, work.up2, work.size2, work.stamp, now2)
         d = h[q] - h[p]
         need = d - hi[b] if sgn > 0 else lo[b] - d
         full = max(need, 0.0) / (1.0 / n1 + 1.0 / n2)
@@ -300,28 +421,22 @@ def project(h, lo, hi, tol, forest, graph, work, marked, max_rounds):
     h0 = work.h0
     for c in graph.cells:
         h0[c] = h[c]
-    for s in graph.bonds:
-        if (forest.side[s] > 0 and hi[s] == np.inf) or (forest.side[s] < 0 and lo[s] == -np.inf):
-            _unlink(forest, graph, s)
+    every = np.empty(0, np.int64)
+    _unlink_where(forest, graph, lo, hi, tol, True, marked)
     for rnd in range(max_rounds):
-        # Dual feasibility: the forest's blocks with every multiplier of its bound's sign.
+        if rnd > 0:  # the last round's moves may have left cells outside every tree
+            for c in graph.cells:
+                h[c] = h0[c]
+        # Dual feasibility: the forest's blocks with every multiplier of its bound's sign (the trees that
+        # lost a bond solved again, until none does).
+        solve_forest(h, h0, lo, hi, forest, graph, work, every)
         while True:
-            solve_forest(h, h0, lo, hi, forest, graph, work)
-            wrong = 0
-            for s in graph.bonds:
-                if forest.side[s] != 0 and forest.side[s] * forest.lam[s] < -tol:
-                    _unlink(forest, graph, s)
-                    wrong += 1
-            if wrong == 0:
+            n = _unlink_where(forest, graph, lo, hi, tol, False, marked)
+            if n == 0:
                 break
+            solve_forest(h, h0, lo, hi, forest, graph, work, marked[:n])
         # Bring the bonds that break their band to it, one at a time, looking again where heights moved.
-        n_queue = 0
-        for s in graph.bonds:
-            work.queued[s] = False
-            if forest.side[s] == 0 and _excess(h, lo, hi, graph, s)[0] > tol:
-                work.queue[n_queue] = s
-                work.queued[s] = True
-                n_queue += 1
+        n_queue = _broken_bonds(h, lo, hi, tol, forest, graph, work.queue, work.queued)
         if n_queue == 0:
             return rnd + 1
         head = 0

@@ -118,35 +118,57 @@ def direction_band(along, across, e_x, e_y, length, w2g, up_x, up_y, cos_a, tan_
     """
     pull = up_x * e_x + up_y * e_y
     tan_b = tan_f
+    whole = False
     if sideways:
         n_e = pull - along * w2g
         n_p = (up_y * e_x - up_x * e_y) - across * w2g
         in_plane = n_e * n_e + cos_a * cos_a
         s2 = sin_f * sin_f * (in_plane + n_p * n_p) / in_plane
-        if s2 >= 1.0:
-            return -np.inf, np.inf
-        tan_b = math.sqrt(s2 / (1.0 - s2))
-    return band_one(along, w2g, length, pull, 0.0, cos_a, tan_b, 0)
+        whole = s2 >= 1.0
+        tan_b = math.sqrt(s2 / (1.0 - s2))  # not a number where whole: replaced below
+    lo, hi = band_one(along, w2g, length, pull, 0.0, cos_a, tan_b, 0)
+    if whole:
+        return -np.inf, np.inf
+    return lo, hi
 
 
-@njit(cache=True)
-def _line_bands(lines, f, first, last, w2g, up_x, up_y, cos_a, rule, lo, hi):
-    e_x, e_y, length = lines.e[f, 0], lines.e[f, 1], lines.length[f]
-    for s in range(first, last):
-        lo[s], hi[s] = direction_band(
-            lines.along[s],
-            lines.across[s],
-            e_x,
-            e_y,
-            length,
-            w2g,
-            up_x,
-            up_y,
-            cos_a,
-            rule.tan_f,
-            rule.sin_f,
-            rule.sideways,
-        )
+#: Pieces each direction's bonds are cut into for :func:`all_bands`'s threads.
+_PIECES = 4
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def all_bands(lines, w2g, phase, alpha, rule, lo, hi):
+    """Fill ``lo``/``hi`` with the band of every bond at ``(phase, alpha, w2g)`` (:func:`direction_band`).
+
+    A direction's slots are contiguous, so each piece is one branch-free loop the compiler vectorises (the
+    numpy error model: a division by zero gives an infinity, not an exception).
+    """
+    sin_a = math.sin(alpha)
+    cos_a = math.cos(alpha)
+    up_x = sin_a * math.sin(phase)
+    up_y = sin_a * math.cos(phase)
+    n_directions = lines.family_ptr.shape[0] - 1
+    for task in prange(n_directions * _PIECES):
+        f = task // _PIECES
+        piece = task - f * _PIECES
+        first = lines.line_ptr[lines.family_ptr[f]]
+        n = lines.line_ptr[lines.family_ptr[f + 1]] - first
+        e_x, e_y, length = lines.e[f, 0], lines.e[f, 1], lines.length[f]
+        for s in range(first + n * piece // _PIECES, first + n * (piece + 1) // _PIECES):
+            lo[s], hi[s] = direction_band(
+                lines.along[s],
+                lines.across[s],
+                e_x,
+                e_y,
+                length,
+                w2g,
+                up_x,
+                up_y,
+                cos_a,
+                rule.tan_f,
+                rule.sin_f,
+                rule.sideways,
+            )
 
 
 @njit(cache=True)
@@ -195,20 +217,6 @@ def _sweep_family(h, lines, f, rule, lo, hi, out, stamp, visited, now, first_swe
                     stamp[c] = now
 
 
-@njit(cache=True, parallel=True)
-def all_bands(lines, w2g, phase, alpha, rule, lo, hi):
-    """Fill ``lo``/``hi`` with the band of every bond at ``(phase, alpha, w2g)`` (:func:`direction_band`)."""
-    sin_a = math.sin(alpha)
-    cos_a = math.cos(alpha)
-    up_x = sin_a * math.sin(phase)
-    up_y = sin_a * math.cos(phase)
-    for f in range(lines.family_ptr.shape[0] - 1):
-        for line in prange(lines.family_ptr[f], lines.family_ptr[f + 1]):
-            _line_bands(
-                lines, f, lines.line_ptr[line], lines.line_ptr[line + 1] - 1, w2g, up_x, up_y, cos_a, rule, lo, hi
-            )
-
-
 @njit(cache=True)
 def _relax_by_lines(h, lines, rule, work):
     """The paper's rule along every line, direction after direction, until a sweep moves nothing."""
@@ -231,9 +239,10 @@ def new_work(lines):
     """The scratch of :func:`advance` for ``lines``: bands, a line buffer, time stamps, one sweep's moves."""
     n_slots = lines.cells.shape[0]
     n_lines = lines.line_ptr.shape[0] - 1
+    band = np.empty((2, n_slots + 256))[:, :n_slots]  # lo and hi half a page further apart than along, across
     return (
-        np.empty(n_slots),
-        np.empty(n_slots),
+        band[0],
+        band[1],
         np.empty(n_slots),
         np.zeros(lines.n_cells, dtype=np.int64),
         np.zeros(n_lines, dtype=np.int64),
@@ -281,8 +290,9 @@ def advance(
         rounds[k] = n
         if n < 0:
             return -1
-        np.minimum(h_min, h, h_min)
-        np.maximum(h_max, h, h_max)
+        for c in graph.cells:  # cells outside the container never move
+            h_min[c] = min(h_min[c], h[c])
+            h_max[c] = max(h_max[c], h[c])
         if f < frame_steps.shape[0] and frame_steps[f] == k:
             frames[f] = h
             f += 1

@@ -53,6 +53,9 @@ def lines_of(grid, neighbours):
     y_mid = (j + grid.y_off + 0.5 * dirs[family, 0]) * grid.dR
     along = x_mid * e[family, 0] + y_mid * e[family, 1]
     across = -x_mid * e[family, 1] + y_mid * e[family, 0]
+    # along and across as rows of one block, as the bands are (_kernel_sweep.new_work): on the AMD EPYC of
+    # docs/performance.md four arrays of one size allocated apart made all_bands 2.4 times slower.
+    along, across = np.stack([along, across])
     return _kernel_sweep.Lines(
         cells=cells.astype(np.int64),
         line_ptr=line_ptr,
@@ -141,12 +144,13 @@ class SweepState:
 
     def arrays(self):
         """The forest, as a checkpoint keeps it: the surfaces depend on the warm start to the last bit."""
-        return {f"forest_{k}": v for k, v in self.forest._asdict().items()}
+        return {f"forest_{k}": getattr(self.forest, k) for k in _kernel_dual.FOREST_STATE}
 
     def restore(self, arrays):
-        """Take back the forest that :meth:`arrays` gave."""
+        """Take back the forest that :meth:`arrays` gave, and index it."""
         for k, v in arrays.items():
             getattr(self.forest, k.removeprefix("forest_"))[...] = v
+        _kernel_dual.index_forest(self.forest, self.graph)
 
     def check(self, params, grid):
         """Raise ``ValueError`` unless this state was made for ``grid`` and the rule of ``params``."""
