@@ -12,8 +12,10 @@ Examples
 True
 """
 
+import math
+
 from . import protocols
-from .params import ExperimentParams
+from .params import ExperimentParams, SurfaceParams
 from .simulate import kink_list, run
 
 #: The hysteresis experiments at α = 45°: rates in rpm.
@@ -130,6 +132,36 @@ def container_independence(experiment=None, radii_cm=(4.0, 5.25, 8.0), small_cm=
         "spread_cm": max(values) - min(values) if None not in values else None,
         "grid_spacing_cm": experiment.dr_mm / 10.0,
         "small_radius_cm": small_cm,
+    }
+
+
+def _circle(ds, dR):
+    return {
+        "R_k": float(ds.R_k),
+        "centre_cells": math.hypot(float(ds.kink_x0), float(ds.kink_y0)) / dR,
+        "residual": float(ds.kink_residual),
+    }
+
+
+def surface_shapes(surface=None, disk_radii=(3.0, 3.5, 4.0, 5.0), square=7.0, box=(3.5, 7.0)):
+    """The whole surface's kink in a box spun about a side wall, and in disks and a square of several sizes.
+
+    The box (``box`` = width along x, length along y) turns about the middle of its wall at ``x = -width/2``
+    (paper: a semicircular kink on that wall); the disks of ``disk_radii`` and the square of side ``square``
+    turn about their centre (paper: the kink does not depend on the container). ``surface`` sets the rest
+    (default: ``SurfaceParams(dR=0.07)``, the grid of docs/model.md's container study). Radii in ``g/ω²``.
+    """
+    surface = surface or SurfaceParams(dR=0.07)
+    half = run(surface.replace(box=tuple(box), axis=(-box[0] / 2.0, 0.0)))
+    containers = {f"disk {r:g}": run(surface.replace(R_max=r)) for r in disk_radii}
+    containers[f"square {square:g}"] = run(surface.replace(box=(square, square)))
+    radii = {name: float(ds.R_k) for name, ds in containers.items()}
+    return {
+        "alpha": surface.alpha,
+        "dR": surface.dR,
+        "half_disc": _circle(half, surface.dR) | {"box": list(box)},
+        "R_k_by_container": radii,
+        "spread_cells": (max(radii.values()) - min(radii.values())) / surface.dR,
     }
 
 

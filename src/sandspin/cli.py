@@ -14,6 +14,7 @@ import math
 import os
 import re
 import sys
+import time
 from dataclasses import fields
 
 from ._io import check_folder
@@ -358,6 +359,11 @@ def build_parser():
     _bucket_options(p)
     _grid_options(p)
     _model_options(p)
+
+    p = sub.add_parser("report", help="(re)build index.html and reproduction.md of a reproduce folder, running nothing")
+    p.add_argument("folder", help="a folder written by sandspin reproduce")
+    p.add_argument("--markdown", help="also write the claim tables' Markdown here (docs/reproduction.md)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
     return parser
 
 
@@ -616,7 +622,15 @@ def _reproduce(args):
     surface = SurfaceParams(theta_f=params.theta_f, dphi_deg=params.dphi_deg, backward=params.backward)
     result = reproduce(args.out, params, _experiment(args, strict=False), progress=_tty(args), surface=surface)
     lines = [p for fig in result["figures"].values() for p in fig["paths"].values()]
-    return result, "\n".join([*lines, result["claims_path"]])
+    return result, "\n".join([*lines, result["claims_path"], result["report"]["path"]])
+
+
+def _report(args):
+    from .report import build
+
+    start = time.perf_counter()
+    out = build(args.folder, markdown=args.markdown) | {"wall_s": round(time.perf_counter() - start, 3)}
+    return out, "\n".join([out["path"], *out["markdown"]])
 
 
 def _tty(args):
@@ -636,6 +650,7 @@ COMMANDS = {
     "materials": _materials,
     "dem": _dem,
     "reproduce": _reproduce,
+    "report": _report,
     "run2d": _run2d,
 }
 

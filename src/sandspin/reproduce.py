@@ -8,15 +8,19 @@ Examples
 >>> bucket = ExperimentParams(dr_mm=1.5, dphi_deg=6.0)
 >>> surface = SurfaceParams(dR=0.25, R_max=2.0, max_rotations=2, dphi_deg=6.0)
 >>> with tempfile.TemporaryDirectory() as d:
-...     result = reproduce(d, params=quick, experiment=bucket, alphas=[0, 45], rpms=[200, 250, 300], surface=surface)
+...     result = reproduce(d, quick, bucket, [0, 45], [200, 250, 300], surface=surface, shapes=surface)
 ...     names = sorted(result["figures"])
->>> names[:4], len(names)
-(['figure1', 'figure2', 'figure3', 'figure5'], 8)
+...     page = os.path.basename(result["report"]["path"])
+>>> names[:4], len(names), page
+(['figure1', 'figure2', 'figure3', 'figure5'], 8, 'index.html')
 """
 
 import json
 import os
 import re
+import time
+
+import numpy as np
 
 from . import claims, figures, protocols
 from ._io import atomic_path
@@ -24,6 +28,9 @@ from ._version import __version__
 from .figures import FIGURE2_RPMS, FIGURE3_ALPHAS
 from .params import ExperimentParams
 from .simulate import kink_list, run
+
+#: Figure 5's numbers given for each preparation.
+_FIGURE5_NUMBERS = ("R_k", "range_inside", "range_outside")
 
 #: The hysteresis protocols ``reproduce`` runs, with their defaults.
 HYSTERESIS_PROTOCOLS = ("alpha-jump", "omega-up", "omega-down", "omega-random")
@@ -54,9 +61,10 @@ def make_figure(
         from .params import SurfaceParams
         from .simulate import summary
 
-        ds = run(surface or SurfaceParams(), frames=24, progress=progress)
+        surface = surface or SurfaceParams()
+        ds = run(surface, frames=24, progress=progress)
         paths = figure1(ds, folder)
-        numbers = summary(ds)
+        numbers = summary(ds) | {"dR": surface.dR}
     elif number == 2:
         ds = figures.figure2_data(experiment, rpms=rpms, progress=progress, rotations=rotations)
         paths = figures.write_figure(figures.plot_figure2(ds), ds, folder, "figure2", figures.figure2_table(ds))
@@ -74,8 +82,13 @@ def make_figure(
     elif number == 5:
         ds = figures.figure5_data(params=params)
         paths = figures.write_figure(figures.plot_figure5(ds), ds, folder, "figure5", figures.figure5_table(ds))
-        numbers = {str(i): float(ds.R_k.sel(init=i)) for i in ds.init.values}
-        numbers = {"R_k": numbers, "R_c": float(ds.R_c)}
+        per_init = {k: {str(i): float(ds[k].sel(init=i)) for i in ds.init.values} for k in _FIGURE5_NUMBERS}
+        solid = np.abs(ds.R.values) > float(ds.R_k.max())
+        first = ds.h.isel(step=0).values  # the half rotation's first profile, of each preparation
+        numbers = per_init | {
+            "R_c": float(ds.R_c),
+            "solid_profiles_differ": float(np.ptp(first[:, solid], axis=0).max()),
+        }
     else:
         raise ValueError(f"figure = {number!r} is not allowed: choose one of 1, 2, 3, 5")
     return {"paths": paths, "numbers": numbers}
@@ -103,28 +116,75 @@ def make_hysteresis(schedule, folder, experiment=None, progress=False):
     return {"name": name, "protocol": schedule.as_dict(), "paths": paths, "segments": segments}
 
 
-def reproduce(
-    folder, params=None, experiment=None, alphas=FIGURE3_ALPHAS, rpms=FIGURE2_RPMS, progress=False, surface=None
-):
-    """Write Figures 1, 2, 3, 5, the hysteresis figures, ``claims.json`` and ``summary.json`` into ``folder``.
+#: The command that rebuilds each figure of a reproduction on its own.
+FIGURE_COMMANDS = {
+    "figure1": "sandspin run2d --out DIR",
+    "figure2": "sandspin figure 2 --out DIR",
+    "figure3": "sandspin figure 3 --out DIR",
+    "figure5": "sandspin figure 5 --out DIR",
+}
 
-    ``surface`` drives the 2D run of Figure 1 (default ``SurfaceParams()``).
+
+def reproduce(
+    folder,
+    params=None,
+    experiment=None,
+    alphas=FIGURE3_ALPHAS,
+    rpms=FIGURE2_RPMS,
+    progress=False,
+    surface=None,
+    shapes=None,
+    report=True,
+):
+    """Write Figures 1, 2, 3, 5, the hysteresis figures, ``claims.json``, ``summary.json`` and ``index.html``.
+
+    ``surface`` drives the 2D run of Figure 1 (default ``SurfaceParams()``) and ``shapes`` the whole
+    surface's container claims (:func:`sandspin.claims.surface_shapes`, default ``SurfaceParams(dR=0.07)``).
 
     ``params`` (dimensionless) drives Figures 3 and 5, ``experiment`` (physical
     units) Figure 2, the hysteresis protocols and the claims of
-    :mod:`sandspin.claims`.
+    :mod:`sandspin.claims`. ``summary.json`` records every number, the parameters, the machine and the wall
+    time of each part; ``index.html`` (:func:`sandspin.report.build`, unless ``report`` is false) shows them.
     """
+    from .params import RunParams, SurfaceParams
+    from .report import build, provenance
+
     experiment = experiment or ExperimentParams()
+    params = params or RunParams()
+    surface = surface or SurfaceParams()
+    shapes = shapes or SurfaceParams(dR=0.07)
     result = {"sandspin_version": __version__, "folder": os.path.abspath(folder), "figures": {}}
-    result["figures"]["figure1"] = make_figure(1, folder, progress=progress, surface=surface)
-    result["figures"]["figure2"] = make_figure(2, folder, progress=progress, experiment=experiment, rpms=rpms)
-    for number in (3, 5):
-        result["figures"][f"figure{number}"] = make_figure(number, folder, params, alphas, progress)
-    for name in HYSTERESIS_PROTOCOLS:
-        made = make_hysteresis(protocols.ready_made(name), folder, experiment, progress)
-        result["figures"][made["name"]] = made
-    result["claims_path"] = _write_json(os.path.join(folder, "claims.json"), claims.all_claims(experiment))
+    result["provenance"] = provenance(
+        {"params": params, "experiment": experiment, "surface": surface, "shapes": shapes},
+        alphas=[float(a) for a in alphas],
+        rpms=[float(r) for r in rpms],
+    )
+    wall = result["provenance"]["wall_s"]
+
+    def timed(make, *args, **kwargs):
+        start = time.perf_counter()
+        made = make(*args, **kwargs)
+        return made, round(time.perf_counter() - start, 2)
+
+    for number in (1, 2, 3, 5):
+        name = f"figure{number}"
+        # Figure 3 without the whole surface's series: 11 runs of it belong to `sandspin figure 3 --surface-dR`.
+        only_1 = surface if number == 1 else None
+        made, wall[name] = timed(
+            make_figure, number, folder, params, alphas, progress, experiment, rpms, surface=only_1
+        )
+        result["figures"][name] = made | {"command": FIGURE_COMMANDS[name]}
+    for protocol in HYSTERESIS_PROTOCOLS:
+        made, seconds = timed(make_hysteresis, protocols.ready_made(protocol), folder, experiment, progress)
+        wall[made["name"]] = seconds
+        result["figures"][made["name"]] = made | {"command": f"sandspin hysteresis --protocol {protocol} --out DIR"}
+    start = time.perf_counter()
+    measured = claims.all_claims(experiment) | {"surface_shapes": claims.surface_shapes(shapes)}
+    wall["claims"] = round(time.perf_counter() - start, 2)
+    result["claims_path"] = _write_json(os.path.join(folder, "claims.json"), measured)
     _write_json(os.path.join(folder, "summary.json"), result)
+    if report:
+        result["report"] = build(folder)
     return result
 
 

@@ -30,8 +30,11 @@ def figure5_data(alpha=45.0, params=None):
         )
         kinks[init] = {k: float(ds[k]) for k in ("R_k", "R_k_left", "R_k_right", "R_c")}
         kinks[init]["rotations"] = int(ds.attrs["rotations"])
+        inside = np.abs(ds.R.values) < kinks[init]["R_k"]  # the fluid-like region moves, the solid one not
+        kinks[init]["range_inside"] = float(ds.height_range.values[inside].max(initial=0.0))
+        kinks[init]["range_outside"] = float(ds.height_range.values[~inside].max(initial=0.0))
     out = xr.concat(parts, dim=xr.DataArray(["tilt", "spin-then-tilt"], dims="init", name="init"))
-    for name in ("R_k", "R_k_left", "R_k_right", "rotations"):
+    for name in ("R_k", "R_k_left", "R_k_right", "rotations", "range_inside", "range_outside"):
         out[name] = ("init", [kinks[i][name] for i in out.init.values])
     out["R_c"] = kinks["tilt"]["R_c"]
     out.attrs = {k: v for k, v in ds.attrs.items() if k not in ("init", *_RUN_ONLY)} | {"alpha": float(alpha)}

@@ -1,0 +1,165 @@
+"""The report page of a reproduction (``sandspin.report``), its claim table (``sandspin.verdicts``), and the page
+in a real browser.
+
+One small, fast reproduction (coarse grids, few tilts and rates) is made once for the module; the tests read
+it or copies of it. The browser test drives Debian's headless Chromium through Selenium (marker ``browser``).
+"""
+
+import json
+import os
+import re
+import shutil
+from html.parser import HTMLParser
+from pathlib import Path
+
+import pytest
+
+from sandspin import verdicts
+from sandspin.cli import main
+from sandspin.params import ExperimentParams, RunParams, SurfaceParams
+from sandspin.report import build, load
+from sandspin.reproduce import reproduce
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduction")
+    surface = SurfaceParams(dR=0.25, R_max=2.0, max_rotations=2, dphi_deg=6.0)
+    reproduce(
+        out,
+        RunParams(R_max=1.5, dR=0.05, dphi_deg=6.0),
+        ExperimentParams(dr_mm=1.5, dphi_deg=6.0),
+        alphas=[0, 30, 35, 45, 60],
+        rpms=[200, 250, 300],
+        surface=surface,
+        shapes=surface.replace(dR=0.35),
+    )
+    return out
+
+
+class _Links(HTMLParser):
+    """The ``src`` of every image and the ``href`` of every link, and the claim rows, of a page."""
+
+    def __init__(self):
+        super().__init__()
+        self.images, self.links, self.rows, self.verdicts = [], [], [], []
+
+    def handle_starttag(self, tag, attrs):
+        attrs = dict(attrs)
+        if tag == "img":
+            self.images.append(attrs["src"])
+        if tag == "a":
+            self.links.append(attrs["href"])
+        if tag == "tr" and attrs.get("id", "").startswith("claim-"):
+            self.rows.append(int(attrs["id"].removeprefix("claim-")))
+        if tag == "span" and "verdict" in attrs.get("class", ""):
+            self.verdicts.append(attrs["class"].split()[-1])
+
+
+def _parse(path):
+    parser = _Links()
+    parser.feed(Path(path).read_text())
+    return parser
+
+
+def test_the_page_shows_every_figure_and_one_row_per_claim_with_a_verdict(folder):
+    page = _parse(folder / "index.html")
+    assert page.rows == [c.number for c in verdicts.CLAIMS]
+    assert len(page.verdicts) == len(verdicts.CLAIMS) and set(page.verdicts) <= set(verdicts.VERDICTS)
+    summary = json.loads((folder / "summary.json").read_text())
+    for name, figure in summary["figures"].items():
+        assert f"{name}.png" in page.images
+        for path in figure["paths"].values():
+            assert os.path.basename(path) in page.links  # PDF, CSV, NetCDF too
+    assert "figure1_rotation.gif" in page.images
+    local = [x for x in page.images + page.links if not x.startswith("#")]
+    assert all((folder / x).is_file() for x in local)  # works from file://, nothing from the network
+    text = (folder / "index.html").read_text()
+    assert "http://" not in text and "https://" not in text and "<script" not in text
+    assert summary["provenance"]["git_commit"] is None or summary["provenance"]["git_commit"][:7] in text
+    assert all(part in text for part in summary["provenance"]["wall_s"])
+
+
+def test_report_rebuilds_the_same_page_without_running_anything(folder, tmp_path, capsys):
+    copy = shutil.copytree(folder, tmp_path / "copy")
+    os.remove(copy / "index.html")
+    assert main(["report", str(copy), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["claims"] == len(verdicts.CLAIMS) and out["size_bytes"] == os.path.getsize(copy / "index.html")
+    assert (copy / "index.html").read_text() == (folder / "index.html").read_text()
+
+
+def test_the_page_and_the_markdown_come_from_one_source(folder, tmp_path):
+    """A number changed in claims.json changes the page's table and the Markdown's, and the verdict with it."""
+    copy = shutil.copytree(folder, tmp_path / "copy")
+    claims = json.loads((copy / "claims.json").read_text())
+    ratio = claims["silica_gel_vs_sand"]
+    before = f"ratio {ratio['ratio']:.2f}"
+    ratio["r_k_cm"]["silica-gel"] = 0.8 * ratio["r_k_cm"]["sand"]  # as the paper measured
+    ratio["ratio"] = 0.8
+    (copy / "claims.json").write_text(json.dumps(claims))
+    markdown = tmp_path / "reproduction.md"
+    build(copy, markdown=markdown)
+    for text in ((copy / "index.html").read_text(), markdown.read_text(), (copy / "reproduction.md").read_text()):
+        assert "ratio 0.80" in text and before not in text
+    row = next(r for r in verdicts.rows(load(copy)) if r.number == 15)
+    assert row.verdict == "agrees"
+    assert re.search(r"\| 15 \|.*\| agrees: ", markdown.read_text())
+
+
+def test_report_of_a_folder_that_is_no_reproduction_is_refused(tmp_path, capsys):
+    assert main(["report", str(tmp_path), "--json"]) == 2
+    err = json.loads(capsys.readouterr().out)
+    assert err["parameter"] == "folder" and "summary.json" in err["error"]
+    assert not (tmp_path / "index.html").exists()
+
+
+def _chromium():
+    for name in ("chromium", "chromium-browser"):
+        if shutil.which(name):
+            return shutil.which(name)
+    return None
+
+
+@pytest.mark.browser
+def test_the_page_in_a_real_browser(folder):
+    """Headless Chromium: every image loads, the claim table has every claim with a verdict, the console has
+    no error, and at a phone's 390 px the page does not scroll sideways. Screenshots go to
+    ``$SANDSPIN_SCREENSHOTS`` (default: the folder)."""
+    webdriver = pytest.importorskip("selenium.webdriver")
+    binary, driver_path = _chromium(), shutil.which("chromedriver")
+    if binary is None or driver_path is None:
+        pytest.skip("no chromium and chromedriver (Debian: apt-get install chromium chromium-driver)")
+    options = webdriver.ChromeOptions()
+    options.binary_location = binary
+    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--hide-scrollbars"):
+        options.add_argument(flag)
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    shots = Path(os.environ.get("SANDSPIN_SCREENSHOTS", folder))
+    shots.mkdir(parents=True, exist_ok=True)
+    driver = webdriver.Chrome(service=webdriver.ChromeService(executable_path=driver_path), options=options)
+    try:
+        driver.set_window_size(1280, 900)
+        driver.get((folder / "index.html").as_uri())
+        images = driver.execute_script(
+            "return Array.from(document.images).map(i => [i.getAttribute('src'), i.complete, i.naturalWidth]);"
+        )
+        assert len(images) >= 9 and all(done and width > 0 for _, done, width in images), images
+        rows = driver.execute_script(
+            "return Array.from(document.querySelectorAll('table.claims tbody tr')).map("
+            "r => [r.id, r.querySelector('.verdict') ? r.querySelector('.verdict').textContent : null]);"
+        )
+        assert [r for r, _ in rows] == [f"claim-{c.number}" for c in verdicts.CLAIMS]
+        assert all(v in verdicts.VERDICTS for _, v in rows)
+        driver.save_screenshot(str(shots / "report_desktop.png"))
+        driver.set_window_size(390, 844)
+        driver.get((folder / "index.html").as_uri())
+        width = driver.execute_script("return [document.documentElement.scrollWidth, window.innerWidth];")
+        assert width[0] <= width[1], width
+        driver.save_screenshot(str(shots / "report_390px.png"))
+        errors = [e for e in driver.get_log("browser") if e["level"] == "SEVERE"]
+        assert errors == []
+    finally:
+        driver.quit()
