@@ -6,12 +6,12 @@ It also says what it sees of a rotation (a :class:`Window`), the kink it
 finds there, and how its results are laid out in a Dataset. The driver
 (:mod:`sandspin.drive`) knows nothing else of it, so one driver runs both:
 
-=======================  ==========================================  ======================
-implementation           surface                                     parameters
-=======================  ==========================================  ======================
-:class:`DiameterModel`   ``h(R)`` along a diameter (the paper's)     ``params.dimensions == 1``
-:class:`RasterModel`     ``h(x, y)`` on a square grid of a container  ``params.dimensions == 2``
-=======================  ==========================================  ======================
+=======================  ===========================================  ======================
+implementation           surface                                      parameters
+=======================  ===========================================  ======================
+:class:`DiameterModel`   ``h(R)`` along a diameter (the paper's)      ``params.dimensions == 1``
+:class:`RasterModel`     ``h(x, y)`` on a square grid of a container   ``params.dimensions == 2``
+=======================  ===========================================  ======================
 
 Examples
 --------
