@@ -84,7 +84,8 @@ def make_figure(
         paths = figures.write_figure(figures.plot_figure5(ds), ds, folder, "figure5", figures.figure5_table(ds))
         per_init = {k: {str(i): float(ds[k].sel(init=i)) for i in ds.init.values} for k in _FIGURE5_NUMBERS}
         solid = np.abs(ds.R.values) > float(ds.R_k.max())
-        first = ds.h.isel(step=0).values  # the half rotation's first profile, of each preparation
+        first = ds.h.isel(step=0).values  # the half rotation's first profile of each preparation, about its mean
+        first = first - first.mean(axis=1, keepdims=True)
         numbers = per_init | {
             "R_c": float(ds.R_c),
             "solid_profiles_differ": float(np.ptp(first[:, solid], axis=0).max()),
