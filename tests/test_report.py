@@ -109,6 +109,16 @@ def test_the_page_and_the_markdown_come_from_one_source(folder, tmp_path):
     assert re.search(r"\| 15 \|.*\| agrees: ", markdown.read_text())
 
 
+@pytest.mark.parametrize("x, verdict", [(0.0, "agrees"), (0.1, "agrees"), (0.15, "finding"), (-0.25, "finding")])
+def test_a_verdict_follows_its_rule(folder, x, verdict):
+    """Claim 11's rule, −0.2 ≤ x ≤ 0.1 at every tilt, read from Figure 2's numbers."""
+    numbers = load(folder)
+    for fit in numbers.figure("figure2").values():
+        fit["x"] = x
+    row = next(r for r in verdicts.rows(numbers) if r.number == 11)
+    assert row.verdict == verdict and f"x = {x:+.3f}" in row.ours
+
+
 def test_report_of_a_folder_that_is_no_reproduction_is_refused(tmp_path, capsys):
     assert main(["report", str(tmp_path), "--json"]) == 2
     err = json.loads(capsys.readouterr().out)
