@@ -164,33 +164,29 @@ def _exponent(n):
     return ours, "agrees" if ok else "finding", "rule: −0.2 ≤ x ≤ 0.1 at every tilt"
 
 
-def _omega_up(n):
-    c = n.claims["omega_up"]
+def _omega_change(c):
+    """What an ω step did: the new border against the run at the new rate alone, and the old kink's fate."""
     new, single = c["new_border_cm"], c["single_rate_border_cm"]
-    ours = (
+    where = "inside" if new < single["from"] else "outside"
+    return (
         f"{c['rpm_from']:g} → {c['rpm_to']:g} rpm: new border {new:.3f} cm (the {c['rpm_to']:g} rpm run alone: "
-        f"{single['to']:.3f} cm) inside the old {single['from']:.3f} cm; "
+        f"{single['to']:.3f} cm), {where} the old {single['from']:.3f} cm; "
         + ("the old kink survives" if c["old_kink_survives"] else "nothing within 2Δr of the old radius")
     )
+
+
+def _omega_up(n):
+    c = n.claims["omega_up"]
     if c["old_kink_survives"]:
-        return ours, "agrees", "both: the new kink inside, the old one kept"
-    return (
-        ours,
-        "finding",
-        "the new kink yes; the old one is washed out: the solid region sat at the lower bound of its band",
-    )
+        return _omega_change(c), "agrees", "both: the new kink inside, the old one kept"
+    why = "the new kink yes; the old one is washed out: the solid region sat at the lower bound of its band"
+    return _omega_change(c), "finding", why
 
 
 def _omega_down(n):
     c = n.claims["omega_down"]
-    new, single = c["new_border_cm"], c["single_rate_border_cm"]
-    ours = (
-        f"{c['rpm_from']:g} → {c['rpm_to']:g} rpm: border {new:.3f} cm (the {c['rpm_to']:g} rpm run alone: "
-        f"{single['to']:.3f} cm), outside the old {single['from']:.3f} cm; "
-        + ("the old kink survives" if c["old_kink_survives"] else "nothing at the old radius")
-    )
-    ok = new > single["from"] and not c["old_kink_survives"]
-    return ours, "agrees" if ok else "finding", "one kink, outside the old one"
+    ok = c["new_border_cm"] > c["single_rate_border_cm"]["from"] and not c["old_kink_survives"]
+    return _omega_change(c), "agrees" if ok else "finding", "one kink, outside the old one"
 
 
 def _path_independence(n):
