@@ -145,8 +145,9 @@ def _azimuthal(n):
     theta = n.theta_f
     gap = {a: theory.azimuthal_critical_radius(a, theta) - theory.critical_radius(a, theta) for a in (35.0, 70.0)}
     ours = f"R_c^φ − R_c = {gap[35.0]:.2f} (35°) … {gap[70.0]:.2f} (70°), growing"
-    small = gap[70.0] <= 0.1 * theory.critical_radius(70.0, theta)
-    return ours, "agrees" if small else "finding", "larger and growing, as said; not small (over 10 % of R_c at 70°)"
+    if gap[70.0] <= 0.1 * theory.critical_radius(70.0, theta):
+        return ours, "agrees", "larger, growing and under 10 % of R_c at 70°"
+    return ours, "finding", "larger and growing, as said; not small (over 10 % of R_c at 70°)"
 
 
 def _scale_free(n):
@@ -204,8 +205,9 @@ def _silica_gel(n):
     c = n.claims["silica_gel_vs_sand"]
     r = c["r_k_cm"]
     ours = f"silica gel {r['silica-gel']:.3f} cm, sand {r['sand']:.3f} cm: ratio {c['ratio']:.2f}"
-    why = "in the model only θ_f differs, and a smaller θ_f gives a larger unstable region"
-    return ours, "agrees" if abs(c["ratio"] - c["paper_ratio"]) <= 0.1 else "finding", why
+    if abs(c["ratio"] - c["paper_ratio"]) <= 0.1:
+        return ours, "agrees", f"rule: within 0.1 of the paper's {c['paper_ratio']:g}"
+    return ours, "finding", "in the model only θ_f differs, and a smaller θ_f gives a larger unstable region"
 
 
 def _containers(n):
@@ -229,8 +231,9 @@ def _alpha_jump(n):
         f"border {before:.3f} cm at {c['alpha_from']:g}°, then {after:.3f} cm at {c['alpha_to']:g}° "
         f"(the {c['alpha_to']:g}° run alone: {c['single_tilt_border_cm']:.3f} cm)"
     )
-    why = "the model's R_k grows from 40° to 65° (Figure 3), so a jump to 65° gives a larger kink"
-    return ours, "agrees" if after < before else "finding", why
+    if after < before:
+        return ours, "agrees", "the new kink is the smaller"
+    return ours, "finding", "the model's R_k grows from 40° to 65° (Figure 3), so a jump to 65° gives a larger kink"
 
 
 def _photo(n):
