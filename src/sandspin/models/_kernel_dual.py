@@ -424,11 +424,9 @@ def project(h, lo, hi, tol, forest, graph, work, marked, max_rounds):
     every = np.empty(0, np.int64)
     _unlink_where(forest, graph, lo, hi, tol, True, marked)
     for rnd in range(max_rounds):
-        if rnd > 0:  # the last round's moves may have left cells outside every tree
-            for c in graph.cells:
-                h[c] = h0[c]
         # Dual feasibility: the forest's blocks with every multiplier of its bound's sign (the trees that
-        # lost a bond solved again, until none does).
+        # lost a bond solved again, until none does). Solving every tree also puts every cell outside the
+        # forest back at h0, where the last round's moves may have left one.
         solve_forest(h, h0, lo, hi, forest, graph, work, every)
         while True:
             n = _unlink_where(forest, graph, lo, hi, tol, False, marked)
