@@ -58,14 +58,14 @@ def _git_commit():
 
 
 def machine():
-    """The machine in words: processor, cores, Python."""
+    """The machine in words: processor model, cores and Python (also what the benchmark scripts print)."""
     cpu = platform.processor() or platform.machine()
     try:
         with open("/proc/cpuinfo") as f:
             cpu = next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
     except (OSError, StopIteration):
         pass
-    return f"{cpu}, {os.cpu_count()} cores, {platform.system()}, Python {platform.python_version()}"
+    return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}"
 
 
 def provenance(parameters, **settings):
@@ -159,8 +159,8 @@ def _figures(folder, numbers):
                 "files": files,
                 "extra": extra,
                 "caption": _caption(name, figure),
-                "command": figure.get("command", "sandspin reproduce --out DIR"),
-                "wall_s": numbers.summary.get("provenance", {}).get("wall_s", {}).get(name),
+                "command": figure["command"],
+                "wall_s": numbers.summary["provenance"]["wall_s"].get(name),
             }
         )
     return out
@@ -177,22 +177,17 @@ def _environment():
     return env
 
 
-def render_markdown(numbers):
-    """docs/reproduction.md's text for ``numbers``: the introduction and the claim tables."""
-    table = verdicts.rows(numbers)
+def render_markdown(table, provenance):
+    """docs/reproduction.md's text: the introduction and the claim tables of ``table`` (:func:`verdicts.rows`)."""
     return (
         _environment()
         .get_template("reproduction.md.j2")
         .render(
-            diameter=[r for r in table if not _whole(r)],
-            surface=[r for r in table if _whole(r)],
-            provenance=numbers.summary.get("provenance", {}),
+            diameter=[r for r in table if not r.whole_surface],
+            surface=[r for r in table if r.whole_surface],
+            provenance=provenance,
         )
     )
-
-
-def _whole(row):
-    return next(c for c in verdicts.CLAIMS if c.number == row.number).whole_surface
 
 
 def build(folder, markdown=None):
@@ -202,26 +197,26 @@ def build(folder, markdown=None):
     this way). Both files are written whole or not at all.
     """
     numbers = load(folder)
+    provenance = numbers.summary["provenance"]
     table = verdicts.rows(numbers)
     page = (
         _environment()
         .get_template("report.html.j2")
         .render(
             version=__version__,
-            provenance=numbers.summary.get("provenance", {}),
+            provenance=provenance,
             figures=_figures(folder, numbers),
             rows=table,
             counts={v: sum(r.verdict == v for r in table) for v in verdicts.VERDICTS},
-            parameters_json=json.dumps(numbers.summary.get("provenance", {}).get("parameters", {}), indent=1),
+            parameters_json=json.dumps(provenance["parameters"], indent=1),
         )
     )
     path = os.path.join(folder, "index.html")
     with atomic_path(path) as tmp:
         Path(tmp).write_text(page, encoding="utf-8")
-    text = render_markdown(numbers)
-    written = {"path": path, "size_bytes": os.path.getsize(path), "claims": len(table)}
-    for target in filter(None, (os.path.join(folder, "reproduction.md"), markdown)):
+    text = render_markdown(table, provenance)
+    targets = [os.path.join(folder, "reproduction.md")] + ([str(markdown)] if markdown else [])
+    for target in targets:
         with atomic_path(target) as tmp:
             Path(tmp).write_text(text, encoding="utf-8")
-    written["markdown"] = [os.path.join(folder, "reproduction.md")] + ([str(markdown)] if markdown else [])
-    return written
+    return {"path": path, "size_bytes": os.path.getsize(path), "claims": len(table), "markdown": targets}

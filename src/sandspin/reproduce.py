@@ -26,8 +26,9 @@ from . import claims, figures, protocols
 from ._io import atomic_path
 from ._version import __version__
 from .figures import FIGURE2_RPMS, FIGURE3_ALPHAS
-from .params import ExperimentParams
-from .simulate import kink_list, run
+from .params import ExperimentParams, RunParams, SurfaceParams
+from .report import build, provenance
+from .simulate import kink_list, run, summary
 
 #: Figure 5's numbers given for each preparation.
 _FIGURE5_NUMBERS = ("R_k", "range_inside", "range_outside")
@@ -58,8 +59,6 @@ def make_figure(
     """
     if number == 1:
         from .figures.fig1 import figure1
-        from .params import SurfaceParams
-        from .simulate import summary
 
         surface = surface or SurfaceParams()
         ds = run(surface, frames=24, progress=progress)
@@ -147,9 +146,6 @@ def reproduce(
     :mod:`sandspin.claims`. ``summary.json`` records every number, the parameters, the machine and the wall
     time of each part; ``index.html`` (:func:`sandspin.report.build`, unless ``report`` is false) shows them.
     """
-    from .params import RunParams, SurfaceParams
-    from .report import build, provenance
-
     experiment = experiment or ExperimentParams()
     params = params or RunParams()
     surface = surface or SurfaceParams()

@@ -53,6 +53,7 @@ class Row(NamedTuple):
     why: str
     figure: str | None
     command: str
+    whole_surface: bool
 
 
 @dataclass(frozen=True)
@@ -472,6 +473,16 @@ def rows(numbers):
     for claim in CLAIMS:
         ours, verdict, why = claim.judge(numbers)
         out.append(
-            Row(claim.number, claim.paper_says, claim.paper_value, ours, verdict, why, claim.figure, claim.command)
+            Row(
+                claim.number,
+                claim.paper_says,
+                claim.paper_value,
+                ours,
+                verdict,
+                why,
+                claim.figure,
+                claim.command,
+                claim.whole_surface,
+            )
         )
     return out
