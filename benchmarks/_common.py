@@ -2,25 +2,18 @@
 
 import datetime
 import os
-import platform
 import re
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "tests"))  # the slow reference implementations
 
+from sandspin.report import machine as described_machine  # noqa: E402  (one description, also the report's)
+
 
 def machine():
     """CPU model, cores, Python and the date, as one line."""
-    model = platform.processor() or "unknown CPU"
-    try:
-        with open("/proc/cpuinfo") as f:
-            names = [line.split(":", 1)[1].strip() for line in f if line.startswith("model name")]
-        model = names[0] if names else model
-    except OSError:
-        pass
-    today = datetime.date.today().isoformat()
-    return f"{model}, {os.cpu_count()} cores, Python {platform.python_version()}, {today}"
+    return f"{described_machine()}, {datetime.date.today().isoformat()}"
 
 
 def write_section(name, text, doc="performance.md"):
