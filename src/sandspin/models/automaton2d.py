@@ -275,6 +275,15 @@ class KernelState:
             )
 
 
+def state_for(kind, state, params, grid):
+    """The kernel state a 2D ``advance`` uses: ``state`` checked against ``params`` and ``grid``, or a fresh
+    ``kind`` (:class:`KernelState`, ``sweeping.SweepState``) for them when it is ``None``."""
+    if state is None:
+        return kind.of(params, grid)
+    state.check(params, grid)
+    return state
+
+
 def step_arguments(h, grid, phases, alphas, w2g, frame_steps):
     """The arguments of a 2D ``advance`` as its kernel takes them, and a fresh :class:`StepStats` for its record.
 
@@ -319,10 +328,7 @@ def advance(h, params, grid, phases, alphas, w2g=1.0, frame_steps=(), state=None
         value nor one per step, or ``state`` was made for another grid or rule.
     """
     phases, alphas, w2gs, frame_steps, stats = step_arguments(h, grid, phases, alphas, w2g, frame_steps)
-    if state is None:
-        state = KernelState.of(params, grid)
-    else:
-        state.check(params, grid)
+    state = state_for(KernelState, state, params, grid)
     record = _kernel2d.StepRecord(
         stats.h_min.reshape(-1),
         stats.h_max.reshape(-1),

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _kernel1d, _kernel_dual, _kernel_sweep
-from .automaton2d import Grid, step_arguments
+from .automaton2d import Grid, state_for, step_arguments
 
 
 def lines_of(grid, neighbours):
@@ -178,10 +178,7 @@ def advance(h, params, grid, phases, alphas, w2g=1.0, frame_steps=(), state=None
         another grid or rule.
     """
     phases, alphas, w2gs, frame_steps, stats = step_arguments(h, grid, phases, alphas, w2g, frame_steps)
-    if state is None:
-        state = SweepState.of(params, grid)
-    else:
-        state.check(params, grid)
+    state = state_for(SweepState, state, params, grid)
     status = _kernel_sweep.advance(
         h.reshape(-1),
         state.lines,
