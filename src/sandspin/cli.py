@@ -90,6 +90,12 @@ _rotation_count = _count("rotations")
 
 def _model_options(p):
     p.add_argument("--theta-f", type=float, help="angle of internal friction, degrees (default: 34, or the material's)")
+    p.add_argument(
+        "--theta-start", type=float, help="two angles: a slope topples past this angle, degrees (default theta_f)"
+    )
+    p.add_argument(
+        "--theta-stop", type=float, help="two angles: an avalanche stops at this angle, degrees (default theta_f)"
+    )
     p.add_argument("--dphi-deg", type=float, help=f"rotation per step, degrees (default {_DEFAULTS.dphi_deg})")
     p.add_argument("--beta", choices=BETA_CHOICES, help=f"which beta centres the band (default {_DEFAULTS.beta})")
     p.add_argument("--backward", choices=BACKWARD_CHOICES, help=f"backward propagation (default {_DEFAULTS.backward})")
@@ -174,7 +180,7 @@ def _given(args, *names):
 
 
 def _model_kwargs(args):
-    kw = _given(args, "dphi_deg", "beta", "backward")
+    kw = _given(args, "dphi_deg", "beta", "backward", "theta_start", "theta_stop")
     if args.rotations is not None:
         kw["max_rotations"] = args.rotations
         kw["min_rotations"] = min(_DEFAULTS.min_rotations, args.rotations)
@@ -226,6 +232,8 @@ def _run_params(args, strict=True, model=None, **extra):
         if mat.theta_f is None:
             raise ValueError(f"theta_f is required for material {mat.name!r}, which has none: give --theta-f")
         kw["theta_f"] = mat.theta_f
+        for name, angle in zip(("theta_start", "theta_stop"), mat.angles, strict=True):
+            kw.setdefault(name, angle)
     return _PARAMS[False, model](**kw)
 
 

@@ -1,8 +1,11 @@
 """Granular materials: the paper's three and any a user defines.
 
-Only the angle of internal friction ``theta_f`` enters the model (Coulomb's
-criterion is independent of the grains' mass, so the density cancels); the
-density and grain size are kept so that results say what was modelled.
+Only the angles enter the model (Coulomb's criterion is independent of the
+grains' mass, so the density cancels): the angle of internal friction
+``theta_f`` and, where they are known apart, the angle at which an avalanche
+starts (``theta_start``, of maximum stability) and the one at which it stops
+(``theta_stop``, of repose). The density and grain size are kept so that
+results say what was modelled.
 
 Examples
 --------
@@ -13,9 +16,11 @@ True
 >>> material("glass beads")
 Traceback (most recent call last):
 ...
-ValueError: material = 'glass beads' is not allowed: choose one of sand, silica-gel, sugar, or define a Material
+ValueError: material = 'glass beads' is not allowed: choose one of sand, silica-gel, sugar, dem-spheres, or define a Material
 >>> Material("glass beads", theta_f=24.0).theta_f
 24.0
+>>> material("dem-spheres").angles
+(42.6, 34.5)
 """
 
 import math
@@ -44,6 +49,10 @@ class Material:
         Typical grain diameter, mm.
     source : str
         Where the numbers come from.
+    theta_start, theta_stop : float or None
+        The angle at which a resting slope fails and the one at which an
+        avalanche stops, degrees, ``theta_stop <= theta_start``; ``None``
+        where not measured apart from ``theta_f`` (then ``theta_f``).
     """
 
     name: str
@@ -52,6 +61,8 @@ class Material:
     density: float | None = None
     grain_mm: float | None = None
     source: str = "user defined"
+    theta_start: float | None = None
+    theta_stop: float | None = None
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name.strip():
@@ -61,12 +72,27 @@ class Material:
             "theta_f_error": (0.0, 90.0, False, True, "degrees"),
             "density": (0.0, math.inf, True, False, "g/cm^3"),
             "grain_mm": (0.0, math.inf, True, False, "mm"),
+            "theta_start": (0.0, 90.0, True, True, "degrees"),
+            "theta_stop": (0.0, 90.0, True, True, "degrees"),
         }
         for field, (low, high, low_open, high_open, unit) in checks.items():
             value = check_optional_number(
                 f"{self.name} {field}", getattr(self, field), low, high, low_open, high_open, unit
             )
             object.__setattr__(self, field, value)
+        start, stop = self.angles
+        if start is not None and stop is not None and stop > start:
+            raise ValueError(
+                f"{self.name} theta_stop = {stop:g} is out of range: allowed theta_stop <= theta_start = {start:g} "
+                "(degrees)"
+            )
+
+    @property
+    def angles(self):
+        """``(θ_start, θ_stop)``: each as measured, else ``theta_f`` (``None`` when that is unknown too)."""
+        start = self.theta_f if self.theta_start is None else self.theta_start
+        stop = self.theta_f if self.theta_stop is None else self.theta_stop
+        return start, stop
 
     def as_dict(self):
         return asdict(self)
@@ -77,10 +103,23 @@ _PAPER = "Yoon, Eom, Lee and Yu, PRL 82, 4639 (1999)"
 #: The paper's materials, by name (read-only).
 MATERIALS = MappingProxyType(
     {
-        "sand": Material("sand", 34.0, 1.0, 1.52, 0.3, f"{_PAPER}: natural sand sieved to 0.25-0.35 mm"),
+        "sand": Material(
+            "sand", 34.0, 1.0, 1.52, 0.3, f"{_PAPER}: natural sand sieved to 0.25-0.35 mm; one angle, 34 ± 1°"
+        ),
         "silica-gel": Material("silica-gel", 30.0, 1.0, 0.35, 0.2, f"{_PAPER}: Matrex Silica, Amicon Corp."),
         "sugar": Material(
             "sugar", None, None, None, 0.2, f"{_PAPER}: sucrose powder, dried; the paper gives no angle of friction"
+        ),
+        "dem-spheres": Material(
+            "dem-spheres",
+            34.5,
+            1.1,
+            None,
+            3.0,
+            "sandspin.dem.DEMMaterial() in LAMMPS (docs/validation.md): a lifted-cylinder heap at H/R = 1 rests "
+            "at 34.5 ± 1.1° (theta_stop), a packed bed tilted at 20°/s fails at 42.6° (theta_start)",
+            theta_start=42.6,
+            theta_stop=34.5,
         ),
     }
 )

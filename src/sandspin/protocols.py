@@ -14,6 +14,8 @@ from TOML (:func:`read_toml`)::
     alpha = 45          # tilt at the start, degrees
     rpm = 150           # rotation rate at the start
     surface = "level"   # or "cone"
+    theta_start = 36    # optional: the rule's two angles for this run, degrees
+    theta_stop = 34     #   (default: the run's, i.e. the material's or theta_f)
 
     [[segment]]
     rotations = 60
@@ -167,6 +169,9 @@ class Schedule:
         ``"cone"``: a conical heap at the angle of repose, apex on the axis.
     name : str
         A label carried into results.
+    theta_start, theta_stop : float or None
+        The rule's two angles for the run, degrees (a property of the sand,
+        not of a segment); ``None`` keeps the run's parameters'.
     """
 
     segments: tuple
@@ -174,6 +179,8 @@ class Schedule:
     rpm: float | None = None
     surface: str = "level"
     name: str = "custom"
+    theta_start: float | None = None
+    theta_stop: float | None = None
 
     def __post_init__(self):
         if self.alpha is None:  # a schedule starts somewhere
@@ -184,6 +191,17 @@ class Schedule:
         object.__setattr__(self, "rpm", _check_rpm("rpm", self.rpm))
         check_choice("surface", self.surface, SURFACES)
         check_string("name", self.name)
+        for angle in ("theta_start", "theta_stop"):
+            value = check_optional_number(angle, getattr(self, angle), 0.0, 90.0, True, True, "degrees")
+            object.__setattr__(self, angle, value)
+        if None not in (self.theta_start, self.theta_stop) and self.theta_stop > self.theta_start:
+            allowed = f"theta_stop <= theta_start = {self.theta_start:g} (degrees)"
+            raise ParameterError(
+                f"theta_stop = {self.theta_stop:g} is out of range: allowed {allowed}",
+                "theta_stop",
+                self.theta_stop,
+                allowed,
+            )
         _check_segment_list("segments", self.segments)
         segments = []
         for i, seg in enumerate(self.segments, start=1):
@@ -257,7 +275,7 @@ def from_dict(data):
     """A :class:`Schedule` from plain data: top-level keys and a ``segment`` list."""
     if not isinstance(data, dict):
         raise ParameterError(f"protocol = {data!r} is not allowed: give a table", "protocol", data, "a table")
-    allowed = ["name", "alpha", "rpm", "surface", "segment"]
+    allowed = ["name", "alpha", "rpm", "surface", "theta_start", "theta_stop", "segment"]
     unknown = sorted(set(data) - set(allowed), key=str)
     if unknown:
         raise ParameterError(
@@ -276,7 +294,7 @@ def from_dict(data):
     _check_segment_list("segment", data["segment"])
     return Schedule(
         data["segment"],
-        **{k: data[k] for k in ("alpha", "rpm", "surface", "name") if k in data},
+        **{k: data[k] for k in ("alpha", "rpm", "surface", "name", "theta_start", "theta_stop") if k in data},
     )
 
 

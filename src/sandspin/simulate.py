@@ -86,6 +86,9 @@ def run(params=None, schedule=None, progress=False, checkpoint=None, checkpoint_
         raise ValueError(
             f"schedule rpm = {schedule.rpm!r} is not allowed: a run of {type(params).__name__} needs {need}"
         )
+    angles = {k: getattr(schedule, k) for k in ("theta_start", "theta_stop") if getattr(schedule, k) is not None}
+    if angles:  # the schedule's sand
+        params = params.replace(**angles)
     if isinstance(checkpoint_every, bool) or not isinstance(checkpoint_every, int) or checkpoint_every < 1:
         raise ValueError(f"checkpoint_every = {checkpoint_every!r} is out of range: allowed integer >= 1")
     check_folder("checkpoint", checkpoint)
@@ -171,6 +174,8 @@ def summary(ds):
         steady=bool(ds.attrs["steady"]),
         alpha=float(ds.alpha.values[-1]),
         theta_f=float(ds.attrs["theta_f"]),
+        theta_start=float(ds.attrs.get("start_angle", ds.attrs["theta_f"])),
+        theta_stop=float(ds.attrs.get("stop_angle", ds.attrs["theta_f"])),
         protocol=str(ds.attrs["protocol"]),
     )
     if "init" in ds.attrs:

@@ -262,8 +262,9 @@ def _build(spec, point):
     if spec["kind"] == "dimensionless":
         return PARAMS[False, dimensions].from_attrs({**spec["base"], **values}), None
     bucket = {k: v for k, v in values.items() if k not in SCHEDULE_KEYS}
-    if "material" in bucket and "theta_f" not in bucket:
-        bucket["theta_f"] = None  # each material brings its own angle
+    if "material" in bucket:  # each material brings its own angles, unless the grid gives them
+        for angle in ("theta_f", "theta_start", "theta_stop"):
+            bucket.setdefault(angle, None)
     params = PARAMS[True, dimensions].from_attrs({**spec["base"], **bucket})
     check_choice("init", values.get("init", "tilt"), INIT_CHOICES)
     alpha = float(values.get("alpha", RunParams().alpha))

@@ -39,40 +39,54 @@ def band_by_addition(R, phase, alpha, theta_f, beta="radial"):
     return lo, hi
 
 
-def relax(h, R_bonds, dR, phase, alpha, theta_f, beta="radial", backward="front", tol=1e-12, band=band):
-    """Relax the list ``h`` in place at one phase; returns it."""
+def relax(
+    h, R_bonds, dR, phase, alpha, theta_f, beta="radial", backward="front", tol=1e-12, band=band, theta_stop=None
+):
+    """Relax the list ``h`` in place at one phase; returns it.
+
+    ``theta_f`` is the angle at which a bond topples, ``theta_stop`` (default the same) the one it stops at.
+    """
+    theta_stop = theta_f if theta_stop is None else theta_stop
     bands = [band(R, phase, alpha, theta_f, beta) for R in R_bonds]
-    return relax_with_bands(h, [b[0] * dR for b in bands], [b[1] * dR for b in bands], backward, tol)
+    stops = [band(R, phase, alpha, theta_stop, beta) for R in R_bonds]
+    lo, hi = [b[0] * dR for b in bands], [b[1] * dR for b in bands]
+    return relax_with_bands(h, lo, hi, backward, tol, [b[0] * dR for b in stops], [b[1] * dR for b in stops])
 
 
-def relax_with_bands(h, lo, hi, backward="front", tol=1e-12):
-    """Relax ``h`` (any mutable sequence) in place given each bond's allowed steps ``lo``/``hi``; returns it."""
+def relax_with_bands(h, lo, hi, backward="front", tol=1e-12, lo_stop=None, hi_stop=None):
+    """Relax ``h`` (any mutable sequence) in place given each bond's allowed steps ``lo``/``hi``; returns it.
+
+    A bond outside ``lo``/``hi`` is made marginal in ``lo_stop``/``hi_stop`` (default: the same band), in a
+    sweep and in the backward propagation alike.
+    """
+    lo_stop = lo if lo_stop is None else lo_stop
+    hi_stop = hi if hi_stop is None else hi_stop
     nb = len(lo)
     while True:
         moved = False
         # uphill is -R for grains flowing towards +R
         for k in range(nb):
             if h[k + 1] - h[k] < lo[k] - tol:
-                half = (lo[k] - (h[k + 1] - h[k])) / 2
+                half = (lo_stop[k] - (h[k + 1] - h[k])) / 2
                 h[k] -= half
                 h[k + 1] += half
                 moved = True
                 j = k - 1
                 while j >= 0 and lo[j] - (h[j + 1] - h[j]) > tol:
-                    excess = lo[j] - (h[j + 1] - h[j])
+                    excess = lo_stop[j] - (h[j + 1] - h[j])
                     h[j] -= excess
                     h[k + 1 if backward == "front" else j + 2] += excess
                     j -= 1
         # uphill is +R for grains flowing towards -R
         for k in reversed(range(nb)):
             if h[k + 1] - h[k] > hi[k] + tol:
-                half = ((h[k + 1] - h[k]) - hi[k]) / 2
+                half = ((h[k + 1] - h[k]) - hi_stop[k]) / 2
                 h[k + 1] -= half
                 h[k] += half
                 moved = True
                 j = k + 1
                 while j < nb and (h[j + 1] - h[j]) - hi[j] > tol:
-                    excess = (h[j + 1] - h[j]) - hi[j]
+                    excess = (h[j + 1] - h[j]) - hi_stop[j]
                     h[j + 1] -= excess
                     h[k if backward == "front" else j - 1] += excess
                     j += 1
@@ -80,8 +94,12 @@ def relax_with_bands(h, lo, hi, backward="front", tol=1e-12):
             return h
 
 
-def run(h, n, dr, phases, alphas, theta_f, beta="radial", backward="front", tol=1e-12, band=band, w2gs=None):
+def run(
+    h, n, dr, phases, alphas, theta_f, beta="radial", backward="front", tol=1e-12, band=band, w2gs=None, theta_stop=None
+):
     """Relax ``h`` (a list over sites ``-n … n``, spacing ``dr``) at each phase; returns every profile.
+
+    ``theta_stop``: the angle toppled bonds stop at (default ``theta_f``, the paper's one angle).
 
     ``w2gs`` gives ``ω²/g`` at each step (default 1: lengths in ``g/ω²``); the
     bond at position ``r`` then feels the band of ``R = r ω²/g``.
@@ -90,6 +108,6 @@ def run(h, n, dr, phases, alphas, theta_f, beta="radial", backward="front", tol=
     r_bonds = [(k - n + 0.5) * dr for k in range(2 * n)]
     out = []
     for phase, alpha, w2g in zip(phases, alphas, w2gs, strict=True):
-        relax(h, [r * w2g for r in r_bonds], dr, phase, alpha, theta_f, beta, backward, tol, band)
+        relax(h, [r * w2g for r in r_bonds], dr, phase, alpha, theta_f, beta, backward, tol, band, theta_stop)
         out.append(list(h))
     return out

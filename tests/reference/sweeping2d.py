@@ -100,8 +100,11 @@ def bands(grid, neighbours, phase, alpha, theta_f, sideways=True, w2g=1.0):
     return out
 
 
-def project_by_qp(h, mask, bonds):
-    """The L² projection of the flat surface ``h`` onto ``lo ≤ h[far] - h[near] ≤ hi`` (cvxpy, Clarabel)."""
+def project_by_qp(h, mask, bonds, multipliers=False):
+    """The L² projection of the flat surface ``h`` onto ``lo ≤ h[far] - h[near] ≤ hi`` (cvxpy, Clarabel).
+
+    With ``multipliers``, also each bond's multiplier: that of whichever of its two bounds holds it (≥ 0).
+    """
     import cvxpy as cp
 
     cells = np.flatnonzero(mask.reshape(-1))
@@ -113,16 +116,41 @@ def project_by_qp(h, mask, bonds):
     x = cp.Variable(cells.size)
     y = np.asarray(h, dtype=float).reshape(-1)[cells]
     step = x[far] - x[near]
-    constraints = []
-    if np.isfinite(lo).any():
-        constraints.append(step[np.flatnonzero(np.isfinite(lo))] >= lo[np.isfinite(lo)])
-    if np.isfinite(hi).any():
-        constraints.append(step[np.flatnonzero(np.isfinite(hi))] <= hi[np.isfinite(hi)])
+    constraints, which = [], []
+    for bound, finite in ((lo, np.isfinite(lo)), (hi, np.isfinite(hi))):
+        if finite.any():
+            k = np.flatnonzero(finite)
+            constraints.append(step[k] >= bound[k] if bound is lo else step[k] <= bound[k])
+            which.append(k)
     problem = cp.Problem(cp.Minimize(cp.sum_squares(x - y)), constraints)
     problem.solve(solver="CLARABEL", tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10)
     out = np.array(h, dtype=float).reshape(-1)
     out[cells] = x.value
-    return out.reshape(np.shape(h))
+    out = out.reshape(np.shape(h))
+    if not multipliers:
+        return out
+    lam = np.zeros(len(bonds))
+    for c, k in zip(constraints, which, strict=True):
+        lam[k] += np.asarray(c.dual_value)
+    return out, lam
+
+
+def project_two_angles_by_qp(h, mask, start, stop, threshold=1e-6):
+    """The two-angle step, written out: bonds that break their band of θ_start (``start``, as :func:`bands`
+    gives it) are held to their band of θ_stop (``stop``) and the surface is projected; a bond still at
+    θ_start's band whose multiplier exceeds ``threshold`` topples too, and the step's surface is projected
+    again, until no bond is added."""
+    flat = np.asarray(h, dtype=float).reshape(-1)
+    toppled = {k for k, (near, far, lo, hi) in enumerate(start) if not lo <= flat[far] - flat[near] <= hi}
+    if not toppled:
+        return np.array(h, dtype=float)
+    while True:
+        bonds = [stop[k] if k in toppled else start[k] for k in range(len(start))]
+        out, lam = project_by_qp(h, mask, bonds, multipliers=True)
+        pushed = {k for k in range(len(start)) if k not in toppled and lam[k] > threshold}
+        if not pushed:
+            return out
+        toppled |= pushed
 
 
 def run(h, grid, neighbours, phases, alpha, theta_f, sideways=True):

@@ -113,7 +113,7 @@ def band_steps(r_bond, w2g, dr, phase, sin_a, cos_a, tan_f, beta_code, lo, hi):
 
 
 @njit(cache=True)
-def band_all_phases(r_bond, w2g, dr, sin_a, cos_a, tan_f, lo_all, hi_all):
+def band_all_phases(r_bond, w2g, dr, sin_a, cos_a, tan_f, beta_code, lo_all, hi_all):
     """The steps allowed at *every* phase: ``lo_all = lo`` at the largest β, ``hi_all = hi`` at the smallest.
 
     Over a rotation ``tan β`` runs over ``[(R - sin α)/cos α, (R + sin α)/cos α]``
@@ -126,7 +126,7 @@ def band_all_phases(r_bond, w2g, dr, sin_a, cos_a, tan_f, lo_all, hi_all):
     for k in range(r_bond.shape[0]):
         lo_all[k], _ = band_one(r_bond[k], w2g, dr, -sin_a, 0.0, cos_a, tan_f, 0)
         _, hi_all[k] = band_one(r_bond[k], w2g, dr, sin_a, 0.0, cos_a, tan_f, 0)
-        if lo_all[k] > hi_all[k]:
+        if lo_all[k] > hi_all[k] or beta_code == 1 and abs(r_bond[k] * w2g) <= sin_a:
             lo_all[k], hi_all[k] = np.inf, -np.inf  # no slope is stable at every phase here
 
 
@@ -145,11 +145,14 @@ def _relax_range(
     h,
     lo,
     hi,
+    lo_r,
+    hi_r,
     bounds,
     tol,
     backward_code,
     max_sweeps,
     ctx,
+    ctx_r,
     counts,
 ):
     """The relaxation rules on the bonds ``bounds[0] … bounds[1]``, growing the range as grains move.
@@ -168,6 +171,11 @@ def _relax_range(
     ``_kernel2d.SegmentLine``) computed on the spot. The order of every
     topple is that of a sweep over all bonds, so the result is the same to
     the bit.
+
+    Two angles: a bond topples, in a sweep or in the cascade, when it leaves
+    its band ``lo``/``hi`` (of θ_start) and is made marginal in ``lo_r``/``hi_r``
+    (the band of θ_stop, from the record ``ctx_r``); with one angle the caller
+    passes the same arrays and record twice.
     Returns the sweeps that moved grains, or -1 after ``max_sweeps``.
 
     ``counts``, when it has 5 entries, accumulates the work done (for
@@ -185,7 +193,7 @@ def _relax_range(
         while k <= bounds[1]:
             d = h[k + 1] - h[k]
             if d < lo[k] - tol:
-                half = 0.5 * (lo[k] - d)
+                half = 0.5 * (lo_r[k] - d)
                 h[k] -= half
                 h[k + 1] += half
                 moved = True
@@ -194,6 +202,7 @@ def _relax_range(
                 if k + 1 < nb and k + 1 > bounds[1]:
                     bounds[1] = k + 1
                     lo[k + 1], hi[k + 1] = line_band(ctx, k + 1)
+                    lo_r[k + 1], hi_r[k + 1] = line_band(ctx_r, k + 1)
                 # The cascade walks uphill; the site just lowered and the front's running
                 # sum stay in registers (the same additions, in the same order, as in memory).
                 upper = h[k]
@@ -203,10 +212,11 @@ def _relax_range(
                     if j < bounds[0]:
                         bounds[0] = j
                         lo[j], hi[j] = line_band(ctx, j)
+                        lo_r[j], hi_r[j] = line_band(ctx_r, j)
                     lower = h[j]
-                    excess = lo[j] - (upper - lower)
-                    if excess <= tol:
+                    if lo[j] - (upper - lower) <= tol:
                         break
+                    excess = lo_r[j] - (upper - lower)
                     lower -= excess
                     h[j] = lower
                     if counting:
@@ -225,7 +235,7 @@ def _relax_range(
         while k >= bounds[0]:
             d = h[k + 1] - h[k]
             if d > hi[k] + tol:
-                half = 0.5 * (d - hi[k])
+                half = 0.5 * (d - hi_r[k])
                 h[k + 1] -= half
                 h[k] += half
                 moved = True
@@ -234,6 +244,7 @@ def _relax_range(
                 if k - 1 >= 0 and k - 1 < bounds[0]:
                     bounds[0] = k - 1
                     lo[k - 1], hi[k - 1] = line_band(ctx, k - 1)
+                    lo_r[k - 1], hi_r[k - 1] = line_band(ctx_r, k - 1)
                 lower = h[k + 1]
                 front = h[k]
                 j = k + 1
@@ -241,10 +252,11 @@ def _relax_range(
                     if j > bounds[1]:
                         bounds[1] = j
                         lo[j], hi[j] = line_band(ctx, j)
+                        lo_r[j], hi_r[j] = line_band(ctx_r, j)
                     upper = h[j + 1]
-                    excess = (upper - lower) - hi[j]
-                    if excess <= tol:
+                    if (upper - lower) - hi[j] <= tol:
                         break
+                    excess = (upper - lower) - hi_r[j]
                     upper -= excess
                     h[j + 1] = upper
                     if counting:
@@ -264,8 +276,13 @@ def _relax_range(
 
 
 @njit(cache=True)
-def advance(h, r_bond, dr, phases, alphas, w2gs, tan_f, beta_code, backward_code, tol, max_sweeps, record, counts):
+def advance(
+    h, r_bond, dr, phases, alphas, w2gs, tan_f, tan_r, beta_code, backward_code, tol, max_sweeps, record, counts
+):
     """Relax ``h`` at each ``(phase, alpha, w2g)`` in turn, writing every profile to ``record``.
+
+    A bond topples when it leaves the band of ``tan_f = tan θ_start`` and is made marginal in the band of
+    ``tan_r = tan θ_stop`` (:func:`_relax_range`; ``tan_r = tan_f``: the paper's one angle).
 
     Only the bonds that can move are looked at: those outside the range of
     bonds that are not stable at every phase (:func:`band_all_phases`), until
@@ -279,6 +296,9 @@ def advance(h, r_bond, dr, phases, alphas, w2gs, tan_f, beta_code, backward_code
     nb = r_bond.shape[0]
     lo = np.empty(nb)
     hi = np.empty(nb)
+    two = tan_r != tan_f
+    lo_r = np.empty(nb) if two else lo
+    hi_r = np.empty(nb) if two else hi
     lo_all = np.empty(nb)
     hi_all = np.empty(nb)
     bounds = np.empty(2, dtype=np.int64)
@@ -290,7 +310,7 @@ def advance(h, r_bond, dr, phases, alphas, w2gs, tan_f, beta_code, backward_code
         sin_a, cos_a = math.sin(a), math.cos(a)
         if a != last_alpha or w2gs[step] != last_w2g:
             last_alpha, last_w2g = a, w2gs[step]
-            band_all_phases(r_bond, last_w2g, dr, sin_a, cos_a, tan_f, lo_all, hi_all)
+            band_all_phases(r_bond, last_w2g, dr, sin_a, cos_a, tan_f, beta_code, lo_all, hi_all)
             bounds[0], bounds[1] = 0, nb - 1
         while bounds[0] <= bounds[1] and _safe(h, bounds[0], lo_all, hi_all, tol):
             bounds[0] += 1
@@ -303,6 +323,8 @@ def advance(h, r_bond, dr, phases, alphas, w2gs, tan_f, beta_code, backward_code
             counts[4] += bounds[1] - bounds[0] + 1
         for k in range(bounds[0], bounds[1] + 1):
             lo[k], hi[k] = band_one(r_bond[k], last_w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code)
+            if two:
+                lo_r[k], hi_r[k] = band_one(r_bond[k], last_w2g, dr, radial_pull, azimuthal, cos_a, tan_r, beta_code)
             d = h[k + 1] - h[k]
             unstable |= (d < lo[k] - tol) | (d > hi[k] + tol)
         if not unstable:  # the common case: nothing to topple, no sweep needed
@@ -313,11 +335,14 @@ def advance(h, r_bond, dr, phases, alphas, w2gs, tan_f, beta_code, backward_code
             h,
             lo,
             hi,
+            lo_r,
+            hi_r,
             bounds,
             tol,
             backward_code,
             max_sweeps,
             DiameterLine(r_bond, last_w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code),
+            DiameterLine(r_bond, last_w2g, dr, radial_pull, azimuthal, cos_a, tan_r, beta_code),
             counts,
         )
         if sweeps < 0:

@@ -623,7 +623,12 @@ def _relax_segment(h, lattice, cells, slot0, chunk0, dj, di, field, rule, row, m
     bounds = np.empty(2, dtype=np.int64)
     bounds[0], bounds[1] = first, last
     # h itself changes only below, so the bands computed on the way read the neighbours as they were.
-    if _relax_range(buf, lo[:nb], hi[:nb], bounds, tol, rule.backward_code, rule.max_sweeps, ctx, marks.no_counts) < 0:
+    # One band for toppling and stopping: an unstable bond's stopping band was set above, where it topples first.
+    lo, hi = lo[:nb], hi[:nb]
+    if (
+        _relax_range(buf, lo, hi, lo, hi, bounds, tol, rule.backward_code, rule.max_sweeps, ctx, ctx, marks.no_counts)
+        < 0
+    ):
         return -1
     moved = 0
     for k in range(n):

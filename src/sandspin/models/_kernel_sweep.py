@@ -62,7 +62,10 @@ class Rule(NamedTuple):
     Attributes
     ----------
     tan_f, sin_f : float
-        ``tan θ_f`` and ``sin θ_f``.
+        ``tan θ_start`` and ``sin θ_start``: a bond outside the band of this angle is unstable.
+    tan_r, sin_r : float
+        ``tan θ_stop`` and ``sin θ_stop``: the band an unstable bond is brought back to (equal to the
+        above for the paper's one angle).
     sideways : bool
         Whether a bond's band is that of Coulomb's cone projected on its vertical plane (the support
         function of the stable gradients along the bond) or Eq. 3 in that plane alone.
@@ -80,6 +83,8 @@ class Rule(NamedTuple):
 
     tan_f: float
     sin_f: float
+    tan_r: float
+    sin_r: float
     sideways: bool
     exact: bool
     tol: float
@@ -137,8 +142,10 @@ _PIECES = 4
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def all_bands(lines, w2g, phase, alpha, rule, lo, hi):
+def all_bands(lines, w2g, phase, alpha, rule, lo, hi, stop=False):
     """Fill ``lo``/``hi`` with the band of every bond at ``(phase, alpha, w2g)`` (:func:`direction_band`).
+
+    The band of θ_start, or of θ_stop where ``stop``.
 
     A direction's slots are contiguous, so each piece is one branch-free loop the compiler vectorises (the
     numpy error model: a division by zero gives an infinity, not an exception).
@@ -147,6 +154,8 @@ def all_bands(lines, w2g, phase, alpha, rule, lo, hi):
     cos_a = math.cos(alpha)
     up_x = sin_a * math.sin(phase)
     up_y = sin_a * math.cos(phase)
+    tan_f = rule.tan_r if stop else rule.tan_f
+    sin_f = rule.sin_r if stop else rule.sin_f
     n_directions = lines.family_ptr.shape[0] - 1
     for task in prange(n_directions * _PIECES):
         f = task // _PIECES
@@ -165,15 +174,18 @@ def all_bands(lines, w2g, phase, alpha, rule, lo, hi):
                 up_x,
                 up_y,
                 cos_a,
-                rule.tan_f,
-                rule.sin_f,
+                tan_f,
+                sin_f,
                 rule.sideways,
             )
 
 
 @njit(cache=True)
-def _relax_line(h, lines, line, rule, lo, hi, out, no_counts):
-    """Relax line ``line`` by the paper's 1D rule into ``out``; returns how far it moved, or -1 if it failed."""
+def _relax_line(h, lines, line, rule, lo, hi, lo_r, hi_r, out, no_counts):
+    """Relax line ``line`` by the paper's 1D rule into ``out``; returns how far it moved, or -1 if it failed.
+
+    Its bonds topple outside ``lo``/``hi`` and stop in ``lo_r``/``hi_r`` (``_kernel1d._relax_range``).
+    """
     first = lines.line_ptr[line]
     last = lines.line_ptr[line + 1] - 1
     for s in range(first, last + 1):
@@ -181,8 +193,20 @@ def _relax_line(h, lines, line, rule, lo, hi, out, no_counts):
     bounds = np.empty(2, dtype=np.int64)
     bounds[0], bounds[1] = 0, last - first - 1
     band = Bands(lo[first:last], hi[first:last])
+    stop = Bands(lo_r[first:last], hi_r[first:last])
     sweeps = _relax_range(
-        out[first : last + 1], band.lo, band.hi, bounds, rule.tol, rule.backward_code, rule.max_iter, band, no_counts
+        out[first : last + 1],
+        band.lo,
+        band.hi,
+        stop.lo,
+        stop.hi,
+        bounds,
+        rule.tol,
+        rule.backward_code,
+        rule.max_iter,
+        band,
+        stop,
+        no_counts,
     )
     if sweeps < 0:
         return -1.0
@@ -193,7 +217,7 @@ def _relax_line(h, lines, line, rule, lo, hi, out, no_counts):
 
 
 @njit(cache=True, parallel=True)
-def _sweep_family(h, lines, f, rule, lo, hi, out, stamp, visited, now, first_sweep, moves, no_counts):
+def _sweep_family(h, lines, f, rule, lo, hi, lo_r, hi_r, out, stamp, visited, now, first_sweep, moves, no_counts):
     """Relax every line of direction ``f`` that a cell moved on since its last visit (all in a step's first sweep)."""
     l0 = lines.family_ptr[f]
     for q in prange(lines.family_ptr[f + 1] - l0):
@@ -207,7 +231,7 @@ def _sweep_family(h, lines, f, rule, lo, hi, out, stamp, visited, now, first_swe
             if not dirty:
                 continue
         visited[line] = now
-        moved = _relax_line(h, lines, line, rule, lo, hi, out, no_counts)
+        moved = _relax_line(h, lines, line, rule, lo, hi, lo_r, hi_r, out, no_counts)
         moves[line] = moved
         if moved > 0.0:
             for s in range(first, last + 1):
@@ -218,14 +242,19 @@ def _sweep_family(h, lines, f, rule, lo, hi, out, stamp, visited, now, first_swe
 
 
 @njit(cache=True)
-def _relax_by_lines(h, lines, rule, work):
-    """The paper's rule along every line, direction after direction, until a sweep moves nothing."""
-    lo, hi, out, stamp, visited, moves, clock, no_counts = work
+def _relax_by_lines(h, lines, rule, work, lo_r, hi_r):
+    """The paper's rule along every line, direction after direction, until a sweep moves nothing.
+
+    Bonds topple outside the bands in ``work`` and stop in ``lo_r``/``hi_r``.
+    """
+    lo, hi, out, stamp, visited, moves, clock, no_counts = work[:8]
     for sweep in range(rule.max_sweeps):
         worst = 0.0
         for f in range(lines.family_ptr.shape[0] - 1):
             clock[0] += 1
-            _sweep_family(h, lines, f, rule, lo, hi, out, stamp, visited, clock[0], sweep == 0, moves, no_counts)
+            _sweep_family(
+                h, lines, f, rule, lo, hi, lo_r, hi_r, out, stamp, visited, clock[0], sweep == 0, moves, no_counts
+            )
             for line in range(lines.family_ptr[f], lines.family_ptr[f + 1]):
                 if moves[line] < 0.0:
                     return -1
@@ -235,11 +264,63 @@ def _relax_by_lines(h, lines, rule, work):
     return -1
 
 
+@njit(cache=True)
+def _project_two(h, lo, hi, lo_r, hi_r, tol, forest, graph, dual_work, marked, max_rounds, work):
+    """The projection with two angles: the bonds that topple are held to the band of θ_stop, the others to θ_start.
+
+    A bond topples when the step's surface breaks its band of θ_start (``lo``/``hi``), or when the projection
+    holds it at that band's bound with a positive multiplier: the grains moved by the others would carry it
+    past the bound, the whole surface's backward propagation. Each such bond's band becomes its band of
+    θ_stop (``lo_r``/``hi_r``) and the step's surface is projected again, until no bond is added. ``lo``/``hi``
+    are overwritten. Returns the rounds of every projection, added up, or -1.
+    """
+    h_start, toppled = work[10], work[11]
+    listed = np.empty(graph.bonds.shape[0], np.int64)
+    n = 0
+    for s in graph.bonds:
+        d = h[graph.far[s]] - h[graph.near[s]]
+        if d < lo[s] - tol or d > hi[s] + tol:
+            listed[n] = s
+            n += 1
+    if n == 0:
+        return 1  # nothing topples: every bond stays where it is
+    for c in graph.cells:
+        h_start[c] = h[c]
+    total = 0
+    done = 0
+    while done < n:
+        for k in range(done, n):
+            s = listed[k]
+            toppled[s] = True
+            lo[s], hi[s] = lo_r[s], hi_r[s]
+        if done > 0:
+            for c in graph.cells:
+                h[c] = h_start[c]
+        done = n
+        rounds = project(h, lo, hi, tol, forest, graph, dual_work, marked, max_rounds)
+        if rounds < 0:
+            total = -1
+            break
+        total += rounds
+        for k in range(forest.count[0]):
+            s = forest.members[k]
+            if not toppled[s] and forest.side[s] * forest.lam[s] > tol:
+                listed[n] = s
+                n += 1
+    for k in range(done):
+        toppled[listed[k]] = False
+    return total
+
+
 def new_work(lines):
-    """The scratch of :func:`advance` for ``lines``: bands, a line buffer, time stamps, one sweep's moves."""
+    """The scratch of :func:`advance` for ``lines``: bands, a line buffer, time stamps, one sweep's moves.
+
+    Then the bands of θ_stop, the surface at the start of a step and which bonds toppled in it (two angles).
+    """
     n_slots = lines.cells.shape[0]
     n_lines = lines.line_ptr.shape[0] - 1
     band = np.empty((2, n_slots + 256))[:, :n_slots]  # lo and hi half a page further apart than along, across
+    stop = np.empty((2, n_slots + 256))[:, :n_slots]
     return (
         band[0],
         band[1],
@@ -249,6 +330,10 @@ def new_work(lines):
         np.zeros(n_lines),
         np.zeros(1, dtype=np.int64),
         np.empty(0, dtype=np.int64),
+        stop[0],
+        stop[1],
+        np.empty(lines.n_cells),
+        np.zeros(n_slots, dtype=np.bool_),
     )
 
 
@@ -280,13 +365,19 @@ def advance(
     -1 as soon as a step did not converge.
     """
     lo, hi = work[0], work[1]
+    two = rule.tan_r != rule.tan_f
+    lo_r, hi_r = (work[8], work[9]) if two else (lo, hi)
     f = 0
     for k in range(phases.shape[0]):
         all_bands(lines, w2gs[k], phases[k], alphas[k], rule, lo, hi)
-        if rule.exact:
+        if two:
+            all_bands(lines, w2gs[k], phases[k], alphas[k], rule, lo_r, hi_r, True)
+        if rule.exact and two:
+            n = _project_two(h, lo, hi, lo_r, hi_r, rule.tol, forest, graph, dual_work, marked, rule.max_sweeps, work)
+        elif rule.exact:
             n = project(h, lo, hi, rule.tol, forest, graph, dual_work, marked, rule.max_sweeps)
         else:
-            n = _relax_by_lines(h, lines, rule, work)
+            n = _relax_by_lines(h, lines, rule, work, lo_r, hi_r)
         rounds[k] = n
         if n < 0:
             return -1

@@ -46,7 +46,8 @@ def initial_profile(params, surface=None, alpha=None, fill=None):
     ``alpha`` (degrees), seen along the diameter at ``phase0_deg``:
     ``h = fill - tan α sin φ0 r``. ``"cone"``: a conical heap at the angle of
     repose, apex on the axis. The defaults are those of a
-    :class:`~sandspin.params.RunParams` (its ``init``, ``alpha`` and ``fill``).
+    :class:`~sandspin.params.RunParams` (its ``init``, ``alpha`` and ``fill``);
+    the heap's angle is the angle at which avalanches stop (``θ_stop``).
     """
     surface = SURFACE_OF_INIT[params.init] if surface is None else surface
     alpha = params.alpha if alpha is None else alpha
@@ -54,7 +55,7 @@ def initial_profile(params, surface=None, alpha=None, fill=None):
     r = site_radii(params)
     if surface == "level":
         return fill - math.tan(math.radians(alpha)) * math.sin(math.radians(params.phase0_deg)) * r
-    cone = -math.tan(math.radians(params.theta_f)) * np.abs(r)
+    cone = -math.tan(math.radians(params.angles[1])) * np.abs(r)
     return fill + cone - cone.mean()
 
 
@@ -78,6 +79,7 @@ def advance(h, params, phases, alphas, w2g=1.0, record=True, counts=None, out=No
     phases = np.array(phases, dtype=float)
     alphas = np.array(alphas, dtype=float)
     w2gs = np.array(np.broadcast_to(np.asarray(w2g, dtype=float), phases.shape))
+    start, stop = params.angles
     if out is None or not record:
         out = np.empty((phases.size if record else 0, h.size))
     worst = _kernel1d.advance(
@@ -87,7 +89,8 @@ def advance(h, params, phases, alphas, w2g=1.0, record=True, counts=None, out=No
         phases,
         alphas,
         w2gs,
-        math.tan(math.radians(params.theta_f)),
+        math.tan(math.radians(start)),
+        math.tan(math.radians(stop)),
         _kernel1d.BETA_CODES[params.beta],
         _kernel1d.BACKWARD_CODES[params.backward],
         params.slope_tol * params.spacing,

@@ -169,7 +169,7 @@ def initial_surface(params, grid, surface=None, alpha=None, fill=None):
         p0 = math.radians(params.phase0_deg)
         h = fill - math.tan(math.radians(alpha)) * (math.sin(p0) * x + math.cos(p0) * y)
     else:
-        cone = -math.tan(math.radians(params.theta_f)) * np.hypot(x, y)
+        cone = -math.tan(math.radians(params.angles[1])) * np.hypot(x, y)
         h = fill + cone - cone[grid.mask].mean()
     return np.where(grid.mask, h, 0.0)
 
@@ -185,10 +185,14 @@ class StepStats:
 
 
 def _rule(params, grid):
-    """The kernel's :class:`~sandspin.models._kernel2d.Rule` of ``params`` on ``grid`` (tolerance in height)."""
+    """The kernel's :class:`~sandspin.models._kernel2d.Rule` of ``params`` on ``grid`` (tolerance in height).
+
+    A bond topples outside the band of θ_start and stops at θ_stop less the rule's stopping margin.
+    """
+    start, stop = params.angles
     return _kernel2d.Rule(
-        tan_f=math.tan(math.radians(params.theta_f)),
-        tan_s=math.tan(math.radians(params.theta_f - params.stop_margin_deg)),
+        tan_f=math.tan(math.radians(start)),
+        tan_s=math.tan(math.radians(stop - params.stop_margin_deg)),
         sideways=bool(params.sideways),
         tol=float(params.slope_tol * grid.dR),
         backward_code=int(_kernel1d.BACKWARD_CODES[params.backward]),

@@ -96,10 +96,12 @@ def graph_of(lines):
 
 def rule_of(params, grid):
     """The kernel's :class:`~sandspin.models._kernel_sweep.Rule` of ``params`` on ``grid`` (tolerance in height)."""
-    f = math.radians(params.theta_f)
+    start, stop = (math.radians(a) for a in params.angles)
     return _kernel_sweep.Rule(
-        tan_f=math.tan(f),
-        sin_f=math.sin(f),
+        tan_f=math.tan(start),
+        sin_f=math.sin(start),
+        tan_r=math.tan(stop),
+        sin_r=math.sin(stop),
         sideways=bool(params.sideways),
         exact=params.line_map == "exact",
         tol=float(params.slope_tol * grid.dR),

@@ -57,6 +57,14 @@ class ModelOptions(ABC):
         Slack on the band when checking stability (slope units).
     max_sweeps : int
         Bound on the relaxation sweeps of one step before the run fails.
+    theta_start, theta_stop : float or None
+        The two angles of the rule (docs/model.md, "Two angles"), degrees,
+        ``0 < theta_stop <= theta_start < 90``: a bond topples when it
+        leaves the band of ``theta_start`` and stops in that of
+        ``theta_stop``. ``None`` takes the default: the material's own
+        (physical runs), else ``theta_f``. Both equal to ``theta_f`` is the
+        paper's rule. Read the angles in force from :attr:`angles` (results:
+        the attributes ``start_angle`` and ``stop_angle``).
     """
 
     #: 1 for the diameter (the paper's automaton), 2 for the whole surface.
@@ -72,6 +80,8 @@ class ModelOptions(ABC):
     fluid_threshold: float = 0.01
     slope_tol: float = 1e-10
     max_sweeps: int = 100_000
+    theta_start: float | None = None
+    theta_stop: float | None = None
 
     def __post_init__(self):
         self._set("dphi_deg", check_number("dphi_deg", self.dphi_deg, 0.0, 90.0, low_open=True, unit="degrees"))
@@ -85,6 +95,37 @@ class ModelOptions(ABC):
         self._set("fluid_threshold", check_number("fluid_threshold", self.fluid_threshold, 0.0, 1.0, True, True))
         self._set("slope_tol", check_number("slope_tol", self.slope_tol, 0.0, math.inf))
         self._set("max_sweeps", check_int("max_sweeps", self.max_sweeps, 1))
+        self._check_angles()
+
+    def _check_angles(self):
+        """Validate ``theta_start`` and ``theta_stop`` against each other (``theta_f`` is already checked)."""
+        for name in ("theta_start", "theta_stop"):
+            if getattr(self, name) is not None:
+                self._set(name, check_number(name, getattr(self, name), 0.0, 90.0, True, True, "degrees"))
+        start, stop = self.angles
+        if stop > start:
+            given = "theta_stop" if self.theta_stop is not None else "theta_start"
+            value = stop if given == "theta_stop" else start
+            allowed = f"theta_stop <= theta_start (here {stop:g} > {start:g}, degrees)"
+            raise ParameterError(f"{given} = {value:g} is out of range: allowed {allowed}", given, value, allowed)
+
+    def _default_angles(self):
+        """``(θ_start, θ_stop)`` where none is given: ``theta_f`` for both (physical runs: the material's)."""
+        return self.theta_f, self.theta_f
+
+    @property
+    def angles(self):
+        """``(θ_start, θ_stop)`` in force, degrees: those given, else :meth:`_default_angles`."""
+        start, stop = self._default_angles()
+        start = start if self.theta_start is None else self.theta_start
+        stop = stop if self.theta_stop is None else self.theta_stop
+        return start, stop
+
+    @property
+    def two_angles(self):
+        """Whether the rule has two angles (``θ_stop < θ_start``)."""
+        start, stop = self.angles
+        return stop < start
 
     def _set(self, name, value):
         object.__setattr__(self, name, value)
@@ -128,8 +169,14 @@ class ModelOptions(ABC):
         return replace(self, **changes)
 
     def as_attrs(self):
-        """The parameters as NetCDF-safe attributes (``None`` becomes ``"none"``)."""
-        return {k: ("none" if v is None else v) for k, v in asdict(self).items()}
+        """The parameters as NetCDF-safe attributes (``None`` becomes ``"none"``).
+
+        ``start_angle`` and ``stop_angle`` add the two angles in force (:attr:`angles`), beside
+        ``theta_start``/``theta_stop`` as given, which :meth:`from_attrs` reads back.
+        """
+        attrs = {k: ("none" if v is None else v) for k, v in asdict(self).items()}
+        attrs["start_angle"], attrs["stop_angle"] = self.angles
+        return attrs
 
     @classmethod
     def from_attrs(cls, attrs):
@@ -174,7 +221,7 @@ class SurfaceOptions:
         relaxed by the paper's 1D rule (half-excess topples and backward
         propagation), which along one row is the 1D model.
     stop_margin_deg : float or None
-        Of the bond-clip rule: an avalanche stops at ``theta_f -
+        Of the bond-clip rule: an avalanche stops at ``theta_stop -
         stop_margin_deg`` (default 2°; without a gap that rule cycles,
         docs/model.md). ``None`` takes the rule's default; the projection
         rule has no stopping margin (0 only).
@@ -225,7 +272,7 @@ class SurfaceOptions:
             set_("stop_margin_deg", 2.0 if self.rule == "bond-clip" else 0.0)
         set_(
             "stop_margin_deg",
-            check_number("stop_margin_deg", self.stop_margin_deg, 0.0, self.theta_f, high_open=True, unit="degrees"),
+            check_number("stop_margin_deg", self.stop_margin_deg, 0.0, self.angles[1], high_open=True, unit="degrees"),
         )
         if self.rule == "projection" and self.stop_margin_deg != 0.0:
             raise ParameterError(

@@ -145,10 +145,16 @@ class ExperimentParams(ModelOptions):
         super().__post_init__()
 
     def replace(self, **changes):
-        """A copy with ``changes`` applied; a new ``material`` brings its own ``theta_f`` unless one is given."""
+        """A copy with ``changes`` applied; a new ``material`` brings its own angles unless they are given."""
         if "material" in changes and "theta_f" not in changes and self.theta_f == self.material.theta_f:
             changes["theta_f"] = None
         return replace(self, **changes)
+
+    def _default_angles(self):
+        """The material's two angles when its ``theta_f`` is the run's, else ``theta_f`` for both."""
+        if self.theta_f != self.material.theta_f:
+            return self.theta_f, self.theta_f
+        return self.material.angles
 
     @property
     def spacing(self):

@@ -1,0 +1,187 @@
+"""Two angles in the rule: a bond topples past the band of θ_start and stops in the band of θ_stop."""
+
+import math
+
+import numpy as np
+import pytest
+
+from reference import automaton1d as ref
+from sandspin import protocols, run, theory
+from sandspin._validate import ParameterError
+from sandspin.materials import Material, material
+from sandspin.models import advance, bond_radii, initial_profile
+from sandspin.params import ExperimentParams, RunParams, SurfaceParams
+
+
+def _tol(p):
+    return p.slope_tol * p.spacing
+
+
+@pytest.mark.parametrize("beta", ["radial", "eq6"])
+@pytest.mark.parametrize("backward", ["front", "next-but-one"])
+@pytest.mark.parametrize("alpha", [45.0, 70.0])
+def test_kernel_matches_reference_trajectory_with_two_angles(alpha, beta, backward):
+    """120 steps from a rough surface, both sides computing the bands by the addition theorem (to 1e-12)."""
+    p = RunParams(alpha=alpha, R_max=1.5, dR=0.1, beta=beta, backward=backward, theta_start=40.0, theta_stop=32.0)
+    rng = np.random.default_rng(5)
+    h0 = initial_profile(p) + rng.normal(0, 0.3, p.n_sites)
+    phases = np.radians(90.0 + 7.3 * np.arange(120))
+    alphas = np.full(phases.size, math.radians(alpha))
+    fast = advance(h0.copy(), p, phases, alphas)
+    slow = ref.run(
+        list(h0),
+        p.n,
+        p.dR,
+        phases,
+        alphas,
+        math.radians(40.0),
+        beta,
+        backward,
+        _tol(p),
+        band=ref.band_by_addition,
+        theta_stop=math.radians(32.0),
+    )
+    np.testing.assert_allclose(fast, np.array(slow), rtol=0, atol=1e-12)
+
+
+def _steps(p, h):
+    return np.diff(h) / p.dR
+
+
+def test_a_slope_between_the_two_bands_is_left_alone():
+    """Slack: every bond inside θ_start's band but outside θ_stop's stays where it is."""
+    p = RunParams(alpha=45.0, R_max=1.0, dR=0.05, theta_start=40.0, theta_stop=30.0)
+    phase = 200.0
+    lo_start, _ = theory.stability_band(bond_radii(p), phase, p.alpha, 40.0)
+    lo_stop, _ = theory.stability_band(bond_radii(p), phase, p.alpha, 30.0)
+    slope = np.tan(np.radians(0.5 * (lo_start + lo_stop)))  # halfway between the two lower bounds
+    h = np.concatenate(([0.0], np.cumsum(slope * p.dR)))
+    before = h.copy()
+    advance(h, p, np.radians([phase]), np.radians([p.alpha]), record=False)
+    np.testing.assert_array_equal(h, before)
+    assert np.all(np.degrees(np.arctan(_steps(p, h))) < lo_stop)  # outside the stopping band all the while
+
+
+def test_a_toppled_bond_stops_at_the_band_of_theta_stop():
+    """One bond below θ_start's band and its neighbours deep inside: it is made marginal in θ_stop's band."""
+    p = RunParams(alpha=0.0, R_max=1.0, dR=0.1, theta_start=40.0, theta_stop=30.0)
+    lo_stop, _ = theory.stability_band(bond_radii(p), 90.0, 0.0, 30.0)  # β = atan R at α = 0
+    lo_start, hi_start = theory.stability_band(bond_radii(p), 90.0, 0.0, 40.0)
+    h = np.concatenate(([0.0], np.cumsum(np.tan(np.radians(0.5 * (lo_stop + hi_start))) * p.dR)))
+    k = p.n  # the bond from the axis outwards
+    h[k + 1 :] -= h[k + 1] - h[k] - p.dR * math.tan(math.radians(lo_start[k] - 5.0))  # 5° past θ_start's band
+    advance(h, p, np.radians([90.0]), np.radians([0.0]), record=False)
+    step = np.degrees(np.arctan(_steps(p, h)))
+    assert step[k] == pytest.approx(lo_stop[k], abs=1e-9)
+    assert np.all(step >= lo_start - 1e-9) and np.all(step <= hi_start + 1e-9)
+
+
+@pytest.mark.parametrize("alpha", [45.0, 70.0])
+def test_equal_angles_are_the_paper_rule_to_the_bit(alpha):
+    one = run(RunParams(alpha=alpha, R_max=2.0, dR=0.02))
+    two = run(RunParams(alpha=alpha, R_max=2.0, dR=0.02, theta_start=34.0, theta_stop=34.0))
+    np.testing.assert_array_equal(one.h.values, two.h.values)
+    assert float(one.R_k) == float(two.R_k)
+
+
+def test_two_angles_keep_mass_and_leave_every_bond_inside_the_band_of_theta_start():
+    p = RunParams(alpha=60.0, R_max=2.0, dR=0.05, theta_start=38.0, theta_stop=34.0)
+    h = initial_profile(p)
+    mass = h.sum()
+    phases = np.radians(90.0 + 0.6 * np.arange(1, 1201))
+    record = advance(h, p, phases, np.full(phases.size, math.radians(60.0)))
+    for step in (0, 599, 1199):
+        lo, hi = theory.stability_band(bond_radii(p), np.degrees(phases[step]), 60.0, 38.0)
+        angle = np.degrees(np.arctan(_steps(p, record[step])))
+        assert np.all(angle >= lo - 1e-6) and np.all(angle <= hi + 1e-6)
+    assert abs(h.sum() - mass) <= 1e-12 * np.abs(h).sum()
+
+
+def test_the_angles_in_force_and_their_checks():
+    assert RunParams(theta_f=30.0).angles == (30.0, 30.0)
+    assert RunParams(theta_start=38.0, theta_stop=34.0).two_angles
+    assert ExperimentParams(material="dem-spheres").angles == (42.6, 34.5)
+    # a new material brings its own two angles, unless some are given
+    assert ExperimentParams(material="dem-spheres").replace(material="sand").angles == (34.0, 34.0)
+    assert ExperimentParams(material="dem-spheres", theta_f=30.0).angles == (30.0, 30.0)
+    assert ExperimentParams(theta_start=36.0).angles == (36.0, 34.0)
+    with pytest.raises(ParameterError, match=r"theta_stop = 36 is out of range: allowed theta_stop <= theta_start"):
+        RunParams(theta_start=35.0, theta_stop=36.0)
+    with pytest.raises(ParameterError, match="theta_start = 30 is out of range"):
+        RunParams(theta_start=30.0)  # below theta_f = 34, the stopping angle
+    with pytest.raises(ParameterError, match=r"theta_start = 90(.0)? is out of range: allowed 0 < theta_start < 90"):
+        RunParams(theta_start=90.0)
+    with pytest.raises(ValueError, match="theta_stop = 40 is out of range"):
+        Material("grit", 35.0, theta_start=38.0, theta_stop=40.0)
+    assert material("dem-spheres").theta_f == 34.5
+
+
+def test_the_angles_in_force_are_in_the_dataset_and_read_back():
+    bucket = ExperimentParams(material="dem-spheres", dr_mm=1.5, dphi_deg=6.0, radius_cm=3.0)
+    ds = run(bucket, protocols.tilt_then_spin(45.0, 230.0))
+    assert (float(ds.attrs["start_angle"]), float(ds.attrs["stop_angle"])) == (42.6, 34.5)
+    s = run(SurfaceParams(dR=0.25, R_max=1.5, max_rotations=2, dphi_deg=6.0, theta_start=36.0))
+    assert (float(s.attrs["start_angle"]), float(s.attrs["stop_angle"])) == (36.0, 34.0)
+
+
+def _surface(alpha, **kw):
+    from sandspin.models.automaton2d import Grid, initial_surface
+
+    p = SurfaceParams(alpha=alpha, dR=0.25, R_max=1.5, **kw)
+    grid = Grid.of(p)
+    return p, grid, initial_surface(p, grid)
+
+
+def _phases(alpha, n):
+    return np.radians(90.0 + 0.6 * np.arange(1, n + 1)), np.full(n, math.radians(alpha))
+
+
+@pytest.mark.parametrize("alpha", [45.0, 70.0])
+def test_each_two_angle_step_of_the_whole_surface_is_the_one_a_qp_solver_finds(alpha):
+    """The kernel's step against the plain rule with Clarabel's QP (to its accuracy), from the surfaces of a run."""
+    from reference import sweeping2d as ref2d
+    from sandspin.models import sweeping
+
+    p, grid, h = _surface(alpha, theta_start=40.0, theta_stop=32.0)
+    phases, alphas = _phases(alpha, 30)
+    state = sweeping.SweepState.of(p, grid)
+    first = h.copy()
+    stats = sweeping.advance(h, p, grid, phases, alphas, frame_steps=np.arange(30), state=state)
+    checked = 0
+    for k in (0, 1, 15, 29):
+        before = first if k == 0 else stats.frames[k - 1]
+        start = ref2d.bands(grid, 8, phases[k], alphas[k], math.radians(40.0))
+        stop = ref2d.bands(grid, 8, phases[k], alphas[k], math.radians(32.0))
+        want = ref2d.project_two_angles_by_qp(before, grid.mask, start, stop)
+        assert np.abs(stats.frames[k] - want)[grid.mask].max() <= 1e-6
+        checked += np.abs(before - want)[grid.mask].max() > 1e-4
+    assert checked >= 1  # some of these steps avalanche
+    assert sweeping.stable(h, p, grid, phases[-1], alphas[-1])  # within θ_start's band
+
+
+def test_the_whole_surface_with_equal_angles_is_the_one_angle_rule_to_the_bit():
+    from sandspin.models import sweeping
+
+    phases, alphas = _phases(60.0, 200)
+    surfaces = []
+    for kw in ({}, {"theta_start": 34.0, "theta_stop": 34.0}):
+        p, grid, h = _surface(60.0, **kw)
+        sweeping.advance(h, p, grid, phases, alphas)
+        surfaces.append(h)
+    np.testing.assert_array_equal(*surfaces)
+
+
+def test_two_angles_on_the_whole_surface_keep_mass_and_leave_slack():
+    """Mass is kept; a surface that stops at θ_stop moves less often than the one-angle surface."""
+    from sandspin.models import sweeping
+
+    phases, alphas = _phases(60.0, 600)
+    moved = []
+    for kw in ({}, {"theta_start": 38.0, "theta_stop": 34.0}):
+        p, grid, h = _surface(60.0, **kw)
+        mass = h[grid.mask].sum()
+        stats = sweeping.advance(h, p, grid, phases, alphas, frame_steps=np.arange(600))
+        assert abs(h[grid.mask].sum() - mass) <= 1e-12 * np.abs(h[grid.mask]).sum()
+        steps = np.abs(np.diff(stats.frames, axis=0))[:, grid.mask].max(axis=1)
+        moved.append(int((steps > 1e-9).sum()))
+    assert moved[1] < moved[0]
