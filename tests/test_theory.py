@@ -109,3 +109,55 @@ def test_band_critical_radius():
 def test_bad_beta_choice():
     with pytest.raises(ValueError, match="beta = 'x'"):
         theory.beta_signed(1, 2, 3, "x")
+
+
+def _kink_radius_by_quadrature(alpha, theta_f):
+    """The kink radius from its definition, by quadrature and root finding: the smallest R where the largest
+    (over the phase) integral of the band's lower bound from -R to R is 0."""
+    from scipy.integrate import quad
+    from scipy.optimize import brentq
+
+    a, f = math.radians(alpha), math.radians(theta_f)
+
+    def lower_integral(R, phase):
+        angle = lambda r: math.atan2(r - math.sin(a) * math.sin(phase), math.cos(a)) - f  # noqa: E731
+        if angle(-R) <= -math.pi / 2:
+            return -math.inf  # past the vertical the lower bound is no bound: any rise is allowed
+        return quad(lambda r: math.tan(angle(r)), -R, R, epsabs=1e-13, epsrel=1e-13, limit=500)[0]
+
+    # the largest integral is at phase 270° (checked against a scan of phases below)
+    top = lambda R: lower_integral(R, math.radians(270.0))  # noqa: E731
+    upper = (math.sin(a) * math.sin(f) + math.cos(a) * math.cos(f)) / math.sin(f)  # where the bound reaches -90°
+    return brentq(top, 1e-9, upper * (1 - 1e-9), xtol=1e-14), lower_integral
+
+
+# At phases where the lower bound nears -90° inside the segment the integral is large and negative, and quad warns
+# that it cannot reach 1e-13 there; the check needs only its sign.
+@pytest.mark.filterwarnings("ignore::scipy.integrate.IntegrationWarning")
+@pytest.mark.parametrize("alpha, theta_f", [(35, 34), (45, 34), (60, 34), (85, 34), (30, 20), (70, 40), (80, 25)])
+def test_the_kink_law_solves_its_definition(alpha, theta_f):
+    want, lower_integral = _kink_radius_by_quadrature(alpha, theta_f)
+    assert float(theory.kink_radius(alpha, theta_f)) == pytest.approx(want, rel=1e-9)
+    phases = np.radians(np.arange(0.0, 360.0, 5.0))
+    assert max(lower_integral(want, p) for p in phases) <= 1e-9  # 270° is the largest
+
+
+def test_the_kink_law_has_the_papers_threshold_and_its_small_tilt_limit():
+    assert theory.kink_radius([10.0, 33.9, 34.0], 34.0).tolist() == [0.0, 0.0, 0.0]
+    # just above threshold artanh x = k x gives x ≈ sqrt(3 (k - 1))
+    alpha, f = 34.01, math.radians(34.0)
+    k = math.cos(f) ** 2 * (1 + math.tan(math.radians(alpha)) * math.tan(f))
+    near = math.sqrt(3 * (k - 1)) * math.cos(math.radians(alpha) - f) / math.sin(f)
+    assert float(theory.kink_radius(alpha, 34.0)) == pytest.approx(near, rel=1e-3)
+
+
+@pytest.mark.parametrize("alpha, theta_f", [(40, 34), (45, 34), (60, 34), (80, 34), (45, 25), (60, 40)])
+def test_the_kink_law_is_the_automatons_kink_to_a_grid_spacing(alpha, theta_f):
+    """The automaton's kink sits on a site of its grid (ΔR = 0.01), the law between them: one spacing apart at most.
+
+    All 296 tilts of θ_f = 20…40° are in docs/data/kink_law.json (``benchmarks/kink_law.py``)."""
+    from sandspin import run
+    from sandspin.params import RunParams
+
+    p = RunParams(alpha=alpha, theta_f=theta_f)
+    assert abs(float(run(p).R_k) - float(theory.kink_radius(alpha, theta_f))) <= p.dR

@@ -185,3 +185,73 @@ def test_two_angles_on_the_whole_surface_keep_mass_and_leave_slack():
         steps = np.abs(np.diff(stats.frames, axis=0))[:, grid.mask].max(axis=1)
         moved.append(int((steps > 1e-9).sum()))
     assert moved[1] < moved[0]
+
+
+def _cli(*args):
+    import contextlib
+    import io
+
+    from sandspin.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main([str(a) for a in args])
+    return code, out.getvalue(), err.getvalue()
+
+
+@pytest.mark.parametrize(
+    "flags, parameter",
+    [
+        (["--theta-start", "33"], "theta_start"),  # below theta_f = 34, the stopping angle
+        (["--theta-start", "36", "--theta-stop", "37"], "theta_stop"),
+        (["--theta-stop", "0"], "theta_stop"),
+        (["--theta-start", "95"], "theta_start"),
+    ],
+)
+def test_the_command_line_refuses_bad_angles_with_one_line_and_exit_code_2(flags, parameter, tmp_path):
+    import json
+
+    code, out, err = _cli("run", "--alpha", "45", "--out", tmp_path / "r.nc", *flags, "--json")
+    assert code == 2 and "Traceback" not in err
+    assert json.loads(out)["parameter"] == parameter
+    assert not (tmp_path / "r.nc").exists()
+    code, _, err = _cli("run", "--alpha", "45", *flags)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and parameter in err
+
+
+def test_the_command_line_runs_two_angles_and_the_law():
+    import json
+
+    code, out, _ = _cli("run", "--alpha", "45", "--dR", "0.02", "--theta-start", "38", "--theta-stop", "34", "--json")
+    result = json.loads(out)
+    assert code == 0 and (result["theta_start"], result["theta_stop"]) == (38.0, 34.0)
+    code, out, _ = _cli("critical-radius", "--alpha", "45", "--json")
+    assert code == 0 and json.loads(out)["R_k"] == pytest.approx(float(theory.kink_radius(45, 34)), abs=1e-15)
+
+
+def test_a_schedule_carries_the_two_angles(tmp_path):
+    from sandspin.protocols import read_toml
+
+    path = tmp_path / "two.toml"
+    path.write_text("alpha = 45\ntheta_start = 38\ntheta_stop = 34\n[[segment]]\nrotations = 4\n")
+    schedule = read_toml(path)
+    assert (schedule.theta_start, schedule.theta_stop) == (38.0, 34.0)
+    ds = run(RunParams(R_max=2.0, dR=0.02), schedule)
+    assert (float(ds.attrs["start_angle"]), float(ds.attrs["stop_angle"])) == (38.0, 34.0)
+    path.write_text("alpha = 45\ntheta_start = 34\ntheta_stop = 38\n[[segment]]\nrotations = 4\n")
+    with pytest.raises(ParameterError, match=r"^theta_stop = 38 is out of range: allowed theta_stop <= theta_start"):
+        read_toml(path)
+
+
+def test_a_sweep_over_theta_start(tmp_path):
+    from sandspin.sweeps import sweep
+
+    ds = sweep(
+        tmp_path / "s.zarr",
+        {"theta_start": [34.0, 40.0], "alpha": [37.0]},
+        RunParams(R_max=2.0, dR=0.02, dphi_deg=1.2),
+        workers=1,
+        processes=False,
+    )
+    assert ds.status.values.tolist() == [[1], [1]]
+    assert ds.R_k.sel(theta_start=34.0).item() > 0.0 and ds.R_k.sel(theta_start=40.0).item() == 0.0  # past 37°

@@ -40,6 +40,7 @@ _LAZY = {
     "beta_eq6": "theory",
     "beta_radial": "theory",
     "critical_radius": "theory",
+    "kink_radius": "theory",
     "n_h": "theory",
     "stability_band": "theory",
 }
@@ -56,6 +57,7 @@ if TYPE_CHECKING:  # what the names are, for type checkers and editors
         beta_eq6,
         beta_radial,
         critical_radius,
+        kink_radius,
         n_h,
         stability_band,
     )
@@ -81,6 +83,7 @@ __all__ = [
     "beta_eq6",
     "beta_radial",
     "critical_radius",
+    "kink_radius",
     "n_h",
     "stability_band",
 ]

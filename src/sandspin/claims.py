@@ -100,10 +100,16 @@ def alpha_jump(experiment=None, alpha_from=40.0, alpha_to=65.0, rpm=230.0):
 
 
 def materials_ratio(experiment=None, alpha=45.0, rpm=230.0, material="silica-gel", reference="sand"):
-    """``R_k`` of ``material`` over that of ``reference`` at the same α and ω (paper: about 0.8)."""
+    """``R_k`` of ``material`` over that of ``reference`` at the same α and ω (paper: about 0.8).
+
+    Either may be a name or a :class:`~sandspin.materials.Material`; results are keyed by its name, the
+    material first.
+    """
     experiment = experiment or ExperimentParams()
-    radii = {m: single_rate(experiment.replace(material=m), alpha, rpm) for m in (material, reference)}
-    thetas = {m: experiment.replace(material=m).theta_f for m in radii}
+    buckets = [experiment.replace(material=m) for m in (material, reference)]
+    radii = {b.material.name: single_rate(b, alpha, rpm) for b in buckets}
+    thetas = {b.material.name: b.theta_f for b in buckets}
+    material, reference = (b.material.name for b in buckets)
     return {
         "alpha": alpha,
         "rpm": rpm,

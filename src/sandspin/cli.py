@@ -254,7 +254,9 @@ def build_parser():
     parser.add_argument("--version", action="version", version=f"sandspin {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    p = sub.add_parser("critical-radius", help="R_c (Eq. 7) and the azimuthal R_c^phi")
+    p = sub.add_parser(
+        "critical-radius", help="R_c (Eq. 7), the azimuthal R_c^phi and the kink radius R_k (closed form)"
+    )
     p.add_argument("--alpha", type=float, required=True, help="tilt, degrees")
     p.add_argument("--theta-f", type=float, default=_DEFAULTS.theta_f, help="angle of internal friction, degrees")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -291,6 +293,13 @@ def build_parser():
         "--surface-dR",
         type=float,
         help="figure 3: add the whole surface's R_k at alpha = 35...85 (11 2D runs on a grid of this spacing)",
+    )
+    p.add_argument(
+        "--pair",
+        type=float,
+        nargs=2,
+        metavar=("THETA_START", "THETA_STOP"),
+        help="figure 3: the two-angle series beside the one-angle one (default theta_f + 4 and theta_f)",
     )
     _bucket_options(p)
     _grid_options(p)
@@ -384,9 +393,12 @@ def _critical_radius(args):
         "theta_f": args.theta_f,
         "R_c": float(theory.critical_radius(args.alpha, args.theta_f)),
         "R_c_phi": float(theory.azimuthal_critical_radius(args.alpha, args.theta_f)),
+        "R_k": float(theory.kink_radius(args.alpha, args.theta_f)),
     }
     angles = f"alpha = {args.alpha:g}, theta_f = {args.theta_f:g}"
-    text = f"R_c = {out['R_c']:.4f}   R_c_phi = {out['R_c_phi']:.4f}   ({angles})"
+    text = (
+        f"R_c = {out['R_c']:.4f}   R_c_phi = {out['R_c_phi']:.4f}   R_k = {out['R_k']:.4f} (closed form)   ({angles})"
+    )
     return out, text
 
 
@@ -492,8 +504,9 @@ def _run_text(out):
 def _figure(args):
     from .reproduce import make_figure
 
-    if args.surface_dR is not None and args.number != 3:
-        raise ValueError("--surface-dR is not allowed here: it belongs to figure 3")
+    for name in ("surface_dR", "pair"):
+        if getattr(args, name) is not None and args.number != 3:
+            raise ValueError(f"--{name.replace('_', '-')} is not allowed here: it belongs to figure 3")
     if args.number == 1:
         result = make_figure(1, args.out, progress=_tty(args), surface=_run_params(args, model="2d"))
     elif args.number == 2:
@@ -503,7 +516,11 @@ def _figure(args):
         surface = None
         if args.surface_dR is not None:
             surface = SurfaceParams(dR=args.surface_dR, theta_f=params.theta_f, **_model_kwargs(args))
-        result = make_figure(args.number, args.out, params, progress=_tty(args), surface=surface)
+        pair = None
+        if args.pair is not None:
+            start, stop = args.pair
+            pair = params.replace(theta_start=start, theta_stop=stop).angles  # validates the pair
+        result = make_figure(args.number, args.out, params, progress=_tty(args), surface=surface, pair=pair)
     return result, "\n".join(result["paths"].values())
 
 
@@ -615,11 +632,13 @@ def _materials(args):
     from .materials import MATERIALS
 
     out = {name: m.as_dict() for name, m in MATERIALS.items()}
-    lines = [f"{'name':<11} {'theta_f (deg)':<14} {'density (g/cm3)':<16} {'grain (mm)':<10} source"]
+    lines = [f"{'name':<11} {'theta_f (deg)':<14} {'start/stop':<11} {'density (g/cm3)':<16} {'grain (mm)':<10} source"]
     for m in MATERIALS.values():
         theta = "none: give one" if m.theta_f is None else f"{m.theta_f:g} ± {m.theta_f_error:g}"
+        start, stop = m.angles
+        angles = "-" if start is None else f"{start:g}/{stop:g}"
         density = "-" if m.density is None else f"{m.density:g}"
-        lines.append(f"{m.name:<11} {theta:<14} {density:<16} {m.grain_mm:<10g} {m.source}")
+        lines.append(f"{m.name:<11} {theta:<14} {angles:<11} {density:<16} {m.grain_mm:<10g} {m.source}")
     return out, "\n".join(lines)
 
 

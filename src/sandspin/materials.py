@@ -13,10 +13,10 @@ Examples
 34.0
 >>> material("sugar").theta_f is None
 True
->>> material("glass beads")
+>>> material("glass beads")  # doctest: +ELLIPSIS
 Traceback (most recent call last):
 ...
-ValueError: material = 'glass beads' is not allowed: choose one of sand, silica-gel, sugar, dem-spheres, or define a Material
+ValueError: material = 'glass beads' is not allowed: choose one of sand, silica-gel, sugar, ..., or define a Material
 >>> Material("glass beads", theta_f=24.0).theta_f
 24.0
 >>> material("dem-spheres").angles

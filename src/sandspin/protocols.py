@@ -14,8 +14,8 @@ from TOML (:func:`read_toml`)::
     alpha = 45          # tilt at the start, degrees
     rpm = 150           # rotation rate at the start
     surface = "level"   # or "cone"
-    theta_start = 36    # optional: the rule's two angles for this run, degrees
-    theta_stop = 34     #   (default: the run's, i.e. the material's or theta_f)
+    # theta_start = 36  # optional: the rule's two angles for this run, degrees
+    # theta_stop = 34   #   (default: the run's, i.e. the material's or theta_f)
 
     [[segment]]
     rotations = 60

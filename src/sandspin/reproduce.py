@@ -26,6 +26,7 @@ from . import claims, figures, protocols
 from ._io import atomic_path
 from ._version import __version__
 from .figures import FIGURE2_RPMS, FIGURE3_ALPHAS
+from .figures.fig3 import PAIR_GAP_DEG
 from .params import ExperimentParams, RunParams, SurfaceParams
 from .report import build, provenance
 from .simulate import kink_list, run, summary
@@ -47,11 +48,14 @@ def make_figure(
     rpms=FIGURE2_RPMS,
     rotations=None,
     surface=None,
+    pair=None,
 ):
     """Compute and write Figure ``number`` (1, 2, 3 or 5); returns its paths and numbers.
 
     Figure 1 runs the 2D automaton with ``surface`` (default ``SurfaceParams()``); Figure 3 adds the whole
-    surface's kink radius at 35…85° as its own series when ``surface`` is given (11 runs of it).
+    surface's kink radius at 35…85° as its own series when ``surface`` is given (11 runs of it), the
+    closed-form law, and the automaton with the two angles ``pair = (θ_start, θ_stop)`` (default: θ_f + 4°
+    and θ_f, unless ``params`` has two angles already).
 
     Figure 2 runs ``experiment`` (a bucket in physical units) at ``rpms``, each
     for at most ``rotations``;
@@ -72,9 +76,16 @@ def make_figure(
             for a in ds.alpha.values
         }
     elif number == 3:
-        ds = figures.figure3_data(alphas, params, progress=progress, surface=surface)
+        params = params or RunParams()
+        if pair is None and not params.two_angles and params.theta_f + PAIR_GAP_DEG < 90.0:
+            pair = (params.theta_f + PAIR_GAP_DEG, params.theta_f)
+        ds = figures.figure3_data(alphas, params, progress=progress, surface=surface, pair=pair)
         paths = figures.write_figure(figures.plot_figure3(ds), ds, folder, "figure3", figures.figure3_table(ds))
         numbers = {"alpha": ds.alpha.values.tolist(), "R_k": ds.R_k.values.tolist(), "R_c": ds.R_c.values.tolist()}
+        numbers["R_k_law"] = ds.R_k_law.values.tolist()
+        if "R_k_pair" in ds:
+            numbers["pair"] = [ds.attrs["pair_theta_start"], ds.attrs["pair_theta_stop"]]
+            numbers["R_k_pair"] = ds.R_k_pair.values.tolist()
         if surface is not None:
             numbers["alpha_surface"] = ds.alpha_surface.values.tolist()
             numbers["R_k_surface"] = ds.R_k_surface.values.tolist()

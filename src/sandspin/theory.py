@@ -153,6 +153,38 @@ def azimuthal_critical_radius(alpha, theta_f):
     return np.where(a > f, np.sqrt(np.maximum(value, 0.0)) / (np.sin(f) * np.cos(f)), 0.0)
 
 
+def kink_radius(alpha, theta_f):
+    """The kink radius ``R_k`` of the paper's automaton, in closed form; 0 where ``alpha <= theta_f``.
+
+    The sand between the two kinks of a diameter must hold their heights at every phase: its slopes lie in
+    the band of Eq. 3, so the rise from ``-R`` to ``R`` lies between the integrals of the band's bounds, and
+    both ends stay put only if the lower bound's integral is at most 0 at its largest (φ = 270°). The kink is
+    the smallest ``R`` where it is 0 (docs/physics.md, "The kink radius in closed form"):
+    ``R_k = x cos(α - θ_f) / sin θ_f`` with ``artanh x = k x`` and ``k = cos²θ_f (1 + tan α tan θ_f)``.
+    Radial β only; with two angles it bounds the kink from below at θ_start (docs/model.md).
+
+    Examples
+    --------
+    >>> round(float(kink_radius(45, 34)), 4)
+    1.0419
+    >>> kink_radius([30, 60], 34).round(4).tolist()
+    [0.0, 1.374]
+    """
+    a, f = np.broadcast_arrays(_rad(alpha), _rad(theta_f))
+    k = np.cos(f) ** 2 * (1.0 + np.tan(a) * np.tan(f))
+    kinked = a > f
+    k = np.where(kinked, k, 2.0)  # a harmless value where there is no kink
+    # x = tanh y with y = k tanh y: Newton from y = k, where y - k tanh y > 0, falls to the root (convex).
+    y = k.copy()
+    for _ in range(100):
+        t = np.tanh(y)
+        step = (y - k * t) / (1.0 - k * (1.0 - t * t))
+        y = y - step
+        if np.all(np.abs(step) <= 1e-15 * np.abs(y)):
+            break
+    return np.where(kinked, np.tanh(y) * np.cos(a - f) / np.sin(f), 0.0)
+
+
 def band_spread(R, alpha, beta="radial"):
     """``β_max - β_min`` over one rotation at radius ``R >= 0`` (degrees).
 

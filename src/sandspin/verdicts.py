@@ -204,8 +204,8 @@ def _path_independence(n):
 
 def _silica_gel(n):
     c = n.claims["silica_gel_vs_sand"]
-    r = c["r_k_cm"]
-    ours = f"silica gel {r['silica-gel']:.3f} cm, sand {r['sand']:.3f} cm: ratio {c['ratio']:.2f}"
+    (gel, r_gel), (sand, r_sand) = c["r_k_cm"].items()  # the material, then the reference
+    ours = f"{gel.replace('-', ' ')} {r_gel:.3f} cm, {sand} {r_sand:.3f} cm: ratio {c['ratio']:.2f}"
     if abs(c["ratio"] - c["paper_ratio"]) <= 0.1:
         return ours, "agrees", f"rule: within 0.1 of the paper's {c['paper_ratio']:g}"
     return ours, "finding", "in the model only θ_f differs, and a smaller θ_f gives a larger unstable region"
