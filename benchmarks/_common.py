@@ -1,6 +1,7 @@
 """Shared by the benchmark scripts: the machine's description and rewriting one section of docs/performance.md."""
 
 import datetime
+import json
 import os
 import re
 import sys
@@ -29,3 +30,19 @@ def write_section(name, text, doc="performance.md"):
     with open(path + ".part", "w") as f:
         f.write(content)
     os.replace(path + ".part", path)
+
+
+def save_json(path, data):
+    """Write ``data`` to ``path`` whole or not at all."""
+    with open(path + ".part", "w") as f:
+        json.dump(data, f, indent=1)
+    os.replace(path + ".part", path)
+
+
+def table_asked(path, table):
+    """With ``--table`` on the command line, print ``table`` of the JSON at ``path`` and return True."""
+    if "--table" not in sys.argv:
+        return False
+    with open(path) as f:
+        print(table(json.load(f)))
+    return True

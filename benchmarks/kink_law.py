@@ -9,13 +9,12 @@ grid spacings, and the time of each, measured in this one run. Writes ``docs/dat
     python benchmarks/kink_law.py --table
 """
 
-import json
 import os
 import sys
 import time
 
 import numpy as np
-from _common import ROOT, machine, write_section
+from _common import ROOT, machine, save_json, table_asked, write_section
 
 from sandspin import run, theory
 from sandspin.params import RunParams
@@ -78,14 +77,10 @@ def table(data):
 
 
 def main():
-    if "--table" in sys.argv:
-        with open(DATA) as f:
-            print(table(json.load(f)))
+    if table_asked(DATA, table):
         return
     data = measure()
-    with open(DATA + ".part", "w") as f:
-        json.dump(data, f, indent=1)
-    os.replace(DATA + ".part", DATA)
+    save_json(DATA, data)
     text = table(data)
     write_section("kink-law", text)
     print(text)

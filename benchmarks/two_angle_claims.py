@@ -12,12 +12,11 @@ docs/reproduction.md), applied to each pair's numbers. Silica gel keeps the pair
     python benchmarks/two_angle_claims.py --table
 """
 
-import json
 import os
 import sys
 import time
 
-from _common import ROOT, machine, write_section
+from _common import ROOT, machine, save_json, table_asked, write_section
 
 from sandspin import claims, figures, theory, verdicts
 from sandspin.materials import MATERIALS, Material
@@ -203,9 +202,7 @@ def table(data):
 
 
 def main():
-    if "--table" in sys.argv:
-        with open(DATA) as f:
-            print(table(json.load(f)))
+    if table_asked(DATA, table):
         return
     start = time.perf_counter()
     pairs = []
@@ -213,9 +210,7 @@ def main():
         pairs.append(measure_pair(label, a, b))
         print(f"{label}: {pairs[-1]['wall_s']}", file=sys.stderr)
     data = {"machine": machine(), "wall_s": time.perf_counter() - start, "pairs": pairs}
-    with open(DATA + ".part", "w") as f:
-        json.dump(data, f, indent=1)
-    os.replace(DATA + ".part", DATA)
+    save_json(DATA, data)
     text = table(data)
     write_section("two-angle-claims", text, doc="model.md")
     print(text)

@@ -24,19 +24,32 @@ def _tol(p):
     return p.slope_tol * p.spacing
 
 
+@pytest.mark.parametrize("angles", [(34.0, 34.0), (40.0, 32.0)])
 @pytest.mark.parametrize("beta", ["radial", "eq6"])
 @pytest.mark.parametrize("backward", ["front", "next-but-one"])
 @pytest.mark.parametrize("alpha", [20.0, 45.0, 70.0])
-def test_kernel_matches_reference_trajectory(alpha, beta, backward):
-    """120 steps from a rough surface, both sides computing the band by the addition theorem."""
-    p = RunParams(alpha=alpha, R_max=1.5, dR=0.1, beta=beta, backward=backward)
+def test_kernel_matches_reference_trajectory(alpha, beta, backward, angles):
+    """120 steps from a rough surface, both sides computing the band by the addition theorem; with one angle
+    (34°) and with two (topple past 40°, stop at 32°)."""
+    start, stop = angles
+    p = RunParams(alpha=alpha, R_max=1.5, dR=0.1, beta=beta, backward=backward, theta_start=start, theta_stop=stop)
     rng = np.random.default_rng(7)
     h0 = initial_profile(p) + rng.normal(0, 0.3, p.n_sites)
     phases = np.radians(90.0 + 7.3 * np.arange(120))
     alphas = np.full(phases.size, math.radians(alpha))
     fast = advance(h0.copy(), p, phases, alphas)
     slow = ref.run(
-        list(h0), p.n, p.dR, phases, alphas, math.radians(p.theta_f), beta, backward, _tol(p), band=ref.band_by_addition
+        list(h0),
+        p.n,
+        p.dR,
+        phases,
+        alphas,
+        math.radians(start),
+        beta,
+        backward,
+        _tol(p),
+        band=ref.band_by_addition,
+        theta_stop=math.radians(stop),
     )
     np.testing.assert_allclose(fast, np.array(slow), rtol=0, atol=1e-12)
 

@@ -1,47 +1,17 @@
-"""Two angles in the rule: a bond topples past the band of θ_start and stops in the band of θ_stop."""
+"""Two angles in the rule: a bond topples past the band of θ_start and stops in the band of θ_stop.
+
+The 1D kernel against its slow twin with two angles: ``tests/test_kernel.py``."""
 
 import math
 
 import numpy as np
 import pytest
 
-from reference import automaton1d as ref
 from sandspin import protocols, run, theory
 from sandspin._validate import ParameterError
 from sandspin.materials import Material, material
 from sandspin.models import advance, bond_radii, initial_profile
 from sandspin.params import ExperimentParams, RunParams, SurfaceParams
-
-
-def _tol(p):
-    return p.slope_tol * p.spacing
-
-
-@pytest.mark.parametrize("beta", ["radial", "eq6"])
-@pytest.mark.parametrize("backward", ["front", "next-but-one"])
-@pytest.mark.parametrize("alpha", [45.0, 70.0])
-def test_kernel_matches_reference_trajectory_with_two_angles(alpha, beta, backward):
-    """120 steps from a rough surface, both sides computing the bands by the addition theorem (to 1e-12)."""
-    p = RunParams(alpha=alpha, R_max=1.5, dR=0.1, beta=beta, backward=backward, theta_start=40.0, theta_stop=32.0)
-    rng = np.random.default_rng(5)
-    h0 = initial_profile(p) + rng.normal(0, 0.3, p.n_sites)
-    phases = np.radians(90.0 + 7.3 * np.arange(120))
-    alphas = np.full(phases.size, math.radians(alpha))
-    fast = advance(h0.copy(), p, phases, alphas)
-    slow = ref.run(
-        list(h0),
-        p.n,
-        p.dR,
-        phases,
-        alphas,
-        math.radians(40.0),
-        beta,
-        backward,
-        _tol(p),
-        band=ref.band_by_addition,
-        theta_stop=math.radians(32.0),
-    )
-    np.testing.assert_allclose(fast, np.array(slow), rtol=0, atol=1e-12)
 
 
 def _steps(p, h):
