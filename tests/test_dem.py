@@ -107,3 +107,81 @@ def test_dem_command_line(tmp_path):
         cwd=tmp_path,
     )
     assert bad.returncode == 2 and "give either --repose DIR or --theta-f" in bad.stderr
+
+
+def _synthetic_snapshots(rotations=6, per=4, r_fluid=0.012, radius=0.03, d=0.003, rpm=120.0, airborne_inside=0):
+    """One layer of grains on a square lattice, turning with the bucket; those inside ``r_fluid`` move a grain
+    diameter along a circle every rotation (fluid-like), the rest stay put. ``airborne_inside`` interior grains and
+    every grain next to the wall touch nothing."""
+    omega = 2 * math.pi * rpm / 60.0
+    g = np.arange(-radius, radius + 1e-12, d)
+    X, Y = (a.ravel() for a in np.meshgrid(g, g))
+    keep = np.hypot(X, Y) <= radius - 0.5 * d
+    X, Y = X[keep], Y[keep]
+    n, steps = X.size, rotations * per
+    r = np.hypot(X, Y)
+    fluid = r < r_fluid
+    period = 2 * math.pi / omega
+    time = np.arange(steps) * period / per
+    theta = omega * time
+    xs, ys = np.empty((steps, n)), np.empty((steps, n))
+    for k in range(steps):
+        turn = (k // per) * (1.3 * d) / np.maximum(r, d)  # a step of 1.3 diameters each rotation inside
+        phi = np.arctan2(Y, X) + np.where(fluid, turn, 0.0)
+        xb, yb = r * np.cos(phi), r * np.sin(phi)
+        c, s = math.cos(theta[k]), math.sin(theta[k])
+        xs[k], ys[k] = c * xb - s * yb, s * xb + c * yb  # lab frame
+    contacts = np.full((steps, n), 3)
+    contacts[:, r > radius - 2 * d] = 0
+    inside = np.flatnonzero(r <= radius - 2 * d)
+    contacts[:, inside[:airborne_inside]] = 0
+    zeros = np.zeros((steps, n))
+    return xr.Dataset(
+        {
+            "x": (("snapshot", "grain"), xs),
+            "y": (("snapshot", "grain"), ys),
+            "z": (("snapshot", "grain"), zeros + 0.01),
+            "vx": (("snapshot", "grain"), -omega * ys),
+            "vy": (("snapshot", "grain"), omega * xs),
+            "vz": (("snapshot", "grain"), zeros),
+            "radius": ("grain", np.full(n, 0.5 * d)),
+            "contacts": (("snapshot", "grain"), contacts),
+            "theta": ("snapshot", theta),
+            "time": ("snapshot", time),
+        },
+        attrs={"rpm": rpm, "snapshots_per_rotation": per, "radius_cm": 100 * radius},
+    )
+
+
+def test_the_kink_after_every_rotation_and_whether_it_is_steady():
+    ds = _synthetic_snapshots()
+    history = analysis.border_history(ds)
+    assert history.rotation.values.tolist() == [2, 3, 4, 5, 6]
+    # the fluid-like disc ends at 0.012 m: the border lies within one ring (3 mm) of it after every rotation
+    assert np.all(np.abs(history.r_k.values - 0.012) <= 0.003)
+    is_steady, spread = analysis.steady(history)
+    assert is_steady and spread == pytest.approx(0.0, abs=1e-12)
+    moved = history.copy()
+    moved["r_k"] = moved.r_k + xr.DataArray([0, 0, 0, 0.004, 0.0], dims="rotation")
+    assert analysis.steady(moved) == (False, pytest.approx(0.004))
+
+
+def test_free_flight_counts_the_wall_band_apart():
+    ds = _synthetic_snapshots(airborne_inside=5)
+    inner, wall = analysis.airborne(ds, [0, 1])
+    assert np.all(wall == 1.0)  # every grain at the wall is off the ground in this set-up
+    assert np.all((inner > 0) & (inner < 0.1))
+
+
+def test_the_summary_says_how_well_the_bucket_resolves_the_kink():
+    from sandspin.dem.compare import resolution
+
+    ds = _synthetic_snapshots()
+    result = analysis.analyse(ds)
+    out = resolution(DEMRun(radius_cm=3.0, rpm=120.0), ds, result)
+    assert out["grain_mm"] == pytest.approx(3.0)
+    assert out["grains_axis_to_kink"] == pytest.approx(float(result.r_k) / 0.003)
+    assert 3.5 <= out["grains_axis_to_kink"] <= 5.0  # the fluid disc ends 4 diameters out
+    assert out["bucket_over_kink"] == pytest.approx(0.03 / float(result.r_k))
+    assert out["bed_depth_at_axis_grains"] == pytest.approx((0.01 + 0.0015) / 0.003)
+    assert out["R_wall"] == pytest.approx(0.03 * (2 * math.pi * 2) ** 2 / 9.81)

@@ -85,6 +85,92 @@ def _positions(ds, snapshot):
     return np.stack([xb, yb, snap.z.values], axis=1)
 
 
+def _rotation_shares(ds, snaps, thresholds, n_az):
+    """Per snapshot of ``snaps`` and ring: the share of surface grains that moved more than each threshold (in
+    diameters) since one rotation before, and the surfaces themselves. Rings no grain reaches, and snapshots
+    without a rotation before, are nan."""
+    per = int(ds.attrs["snapshots_per_rotation"])
+    d = 2.0 * float(ds.radius.mean())
+    surfaces = [surface(ds, s, n_az) for s in snaps]
+    nr = surfaces[0]["n_r"]
+    shares = {t: np.full((len(snaps), nr), np.nan) for t in thresholds}
+    for k, (s, surf) in enumerate(zip(snaps, surfaces, strict=True)):
+        if s - per < 0:
+            continue
+        ring = surf["cell"] // n_az
+        counts = np.bincount(ring, minlength=nr).astype(float)
+        counts[counts == 0] = np.nan
+        step = np.linalg.norm(_positions(ds, s)[surf["grain"]] - _positions(ds, s - per)[surf["grain"]], axis=1)
+        for t, share in shares.items():
+            share[k] = np.bincount(ring, weights=(step > t * d).astype(float), minlength=nr) / counts
+    return shares, surfaces
+
+
+def border_history(ds, step_threshold=0.5, n_az=24):
+    """The kink (border) after every whole rotation that has one before it, and the per-ring fluid-like share.
+
+    Returns a Dataset over ``rotation`` (1-based: the rotation at full speed that ends there) and ``r``:
+    ``mobile_fraction`` (the share of surface grains that moved more than ``step_threshold`` diameters over that
+    rotation, averaged over its snapshots) and ``r_k``/``R_k`` (:func:`_border` of it).
+    """
+    per = int(ds.attrs["snapshots_per_rotation"])
+    d = 2.0 * float(ds.radius.mean())
+    w2g = (2 * math.pi * float(ds.attrs["rpm"]) / 60.0) ** 2 / G
+    rotations = ds.sizes["snapshot"] // per
+    if rotations < 2:
+        raise ValueError(f"snapshots = {ds.sizes['snapshot']} is too few: a rotation's border needs two rotations")
+    rows, r_k = [], []
+    for k in range(1, rotations):
+        snaps = list(range(k * per, (k + 1) * per))
+        shares, surfaces = _rotation_shares(ds, snaps, (step_threshold,), n_az)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            rows.append(np.nanmean(shares[step_threshold], axis=0))
+        r_mid = (np.arange(surfaces[0]["n_r"]) + 0.5) * d
+        r_k.append(_border(r_mid, rows[-1]))
+    r_k = np.asarray(r_k)
+    return xr.Dataset(
+        {
+            "mobile_fraction": (("rotation", "r"), np.asarray(rows), {"long_name": "fluid-like surface share"}),
+            "r_k": ("rotation", r_k, {"long_name": "kink radius after the rotation", "units": "m"}),
+            "R_k": ("rotation", r_k * w2g, {"units": "1"}),
+        },
+        coords={"rotation": np.arange(1, rotations) + 1, "r": ("r", r_mid, {"units": "m"})},
+    )
+
+
+def steady(history, last=4, tolerance=None):
+    """Whether the kink stayed put over the ``last`` rotations of ``history`` (:func:`border_history`).
+
+    Steady: every one of them has a border, and they lie within ``tolerance`` (default one grain diameter, the
+    ring width) of each other. Returns ``(steady, spread in m)``.
+    """
+    r_k = history.r_k.values[-last:]
+    if r_k.size < last or not np.all(np.isfinite(r_k)):
+        return False, float("nan")
+    width = float(history.r[1] - history.r[0])
+    spread = float(r_k.max() - r_k.min())
+    return spread <= (width if tolerance is None else tolerance), spread
+
+
+def airborne(ds, snaps, n_az=24, wall_band=2.0):
+    """Surface grains touching nothing, per snapshot: ``(interior share, wall-band share)``.
+
+    Grains within ``wall_band`` diameters of the wall bounce off it at every tilt; they are counted apart, as the
+    floor, and the free flight the paper sees above 70° is the share of the other surface grains in the air.
+    """
+    d = 2.0 * float(ds.radius.mean())
+    wall = float(ds.attrs["radius_cm"]) * 1e-2 - wall_band * d
+    inner, outer = [], []
+    for s in snaps:
+        surf = surface(ds, s, n_az)
+        free = ds.contacts.isel(snapshot=s).values[surf["grain"]] == 0
+        near = surf["r"] > wall
+        inner.append(float(free[~near].mean()) if (~near).any() else float("nan"))
+        outer.append(float(free[near].mean()) if near.any() else float("nan"))
+    return np.asarray(inner), np.asarray(outer)
+
+
 def analyse(ds, step_threshold=0.5, speed_threshold=0.1, n_az=24):
     """Kink, profile and free flight over the last rotation of ``ds``, as a Dataset.
 
@@ -102,20 +188,15 @@ def analyse(ds, step_threshold=0.5, speed_threshold=0.1, n_az=24):
     d = 2.0 * float(ds.radius.mean())
     omega = 2 * math.pi * float(ds.attrs["rpm"]) / 60.0
     w2g = omega**2 / G
-    surfaces = [surface(ds, s, n_az) for s in snaps]
+    shares, surfaces = _rotation_shares(ds, snaps, (0.25, step_threshold, 1.0), n_az)
     nr = surfaces[0]["n_r"]
     r_mid = (np.arange(nr) + 0.5) * d
-    shares = {t: np.full((len(snaps), nr), np.nan) for t in (0.25, step_threshold, 1.0)}
     moving_now = np.full((len(snaps), nr), np.nan)
     height = np.full((len(snaps), nr), np.nan)
-    for k, (s, surf) in enumerate(zip(snaps, surfaces, strict=True)):
+    for k, surf in enumerate(surfaces):
         ring = surf["cell"] // n_az
         counts = np.bincount(ring, minlength=nr).astype(float)
         counts[counts == 0] = np.nan
-        if s - per >= 0:
-            step = np.linalg.norm(_positions(ds, s)[surf["grain"]] - _positions(ds, s - per)[surf["grain"]], axis=1)
-            for t, share in shares.items():
-                share[k] = np.bincount(ring, weights=(step > t * d).astype(float), minlength=nr) / counts
         moving_now[k] = (
             np.bincount(ring, weights=(surf["speed"] > speed_threshold * math.sqrt(G * d)), minlength=nr) / counts
         )

@@ -3,23 +3,39 @@
 import json
 import os
 
+import numpy as np
+
 from .. import theory
 from .._io import atomic_path
 from .._validate import ParameterError, check_int, check_number
 from ..materials import Material
-from ..params import ExperimentParams
+from ..params import ExperimentParams, SurfaceExperimentParams
+from ..params.units import STANDARD_GRAVITY as G
 from ..protocols import tilt_then_spin
 from ..simulate import json_number
 from ..simulate import run as run_automaton
-from .analysis import analyse
+from .analysis import airborne, analyse, border_history, steady
 from .bucket import cost, run_bucket
 from .params import DEMRun
 
 
-def _automaton_setup(run, theta_f, dr_mm=0.3):
-    """The automaton's parameters and schedule for :func:`automaton_at` (validated, nothing run)."""
-    params = ExperimentParams(radius_cm=run.radius_cm, dr_mm=dr_mm, material=Material("DEM material", theta_f))
+def _automaton_setup(run, theta_f, dr_mm=0.3, theta_start=None, surface=False):
+    """The automaton's parameters and schedule for :func:`automaton_at` (validated, nothing run).
+
+    ``theta_start`` above ``theta_f`` gives the rule two angles (toppling past it, stopping at ``theta_f``);
+    ``surface`` the whole surface (2D) instead of the diameter.
+    """
+    material = Material("DEM material", theta_f, theta_start=theta_start, theta_stop=theta_f)
+    kind = SurfaceExperimentParams if surface else ExperimentParams
+    params = kind(radius_cm=run.radius_cm, dr_mm=dr_mm, material=material)
     return params, tilt_then_spin(run.alpha, run.rpm)
+
+
+def kink_of(run, theta_f, theta_start=None, surface=False):
+    """``R_k`` of the automaton in the same bucket at the same α and ω: the diameter on a 0.3 mm grid, or the
+    whole surface on its 1 mm grid; one angle or two (None when the kink is outside the bucket)."""
+    params, schedule = _automaton_setup(run, theta_f, 1.0 if surface else 0.3, theta_start, surface)
+    return json_number(run_automaton(params, schedule).R_k)
 
 
 def automaton_at(run, theta_f, dr_mm=0.3):
@@ -83,14 +99,75 @@ def dem_experiment(run, folder, theta_f, theta_f_err=0.0, ranks=1, checkpoint_ev
             for t in also
         },
         "R_c_range": [min(spread), max(spread)],
+        "R_c_phi": float(theory.azimuthal_critical_radius(run.alpha, theta_f)),
+        # the two-angle rule with each angle of ``also`` above theta_f as where avalanches start (docs/model.md)
+        "R_k_automaton_two_angles": {f"{t:g}/{theta_f:g}": kink_of(run, theta_f, t) for t in also if t > theta_f},
+        "R_k_surface": kink_of(run, theta_f, surface=True),
+        "R_k_surface_two_angles": {
+            f"{t:g}/{theta_f:g}": kink_of(run, theta_f, t, surface=True) for t in also if t > theta_f
+        },
         "free_flight_mean": float(result.free_flight_mean),
         "free_flight_max": int(result.free_flight.max()),
+        **resolution(run, snapshots, result),
+        **_history(snapshots),
+        **_free_flight(snapshots, result),
+        "profile_r_cm": [round(100 * v, 4) for v in result.r.values.tolist()],
+        "profile_cm": [json_number(round(100 * v, 4)) for v in result.profile.values.tolist()],
+        "mobile_fraction_last": [json_number(round(v, 4)) for v in result.mobile_fraction.values.tolist()],
         **{f"cost_{k}": v for k, v in cost(folder, run.grains).items()},
+        "parameters": {k: v for k, v in run.as_attrs().items()},
         "folder": os.path.abspath(folder),
     }
     with atomic_path(os.path.join(folder, "summary.json")) as tmp, open(tmp, "w") as f:
         json.dump(summary, f, indent=2)
     return summary
+
+
+def resolution(run, snapshots, result):
+    """How well the bucket resolves its kink: grains from the axis to it, the bucket against it, the bed's depth."""
+    d = 2.0 * float(snapshots.radius.mean())
+    g_over_w2 = G / run.omega**2
+    r_k = float(result.r_k)
+    last = snapshots.isel(snapshot=slice(-int(run.snapshots_per_rotation), None))
+    # the lowest surface top near the axis over the last rotation, above the bottom (z = 0)
+    near_axis = np.hypot(last.x, last.y) < 2.0 * d
+    tops = (last.z + snapshots.radius).where(near_axis)
+    highest_each = np.nan_to_num(tops.max("grain").values, nan=0.0)  # no grain over the axis: the bottom shows
+    return {
+        "grain_mm": 1e3 * d,
+        "radius_cm": run.radius_cm,
+        "g_over_omega2_cm": 100 * g_over_w2,
+        "R_wall": run.radius_m / g_over_w2,
+        "grains_axis_to_kink": json_number(r_k / d) if r_k > 0 else json_number(r_k),
+        "bucket_over_kink": json_number(run.radius_m / r_k) if r_k > 0 else None,
+        "bed_depth_at_axis_grains": float(highest_each.min()) / d,
+    }
+
+
+def _history(snapshots):
+    """The kink after every rotation, and whether the last 4 agree (nothing to say after fewer than 2 rotations)."""
+    if snapshots.sizes["snapshot"] < 2 * int(snapshots.attrs["snapshots_per_rotation"]):
+        return {"rotation": [], "R_k_by_rotation": [], "mobile_fraction_by_rotation": [], "steady_last_4": False}
+    history = border_history(snapshots)
+    is_steady, spread = steady(history)
+    return {
+        "rotation": history.rotation.values.tolist(),
+        "R_k_by_rotation": [json_number(round(v, 4)) for v in history.R_k.values.tolist()],
+        "mobile_fraction_by_rotation": [
+            [json_number(round(v, 4)) for v in row] for row in history.mobile_fraction.values.tolist()
+        ],
+        "steady_last_4": bool(is_steady),
+        "spread_last_4_cm": json_number(100 * spread),
+    }
+
+
+def _free_flight(snapshots, result):
+    inner, wall = airborne(snapshots, result.snapshot.values.tolist())
+    return {
+        "airborne_surface_share": json_number(float(np.nanmean(inner))),
+        "airborne_surface_share_max": json_number(float(np.nanmax(inner))),
+        "airborne_wall_band_share": json_number(float(np.nanmean(wall))),
+    }
 
 
 def check_experiment(run, folder, theta_f, theta_f_err=0.0, ranks=1, checkpoint_every=1, also=()):
