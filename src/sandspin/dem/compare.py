@@ -115,7 +115,7 @@ def dem_experiment(run, folder, theta_f, theta_f_err=0.0, ranks=1, checkpoint_ev
         "profile_cm": [json_number(round(100 * v, 4)) for v in result.profile.values.tolist()],
         "mobile_fraction_last": [json_number(round(v, 4)) for v in result.mobile_fraction.values.tolist()],
         **{f"cost_{k}": v for k, v in cost(folder, run.grains).items()},
-        "parameters": {k: v for k, v in run.as_attrs().items()},
+        "parameters": run.as_attrs(),
         "folder": os.path.abspath(folder),
     }
     with atomic_path(os.path.join(folder, "summary.json")) as tmp, open(tmp, "w") as f:

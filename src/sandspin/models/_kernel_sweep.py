@@ -21,7 +21,7 @@ from numba.extending import overload
 
 from .. import _numba_cache  # noqa: F401  (before any cached function: where their caches live)
 from ._kernel1d import _relax_range, band_one, line_band
-from ._kernel_dual import project
+from ._kernel_dual import _excess, project
 
 
 class Lines(NamedTuple):
@@ -278,8 +278,7 @@ def _project_two(h, lo, hi, lo_r, hi_r, tol, forest, graph, dual_work, marked, m
     listed = np.empty(graph.bonds.shape[0], np.int64)
     n = 0
     for s in graph.bonds:
-        d = h[graph.far[s]] - h[graph.near[s]]
-        if d < lo[s] - tol or d > hi[s] + tol:
+        if _excess(h, lo, hi, graph, s)[0] > tol:
             listed[n] = s
             n += 1
     if n == 0:
