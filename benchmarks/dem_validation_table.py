@@ -5,7 +5,8 @@
     python benchmarks/dem_validation_table.py --keep DIR # copy DIR/summary.json into docs/data/dem/ first
 
 The first table sets each run's kink beside the automata and the critical radii; the second says how well the run
-resolves it; the third is the free flight of surface grains.
+resolves it; the third sets it beside the coarse run at the same α (``docs/data/dem_coarse_14k.json``); the fourth is
+the free flight of surface grains against α, above the floor of the 45° run in the same bucket.
 """
 
 import argparse
@@ -17,6 +18,8 @@ import shutil
 from _common import ROOT, write_section
 
 DATA = os.path.join(ROOT, "docs", "data", "dem")
+COARSE = os.path.join(ROOT, "docs", "data", "dem_coarse_14k.json")
+FLOOR_ALPHA = 45.0  # no grain leaves the surface there, in the paper or in the coarse runs
 
 
 def fmt(x, digits=2):
@@ -43,10 +46,6 @@ def tables(summaries):
         "| R_k over the last 4 rotations | steady | wall time |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    flight = [
-        "| run | airborne surface grains, mean (max) | in the wall band | grains touching nothing (mean) |",
-        "|---|---|---|---|",
-    ]
     for s in summaries:
         name = _name(s)
         also = {k: v["R_k"] for k, v in s.get("automaton_at", {}).items()}
@@ -66,11 +65,76 @@ def tables(summaries):
                 f"(spread {fmt(s['spread_last_4_cm'])} cm) | {s['cost_wall_s'] / 60:.0f} min, "
                 f"{','.join(map(str, s['cost_ranks']))} ranks |"
             )
-            flight.append(
-                f"| {name} | {100 * s['airborne_surface_share']:.2f} % ({100 * s['airborne_surface_share_max']:.2f} %)"
-                f" | {100 * s['airborne_wall_band_share']:.1f} % | {s['free_flight_mean']:.1f} |"
-            )
-    return {"dem-resolved": "\n".join(kink), "dem-resolution": "\n".join(grid), "dem-free-flight": "\n".join(flight)}
+    return {
+        "dem-resolved": "\n".join(kink),
+        "dem-resolution": "\n".join(grid),
+        "dem-convergence": convergence(summaries),
+        "dem-free-flight": free_flight(summaries),
+    }
+
+
+def convergence(summaries):
+    """Each resolved run beside the coarse run at the same α: does the kink move, does one appear?"""
+    with open(COARSE) as f:
+        coarse = {c["alpha"]: c for c in json.load(f)["runs"]}
+    rows = [
+        "| α | R_k, coarse: 14k grains, 6.8 grains to R = 1 | R_k, resolved | resolved: grains, grains to R = 1 "
+        "| moved (in combined uncertainties) |",
+        "|---|---|---|---|---|",
+    ]
+    for s in summaries:
+        c = coarse.get(s["alpha"])
+        if c is None or "R_k_by_rotation" not in s:
+            continue
+        err = (c["R_k_dem_err"] ** 2 + s["R_k_dem_err"] ** 2) ** 0.5
+        moved = s["R_k_dem"] - c["R_k_dem"]
+        rows.append(
+            f"| {s['alpha']:g}° | {fmt(c['R_k_dem'])} ± {fmt(c['R_k_dem_err'])} "
+            f"| {fmt(s['R_k_dem'])} ± {fmt(s['R_k_dem_err'])} "
+            f"| {s['grains_simulated']}, {10 * s['g_over_omega2_cm'] / s['grain_mm']:.1f} "
+            f"| {moved:+.2f} ({moved / err:+.1f} σ) |"
+        )
+    return "\n".join(rows)
+
+
+def free_flight(summaries):
+    """The share of interior surface grains in the air against α, less the floor: the 45° run in the same bucket.
+
+    Free flight *starts* at the lowest α whose share lies more than three combined standard errors above the
+    floor (the rule is fixed here, before the runs above 45°).
+    """
+    resolved = [s for s in summaries if "airborne_surface_share_err" in s]
+    floors = {_bucket(s): s for s in resolved if s["alpha"] == FLOOR_ALPHA}
+    rows = [
+        "| α | run | airborne interior surface grains: mean ± s.e. (max) | above the 45° floor | wall band |",
+        "|---|---|---|---|---|",
+    ]
+    starts = {}
+    for s in sorted(resolved, key=lambda s: s["alpha"]):
+        floor = floors.get(_bucket(s))
+        share, err = s["airborne_surface_share"], s["airborne_surface_share_err"]
+        above = "—"
+        if floor is not None and floor is not s:
+            excess = share - floor["airborne_surface_share"]
+            sigma = (err**2 + floor["airborne_surface_share_err"] ** 2) ** 0.5
+            above = f"{100 * excess:+.2f} % ({excess / sigma:+.1f} σ)"
+            if excess > 3 * sigma:
+                starts.setdefault(_bucket(s), s["alpha"])
+        rows.append(
+            f"| {s['alpha']:g}° | {_name(s)} | {100 * share:.2f} ± {100 * err:.2f} % "
+            f"({100 * s['airborne_surface_share_max']:.2f} %) | {above} | {100 * s['airborne_wall_band_share']:.1f} % |"
+        )
+    for bucket, floor in floors.items():
+        start = starts.get(bucket)
+        where = f"at α = {start:g}°" if start is not None else "at none of these tilts"
+        rows.append(
+            f"\nFree flight above the floor ({100 * floor['airborne_surface_share']:.2f} % at 45°) starts {where}."
+        )
+    return "\n".join(rows)
+
+
+def _bucket(s):
+    return s["rpm"], s["radius_cm"], round(s["grain_mm"], 1)
 
 
 def main():

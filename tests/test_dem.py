@@ -173,6 +173,17 @@ def test_free_flight_counts_the_wall_band_apart():
     assert np.all((inner > 0) & (inner < 0.1))
 
 
+def test_free_flight_over_the_last_rotations_is_the_mean_of_their_snapshots():
+    ds = _synthetic_snapshots(rotations=6, per=4, airborne_inside=5)
+    flight = analysis.free_flight(ds, last=4)
+    inner, wall = analysis.airborne(ds, list(range(8, 24)))
+    assert flight["snapshots"] == 16
+    assert flight["share"] == pytest.approx(inner.mean()) and flight["share_max"] == pytest.approx(inner.max())
+    # the standard error of the mean over the 16 snapshots, taken as independent
+    assert flight["share_err"] == pytest.approx(inner.std(ddof=1) / 4.0)
+    assert flight["wall_band_share"] == 1.0  # every grain at the wall is off the ground in this set-up
+
+
 def test_the_summary_says_how_well_the_bucket_resolves_the_kink():
     from sandspin.dem.compare import resolution
 

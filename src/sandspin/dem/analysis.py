@@ -171,6 +171,28 @@ def airborne(ds, snaps, n_az=24, wall_band=2.0):
     return np.asarray(inner), np.asarray(outer)
 
 
+def free_flight(ds, last=4, n_az=24, wall_band=2.0):
+    """Free flight over the ``last`` whole rotations of ``ds`` (every snapshot of them): :func:`airborne`'s shares.
+
+    Returns a dict: the interior share's mean over the snapshots, its standard error (the snapshots taken as
+    independent: one is an eighth of a rotation, some 50 ms at 141 rpm, after the one before, longer than a hop of
+    a few grain diameters lasts), its largest value, the wall band's mean share, and how many snapshots it used.
+    """
+    per = int(ds.attrs["snapshots_per_rotation"])
+    n = ds.sizes["snapshot"]
+    snaps = list(range(max(0, n - last * per), n))
+    inner, wall = airborne(ds, snaps, n_az, wall_band)
+    good = inner[np.isfinite(inner)]
+    sem = float(good.std(ddof=1) / math.sqrt(good.size)) if good.size > 1 else float("nan")
+    return {
+        "share": float(good.mean()) if good.size else float("nan"),
+        "share_err": sem,
+        "share_max": float(good.max()) if good.size else float("nan"),
+        "wall_band_share": float(np.nanmean(wall)),
+        "snapshots": len(snaps),
+    }
+
+
 def analyse(ds, step_threshold=0.5, speed_threshold=0.1, n_az=24):
     """Kink, profile and free flight over the last rotation of ``ds``, as a Dataset.
 

@@ -14,7 +14,7 @@ from ..params.units import STANDARD_GRAVITY as G
 from ..protocols import tilt_then_spin
 from ..simulate import json_number
 from ..simulate import run as run_automaton
-from .analysis import airborne, analyse, border_history, steady
+from .analysis import analyse, border_history, free_flight, steady
 from .bucket import cost, run_bucket
 from .params import DEMRun
 
@@ -110,7 +110,7 @@ def dem_experiment(run, folder, theta_f, theta_f_err=0.0, ranks=1, checkpoint_ev
         "free_flight_max": int(result.free_flight.max()),
         **resolution(run, snapshots, result),
         **_history(snapshots),
-        **_free_flight(snapshots, result),
+        **_free_flight(snapshots),
         "profile_r_cm": [round(100 * v, 4) for v in result.r.values.tolist()],
         "profile_cm": [json_number(round(100 * v, 4)) for v in result.profile.values.tolist()],
         "mobile_fraction_last": [json_number(round(v, 4)) for v in result.mobile_fraction.values.tolist()],
@@ -161,12 +161,15 @@ def _history(snapshots):
     }
 
 
-def _free_flight(snapshots, result):
-    inner, wall = airborne(snapshots, result.snapshot.values.tolist())
+def _free_flight(snapshots):
+    """Free flight of surface grains over the last 4 rotations (those the steadiness test looks at)."""
+    flight = free_flight(snapshots, last=4)
     return {
-        "airborne_surface_share": json_number(float(np.nanmean(inner))),
-        "airborne_surface_share_max": json_number(float(np.nanmax(inner))),
-        "airborne_wall_band_share": json_number(float(np.nanmean(wall))),
+        "airborne_surface_share": json_number(flight["share"]),
+        "airborne_surface_share_err": json_number(flight["share_err"]),
+        "airborne_surface_share_max": json_number(flight["share_max"]),
+        "airborne_wall_band_share": json_number(flight["wall_band_share"]),
+        "airborne_snapshots": flight["snapshots"],
     }
 
 
