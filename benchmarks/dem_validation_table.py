@@ -6,7 +6,8 @@
 
 The first table sets each run's kink beside the automata and the critical radii; the second says how well the run
 resolves it; the third sets it beside the coarse run at the same α (``docs/data/dem_coarse_14k.json``); the fourth is
-the free flight of surface grains against α, above the floor of the 45° run in the same bucket.
+the free flight of surface grains against α (touching nothing, and separated from the surface), above the
+floor of the 45° run in the same bucket.
 """
 
 import argparse
@@ -28,6 +29,22 @@ def fmt(x, digits=2):
 
 def _pairs(d):
     return ", ".join(f"{fmt(v)} ({k})" for k, v in d.items()) or "—"
+
+
+def _surface(s, one):
+    """The whole-surface automaton's kink at θ_f (``one``) or with two angles; "not run" when the run left it out,
+    and flagged when its drive ended unsteady (summaries kept before ``surface_automata`` do not say)."""
+    if "R_k_surface" not in s:
+        return "not run"
+    runs = s.get("surface_automata")
+    if runs is None:
+        return fmt(s["R_k_surface"]) if one else _pairs(s["R_k_surface_two_angles"])
+    items = list(runs.items())
+    cells = []
+    for key, a in items[:1] if one else items[1:]:
+        notes = ([] if one else [key]) + ([] if a["steady"] else [f"not steady after {a['rotations']} rotations"])
+        cells.append(fmt(a["R_k"]) + (f" ({', '.join(notes)})" if notes else ""))
+    return ", ".join(cells) or "—"
 
 
 def _name(s):
@@ -52,7 +69,7 @@ def tables(summaries):
         kink.append(
             f"| {name} | {fmt(s['R_k_dem'])} ± {fmt(s['R_k_dem_err'])} | {fmt(s['R_k_automaton'])} "
             f"(θ_f = {s['theta_f_dem']:g}°) | {_pairs(also)} | {_pairs(s.get('R_k_automaton_two_angles', {}))} "
-            f"| {fmt(s.get('R_k_surface'))} | {_pairs(s.get('R_k_surface_two_angles', {}))} | {s['R_c']:.2f} "
+            f"| {_surface(s, one=True)} | {_surface(s, one=False)} | {s['R_c']:.2f} "
             f"| {fmt(s.get('R_c_phi'))} |"
         )
         if "R_k_by_rotation" in s:
@@ -98,39 +115,45 @@ def convergence(summaries):
 
 
 def free_flight(summaries):
-    """The share of interior surface grains in the air against α, less the floor: the 45° run in the same bucket.
+    """The share of interior surface grains in the air against α: touching nothing, and separated from the surface
+    (more than half a diameter clear of every other grain), the latter less its floor: the 45° run in the same bucket.
 
-    Free flight *starts* at the lowest α whose share lies more than three combined standard errors above the
-    floor (the rule is fixed here, before the runs above 45°).
+    Free flight *starts* at the lowest α whose separated share lies more than three combined standard errors above
+    the floor (docs/validation.md: the rules were fixed before the measure was computed above 45°).
     """
-    resolved = [s for s in summaries if "airborne_surface_share_err" in s]
+    resolved = [s for s in summaries if "separated_surface_share_err" in s]
     floors = {_bucket(s): s for s in resolved if s["alpha"] == FLOOR_ALPHA}
     rows = [
-        "| α | run | airborne interior surface grains: mean ± s.e. (max) | above the 45° floor | wall band |",
-        "|---|---|---|---|---|",
+        "| α | run | touching nothing: mean ± s.e. (max) | separated by > ½ d: mean ± s.e. (max) "
+        "| separated, above the 45° floor | wall band: touching nothing, separated |",
+        "|---|---|---|---|---|---|",
     ]
     starts = {}
     for s in sorted(resolved, key=lambda s: s["alpha"]):
         floor = floors.get(_bucket(s))
-        share, err = s["airborne_surface_share"], s["airborne_surface_share_err"]
         above = "—"
         if floor is not None and floor is not s:
-            excess = share - floor["airborne_surface_share"]
-            sigma = (err**2 + floor["airborne_surface_share_err"] ** 2) ** 0.5
+            excess = s["separated_surface_share"] - floor["separated_surface_share"]
+            sigma = (s["separated_surface_share_err"] ** 2 + floor["separated_surface_share_err"] ** 2) ** 0.5
             above = f"{100 * excess:+.2f} % ({excess / sigma:+.1f} σ)"
             if excess > 3 * sigma:
                 starts.setdefault(_bucket(s), s["alpha"])
         rows.append(
-            f"| {s['alpha']:g}° | {_name(s)} | {100 * share:.2f} ± {100 * err:.2f} % "
-            f"({100 * s['airborne_surface_share_max']:.2f} %) | {above} | {100 * s['airborne_wall_band_share']:.1f} % |"
+            f"| {s['alpha']:g}° | {_name(s)} | {_share(s, 'airborne')} | {_share(s, 'separated')} | {above} "
+            f"| {100 * s['airborne_wall_band_share']:.1f} %, {100 * s['separated_wall_band_share']:.1f} % |"
         )
     for bucket, floor in floors.items():
         start = starts.get(bucket)
         where = f"at α = {start:g}°" if start is not None else "at none of these tilts"
         rows.append(
-            f"\nFree flight above the floor ({100 * floor['airborne_surface_share']:.2f} % at 45°) starts {where}."
+            f"\nSeparation above the floor ({100 * floor['separated_surface_share']:.3f} % at 45°) starts {where}."
         )
     return "\n".join(rows)
+
+
+def _share(s, name):
+    share, err, top = (s[f"{name}_surface_share{k}"] for k in ("", "_err", "_max"))
+    return f"{100 * share:.2f} ± {100 * err:.2f} % ({100 * top:.2f} %)"
 
 
 def _bucket(s):

@@ -9,10 +9,13 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from reference import clearance as reference_clearance
 from sandspin import theory
 from sandspin.dem import analysis
 from sandspin.dem.engine import available
 from sandspin.dem.params import DEMMaterial, DEMRun
+from sandspin.simulate import json_number
+from sandspin.simulate import run as run_automaton
 
 needs_lammps = pytest.mark.skipif(not available(), reason='LAMMPS is not installed: pip install "sandspin[dem]"')
 pytestmark = pytest.mark.dem
@@ -53,7 +56,8 @@ def test_bad_dem_parameters():
 def test_bucket_pipeline_runs_resumes_and_reports(tmp_path):
     from sandspin.dem.compare import dem_experiment
 
-    out = dem_experiment(TINY, tmp_path, theta_f=30.0, theta_f_err=1.0)
+    out = dem_experiment(TINY, tmp_path, theta_f=30.0, theta_f_err=1.0, surface=False)
+    assert "R_k_surface" not in out and not (tmp_path / "surface_automata.json").exists()
     for name in ("snapshots.nc", "dem_topview.png", "dem_profile.png", "summary.json", "timings.json"):
         assert (tmp_path / name).stat().st_size > 0
     snaps = xr.load_dataset(tmp_path / "snapshots.nc")
@@ -68,6 +72,20 @@ def test_bucket_pipeline_runs_resumes_and_reports(tmp_path):
     again = dem_experiment(TINY, tmp_path, theta_f=30.0)  # every chunk is there: nothing is run again
     assert json.loads((tmp_path / "timings.json").read_text()) == timings
     assert again["R_k_dem"] == out["R_k_dem"]
+    # the whole-surface automaton the first call left out is added
+    assert again["surface_automata"]["30/30"]["R_k"] == again["R_k_surface"]
+
+
+def test_the_whole_surface_automaton_of_a_run_is_kept_and_not_run_again(tmp_path, monkeypatch):
+    from sandspin.dem import compare
+
+    first = compare.surface_kink(TINY, tmp_path, 30.0)
+    params, schedule = compare._automaton_setup(TINY, 30.0, 1.0, surface=True)
+    direct = run_automaton(params, schedule)
+    assert first == {"R_k": json_number(direct.R_k), "steady": bool(direct.steady), "rotations": direct.rotations}
+    assert list(tmp_path.iterdir()) == [tmp_path / "surface_automata.json"]  # its checkpoint is gone
+    monkeypatch.setattr(compare, "run_automaton", lambda *a, **k: pytest.fail("ran again"))
+    assert compare.surface_kink(TINY, tmp_path, 30.0) == first
 
 
 @pytest.mark.slow
@@ -171,6 +189,38 @@ def test_free_flight_counts_the_wall_band_apart():
     inner, wall = analysis.airborne(ds, [0, 1])
     assert np.all(wall == 1.0)  # every grain at the wall is off the ground in this set-up
     assert np.all((inner > 0) & (inner < 0.1))
+
+
+def test_clearance_is_the_smallest_gap_to_any_other_grain():
+    rng = np.random.default_rng(3)
+    positions = rng.uniform(0.0, 0.02, (300, 3))
+    radii = rng.uniform(0.00135, 0.00165, 300)  # the DEM beds' ±10 % spread
+    grains = [0, 7, 150, 299]
+    expected = reference_clearance.clearance(positions.tolist(), radii.tolist(), grains)
+    assert analysis.clearance(positions, radii, grains) == pytest.approx(expected, abs=1e-15)
+    lonely = positions.copy()
+    lonely[7] = [0.5, 0.5, 0.5]  # far beyond its 8 nearest centres' reach: the search must widen to be exact
+    expected = reference_clearance.clearance(lonely.tolist(), radii.tolist(), grains)
+    assert analysis.clearance(lonely, radii, grains) == pytest.approx(expected, abs=1e-15)
+
+
+def test_separated_grains_are_those_clear_of_every_other_grain():
+    ds = _synthetic_snapshots(airborne_inside=5)
+    # the 5 interior grains touch nothing but sit in the lattice, a gap of 0 to their neighbours: not separated
+    inner, wall = analysis.airborne(ds, [0, 1], clearance_diameters=0.5)
+    assert np.all(inner == 0.0) and np.all(wall == 0.0)
+    lifted = ds.copy(deep=True)
+    d = 2.0 * float(ds.radius.mean())
+    r = np.hypot(ds.x.isel(snapshot=0).values, ds.y.isel(snapshot=0).values)
+    inside = np.flatnonzero((ds.contacts.isel(snapshot=0).values == 0) & (r <= 0.03 - 2 * d))
+    # two of the 5, two diameters apart in one row, lifted by 1.6 d: a gap of (√(1 + 1.6²) − 1) d = 0.89 d to the
+    # lattice, separated at 0.5 d, not at 1 d; the other 3 stay in the lattice
+    lifted["z"].values[:, inside[[1, 3]]] += 1.6 * d
+    separated, _ = analysis.airborne(lifted, [0, 1], clearance_diameters=0.5)
+    only_lifted = lifted.copy(deep=True)
+    only_lifted["contacts"].values[:, inside[[0, 2, 4]]] = 3
+    assert separated == pytest.approx(analysis.airborne(only_lifted, [0, 1])[0]) and np.all(separated > 0)
+    assert np.all(analysis.airborne(lifted, [0, 1], clearance_diameters=1.0)[0] == 0.0)
 
 
 def test_free_flight_over_the_last_rotations_is_the_mean_of_their_snapshots():

@@ -358,6 +358,11 @@ def build_parser():
         default=[],
         help="run the automaton at this angle too (repeatable)",
     )
+    q.add_argument(
+        "--no-surface-automata",
+        action="store_true",
+        help="leave out the whole-surface automata (the slow part); a later run without it adds them",
+    )
     for name in ("alpha", "rpm", "radius_cm", "grains", "rotations", "snapshots_per_rotation", "seed"):
         kind = int if name in ("grains", "rotations", "snapshots_per_rotation", "seed") else float
         default = getattr(_DEM_DEFAULTS, name)
@@ -619,7 +624,15 @@ def _dem(args):
     }
     run = DEMRun(**kw)
     out = dem_experiment(
-        run, args.out, theta_f, theta_err, args.np, args.checkpoint_every, progress=_tty(args), also=args.also_theta_f
+        run,
+        args.out,
+        theta_f,
+        theta_err,
+        args.np,
+        args.checkpoint_every,
+        progress=_tty(args),
+        also=args.also_theta_f,
+        surface=not args.no_surface_automata,
     )
     text = (
         f"DEM R_k = {_fmt(out['R_k_dem'])} ± {_fmt(out['R_k_dem_err'])}, automaton at theta_f = {theta_f:.1f}: "

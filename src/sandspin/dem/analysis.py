@@ -14,7 +14,10 @@ Definitions (docs/validation.md):
   the three innermost rings is;
 * **kink (slope break)**: the largest change of the outward surface angle of
   the azimuthally averaged profile (:func:`sandspin.kinks.angle_jumps`);
-* **free flight**: grains touching nothing at all.
+* **free flight**: grains touching nothing at all; **separated**: surface
+  grains touching nothing with a gap of more than a set clearance to every
+  other grain (the flowing layer's grains lose contact between collisions
+  without leaving the surface).
 
 Examples
 --------
@@ -28,6 +31,7 @@ import warnings
 
 import numpy as np
 import xarray as xr
+from scipy.spatial import cKDTree
 
 from .. import kinks
 from ..params.units import STANDARD_GRAVITY as G
@@ -153,25 +157,64 @@ def steady(history, last=4, tolerance=None):
     return spread <= (width if tolerance is None else tolerance), spread
 
 
-def airborne(ds, snaps, n_az=24, wall_band=2.0):
+def clearance(positions, radii, grains):
+    """The gap, surface to surface, between each of ``grains`` and the nearest other grain (m).
+
+    ``positions`` is ``(n, 3)`` and ``radii`` ``(n,)``, for every grain; ``grains`` indexes those to measure. The
+    nearest centres come from a k-d tree, and their number doubles until the gap found is exact: a grain beyond the
+    k-th centre lies at least that far minus the largest radius. An only grain has an infinite gap.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> clearance(np.array([[0.0, 0, 0], [3.0, 0, 0], [0, 5.0, 0]]), np.ones(3), [0, 2])
+    array([1., 3.])
+    """
+    grains = np.asarray(grains, dtype=int)
+    n = len(positions)
+    gap = np.full(grains.size, np.inf)
+    if n < 2:
+        return gap
+    r_max = float(np.max(radii))
+    todo, k = np.arange(grains.size), 8
+    while todo.size:
+        k = min(k, n)
+        mine = grains[todo]
+        dist, idx = cKDTree(positions).query(positions[mine], k=k)
+        gaps = dist - radii[mine, None] - radii[idx]
+        gaps[idx == mine[:, None]] = np.inf
+        gap[todo] = gaps.min(axis=1)
+        exact = (gap[todo] <= dist[:, -1] - radii[mine] - r_max) | (k == n)
+        todo, k = todo[~exact], 2 * k
+    return gap
+
+
+def airborne(ds, snaps, n_az=24, wall_band=2.0, clearance_diameters=0.0):
     """Surface grains touching nothing, per snapshot: ``(interior share, wall-band share)``.
 
     Grains within ``wall_band`` diameters of the wall bounce off it at every tilt; they are counted apart, as the
-    floor, and the free flight the paper sees above 70° is the share of the other surface grains in the air.
+    floor, and the free flight the paper sees above 70° is the share of the other surface grains in the air. With
+    ``clearance_diameters`` above 0 a grain counts only when it is also that many diameters clear of every other
+    grain (:func:`clearance`): separated from the surface, not only between two collisions.
     """
     d = 2.0 * float(ds.radius.mean())
     wall = float(ds.attrs["radius_cm"]) * 1e-2 - wall_band * d
+    radii = ds.radius.values
     inner, outer = [], []
     for s in snaps:
         surf = surface(ds, s, n_az)
         free = ds.contacts.isel(snapshot=s).values[surf["grain"]] == 0
+        if clearance_diameters > 0 and free.any():
+            snap = ds.isel(snapshot=s)
+            positions = np.stack([snap.x.values, snap.y.values, snap.z.values], axis=1)
+            free[free] = clearance(positions, radii, surf["grain"][free]) > clearance_diameters * d
         near = surf["r"] > wall
         inner.append(float(free[~near].mean()) if (~near).any() else float("nan"))
         outer.append(float(free[near].mean()) if near.any() else float("nan"))
     return np.asarray(inner), np.asarray(outer)
 
 
-def free_flight(ds, last=4, n_az=24, wall_band=2.0):
+def free_flight(ds, last=4, n_az=24, wall_band=2.0, clearance_diameters=0.0):
     """Free flight over the ``last`` whole rotations of ``ds`` (every snapshot of them): :func:`airborne`'s shares.
 
     Returns a dict: the interior share's mean over the snapshots, its standard error (the snapshots taken as
@@ -181,7 +224,7 @@ def free_flight(ds, last=4, n_az=24, wall_band=2.0):
     per = int(ds.attrs["snapshots_per_rotation"])
     n = ds.sizes["snapshot"]
     snaps = list(range(max(0, n - last * per), n))
-    inner, wall = airborne(ds, snaps, n_az, wall_band)
+    inner, wall = airborne(ds, snaps, n_az, wall_band, clearance_diameters)
     good = inner[np.isfinite(inner)]
     sem = float(good.std(ddof=1) / math.sqrt(good.size)) if good.size > 1 else float("nan")
     return {

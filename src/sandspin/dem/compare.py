@@ -31,11 +31,47 @@ def _automaton_setup(run, theta_f, dr_mm=0.3, theta_start=None, surface=False):
     return params, tilt_then_spin(run.alpha, run.rpm)
 
 
-def kink_of(run, theta_f, theta_start=None, surface=False):
-    """``R_k`` of the automaton in the same bucket at the same α and ω: the diameter on a 0.3 mm grid, or the
-    whole surface on its 1 mm grid; one angle or two (None when the kink is outside the bucket)."""
-    params, schedule = _automaton_setup(run, theta_f, 1.0 if surface else 0.3, theta_start, surface)
-    return json_number(run_automaton(params, schedule).R_k)
+def kink_of(run, theta_f, theta_start=None):
+    """``R_k`` of the diameter's automaton (0.3 mm grid) in the same bucket at the same α and ω, with one angle or
+    two (None when the kink is outside the bucket)."""
+    return json_number(run_automaton(*_automaton_setup(run, theta_f, 0.3, theta_start)).R_k)
+
+
+#: Where :func:`surface_kink` keeps the whole-surface automata of a run folder.
+SURFACE_AUTOMATA = "surface_automata.json"
+
+
+def surface_kink(run, folder, theta_f, theta_start=None, progress=False):
+    """The whole-surface automaton in the bucket of ``run`` (1 mm grid): ``{"R_k", "steady", "rotations"}``.
+
+    The slow part of a run's analysis (tens of minutes at 60° and above), so it keeps what it finishes: the drive
+    checkpoints into ``folder`` every rotation, so a killed one carries on, and its result is added to
+    ``folder/surface_automata.json``, where a later call finds it without running.
+    """
+    key = f"{theta_f if theta_start is None else theta_start:g}/{theta_f:g}"
+    path = os.path.join(folder, SURFACE_AUTOMATA)
+    done = _read_json(path)
+    if key not in done:
+        params, schedule = _automaton_setup(run, theta_f, 1.0, theta_start, surface=True)
+        checkpoint = os.path.join(folder, f"surface_automaton_{key.replace('/', '_')}.ckpt")
+        ds = run_automaton(params, schedule, progress=progress, checkpoint=checkpoint, checkpoint_every=1)
+        done = _read_json(path) | {
+            key: {
+                "R_k": json_number(ds.R_k),
+                "steady": bool(ds.attrs["steady"]),
+                "rotations": int(ds.attrs["rotations"]),
+            }
+        }
+        with atomic_path(path) as tmp, open(tmp, "w") as f:
+            json.dump(done, f, indent=1)
+    return done[key]
+
+
+def _read_json(path):
+    if not os.path.exists(path):
+        return {}
+    with open(path) as f:
+        return json.load(f)
 
 
 def automaton_at(run, theta_f, dr_mm=0.3):
@@ -55,13 +91,18 @@ def automaton_at(run, theta_f, dr_mm=0.3):
     }
 
 
-def dem_experiment(run, folder, theta_f, theta_f_err=0.0, ranks=1, checkpoint_every=1, progress=False, also=()):
+def dem_experiment(
+    run, folder, theta_f, theta_f_err=0.0, ranks=1, checkpoint_every=1, progress=False, also=(), surface=True
+):
     """Run (or finish) ``run`` in ``folder``, then write the two figures (with their data) and ``summary.json``.
 
     ``theta_f`` (± ``theta_f_err``) is the DEM material's angle of repose
     (:func:`sandspin.dem.repose.measure_repose`), at which the automaton and
     R_c are evaluated; ``also`` lists more angles to run the automaton at
     (e.g. the bed's failure angle, :func:`sandspin.dem.repose.measure_failure`).
+    ``surface=False`` leaves out the whole-surface automata (:func:`surface_kink`,
+    the slow part); a later call with it adds them, and those already run are
+    not run again.
 
     Every argument is checked (:func:`check_experiment`) before LAMMPS
     starts: angles are degrees, ``0 < theta_f < 90``, ``theta_f ± theta_f_err``
@@ -102,10 +143,7 @@ def dem_experiment(run, folder, theta_f, theta_f_err=0.0, ranks=1, checkpoint_ev
         "R_c_phi": float(theory.azimuthal_critical_radius(run.alpha, theta_f)),
         # the two-angle rule with each angle of ``also`` above theta_f as where avalanches start (docs/model.md)
         "R_k_automaton_two_angles": {f"{t:g}/{theta_f:g}": kink_of(run, theta_f, t) for t in also if t > theta_f},
-        "R_k_surface": kink_of(run, theta_f, surface=True),
-        "R_k_surface_two_angles": {
-            f"{t:g}/{theta_f:g}": kink_of(run, theta_f, t, surface=True) for t in also if t > theta_f
-        },
+        **(_surface_automata(run, folder, theta_f, also, progress) if surface else {}),
         "free_flight_mean": float(result.free_flight_mean),
         "free_flight_max": int(result.free_flight.max()),
         **resolution(run, snapshots, result),
@@ -121,6 +159,20 @@ def dem_experiment(run, folder, theta_f, theta_f_err=0.0, ranks=1, checkpoint_ev
     with atomic_path(os.path.join(folder, "summary.json")) as tmp, open(tmp, "w") as f:
         json.dump(summary, f, indent=2)
     return summary
+
+
+def _surface_automata(run, folder, theta_f, also, progress):
+    """The summary's whole-surface automata: at θ_f, and with each angle of ``also`` above it as θ_start."""
+    runs = {f"{theta_f:g}/{theta_f:g}": surface_kink(run, folder, theta_f, progress=progress)}
+    for t in also:
+        if t > theta_f:
+            runs[f"{t:g}/{theta_f:g}"] = surface_kink(run, folder, theta_f, t, progress)
+    one, *two = runs.items()
+    return {
+        "R_k_surface": one[1]["R_k"],
+        "R_k_surface_two_angles": {k: v["R_k"] for k, v in two},
+        "surface_automata": runs,
+    }
 
 
 def resolution(run, snapshots, result):
@@ -161,16 +213,24 @@ def _history(snapshots):
     }
 
 
+#: A surface grain in the air counts as separated from the surface when it is this many diameters clear of every
+#: other grain (docs/validation.md: fixed before the measure was computed above 45°).
+SEPARATION_DIAMETERS = 0.5
+
+
 def _free_flight(snapshots):
-    """Free flight of surface grains over the last 4 rotations (those the steadiness test looks at)."""
-    flight = free_flight(snapshots, last=4)
-    return {
-        "airborne_surface_share": json_number(flight["share"]),
-        "airborne_surface_share_err": json_number(flight["share_err"]),
-        "airborne_surface_share_max": json_number(flight["share_max"]),
-        "airborne_wall_band_share": json_number(flight["wall_band_share"]),
-        "airborne_snapshots": flight["snapshots"],
-    }
+    """Free flight of surface grains over the last 4 rotations (those the steadiness test looks at): touching
+    nothing, and separated from the surface by :data:`SEPARATION_DIAMETERS`."""
+    summary = {"separation_clearance_diameters": SEPARATION_DIAMETERS}
+    for name, clear in (("airborne", 0.0), ("separated", SEPARATION_DIAMETERS)):
+        flight = free_flight(snapshots, last=4, clearance_diameters=clear)
+        summary |= {
+            f"{name}_surface_share": json_number(flight["share"]),
+            f"{name}_surface_share_err": json_number(flight["share_err"]),
+            f"{name}_surface_share_max": json_number(flight["share_max"]),
+            f"{name}_wall_band_share": json_number(flight["wall_band_share"]),
+        }
+    return summary | {"airborne_snapshots": flight["snapshots"]}
 
 
 def check_experiment(run, folder, theta_f, theta_f_err=0.0, ranks=1, checkpoint_every=1, also=()):
