@@ -152,8 +152,11 @@ def free_flight(summaries):
 
 
 def _share(s, name):
-    share, err, top = (s[f"{name}_surface_share{k}"] for k in ("", "_err", "_max"))
-    return f"{100 * share:.2f} ± {100 * err:.2f} % ({100 * top:.2f} %)"
+    """Mean ± s.e. (max) in per cent, with a third decimal for shares below 0.1 % (the 45° floor reads 0.00
+    otherwise)."""
+    share, err, top = (100 * s[f"{name}_surface_share{k}"] for k in ("", "_err", "_max"))
+    n = 3 if share < 0.1 else 2
+    return f"{share:.{n}f} ± {err:.{n}f} % ({top:.{n}f} %)"
 
 
 def _bucket(s):
