@@ -636,7 +636,8 @@ def _dem(args):
     )
     text = (
         f"DEM R_k = {_fmt(out['R_k_dem'])} ± {_fmt(out['R_k_dem_err'])}, automaton at theta_f = {theta_f:.1f}: "
-        f"{_fmt(out['R_k_automaton'])}, R_c = {out['R_c']:.3f}; free flight {out['free_flight_mean']:.1f} grains"
+        f"{_fmt(out['R_k_automaton'])}, R_c = {out['R_c']:.3f}; free flight {out['free_flight_mean']:.1f} grains, "
+        f"a share of {_fmt(out['separated_surface_share'])} of the surface grains separated from it"
     )
     return out, text
 
