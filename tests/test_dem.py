@@ -82,10 +82,19 @@ def test_the_whole_surface_automaton_of_a_run_is_kept_and_not_run_again(tmp_path
     first = compare.surface_kink(TINY, tmp_path, 30.0)
     params, schedule = compare._automaton_setup(TINY, 30.0, 1.0, surface=True)
     direct = run_automaton(params, schedule)
-    assert first == {"R_k": json_number(direct.R_k), "steady": bool(direct.steady), "rotations": direct.rotations}
+    assert first == {
+        "R_k": json_number(direct.R_k),
+        "steady": bool(direct.steady),
+        "rotations": direct.rotations,
+        "bucket": [TINY.alpha, TINY.rpm, TINY.radius_cm],
+    }
     assert list(tmp_path.iterdir()) == [tmp_path / "surface_automata.json"]  # its checkpoint is gone
+    real = compare.run_automaton
     monkeypatch.setattr(compare, "run_automaton", lambda *a, **k: pytest.fail("ran again"))
     assert compare.surface_kink(TINY, tmp_path, 30.0) == first
+    # another bucket in the same folder is not taken for it
+    monkeypatch.setattr(compare, "run_automaton", real)
+    assert compare.surface_kink(TINY.replace(alpha=30.0), tmp_path, 30.0)["bucket"][0] == 30.0
 
 
 @pytest.mark.slow

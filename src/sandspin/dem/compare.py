@@ -42,16 +42,17 @@ SURFACE_AUTOMATA = "surface_automata.json"
 
 
 def surface_kink(run, folder, theta_f, theta_start=None, progress=False):
-    """The whole-surface automaton in the bucket of ``run`` (1 mm grid): ``{"R_k", "steady", "rotations"}``.
+    """The whole-surface automaton in the bucket of ``run`` (1 mm grid): ``{"R_k", "steady", "rotations", "bucket"}``.
 
     The slow part of a run's analysis (tens of minutes at 60° and above), so it keeps what it finishes: the drive
     checkpoints into ``folder`` every rotation, so a killed one carries on, and its result is added to
-    ``folder/surface_automata.json``, where a later call finds it without running.
+    ``folder/surface_automata.json``, where a later call in the same bucket (α, ω, radius) finds it without running.
     """
     key = f"{theta_f if theta_start is None else theta_start:g}/{theta_f:g}"
+    bucket = [run.alpha, run.rpm, run.radius_cm]
     path = os.path.join(folder, SURFACE_AUTOMATA)
     done = _read_json(path)
-    if key not in done:
+    if done.get(key, {}).get("bucket") != bucket:
         params, schedule = _automaton_setup(run, theta_f, 1.0, theta_start, surface=True)
         checkpoint = os.path.join(folder, f"surface_automaton_{key.replace('/', '_')}.ckpt")
         ds = run_automaton(params, schedule, progress=progress, checkpoint=checkpoint, checkpoint_every=1)
@@ -60,6 +61,7 @@ def surface_kink(run, folder, theta_f, theta_start=None, progress=False):
                 "R_k": json_number(ds.R_k),
                 "steady": bool(ds.attrs["steady"]),
                 "rotations": int(ds.attrs["rotations"]),
+                "bucket": bucket,
             }
         }
         with atomic_path(path) as tmp, open(tmp, "w") as f:
