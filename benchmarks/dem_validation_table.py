@@ -31,6 +31,13 @@ def _pairs(d):
     return ", ".join(f"{fmt(v)} ({k})" for k, v in d.items()) or "—"
 
 
+def _dem_kink(s):
+    """The DEM border ± its uncertainty; None means the fluid-like share never falls below ½: no kink inside."""
+    if s["R_k_dem"] is None:
+        return f"none inside the bucket: fluid-like to the wall (R > {s['R_wall']:.2f})"
+    return f"{fmt(s['R_k_dem'])} ± {fmt(s['R_k_dem_err'])}"
+
+
 def _surface(s, one):
     """The whole-surface automaton's kink at θ_f (``one``) or with two angles; "not run" when the run left it out,
     and flagged when its drive ended unsteady (summaries kept before ``surface_automata`` do not say)."""
@@ -67,7 +74,7 @@ def tables(summaries):
         name = _name(s)
         also = {k: v["R_k"] for k, v in s.get("automaton_at", {}).items()}
         kink.append(
-            f"| {name} | {fmt(s['R_k_dem'])} ± {fmt(s['R_k_dem_err'])} | {fmt(s['R_k_automaton'])} "
+            f"| {name} | {_dem_kink(s)} | {fmt(s['R_k_automaton'])} "
             f"(θ_f = {s['theta_f_dem']:g}°) | {_pairs(also)} | {_pairs(s.get('R_k_automaton_two_angles', {}))} "
             f"| {_surface(s, one=True)} | {_surface(s, one=False)} | {s['R_c']:.2f} "
             f"| {fmt(s.get('R_c_phi'))} |"
@@ -104,12 +111,16 @@ def convergence(summaries):
         if c is None or "R_k_by_rotation" not in s:
             continue
         err = (c["R_k_dem_err"] ** 2 + s["R_k_dem_err"] ** 2) ** 0.5
-        moved = s["R_k_dem"] - c["R_k_dem"]
+        if s["R_k_dem"] is None:
+            moved_text = f"out of the bucket: at least {s['R_wall'] - c['R_k_dem']:+.2f}"
+        else:
+            moved = s["R_k_dem"] - c["R_k_dem"]
+            moved_text = f"{moved:+.2f} ({moved / err:+.1f} σ)"
         rows.append(
             f"| {s['alpha']:g}° | {fmt(c['R_k_dem'])} ± {fmt(c['R_k_dem_err'])} "
-            f"| {fmt(s['R_k_dem'])} ± {fmt(s['R_k_dem_err'])} "
+            f"| {_dem_kink(s)} "
             f"| {s['grains_simulated']}, {10 * s['g_over_omega2_cm'] / s['grain_mm']:.1f} "
-            f"| {moved:+.2f} ({moved / err:+.1f} σ) |"
+            f"| {moved_text} |"
         )
     return "\n".join(rows)
 

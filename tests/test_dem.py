@@ -255,3 +255,26 @@ def test_the_summary_says_how_well_the_bucket_resolves_the_kink():
     assert out["bucket_over_kink"] == pytest.approx(0.03 / float(result.r_k))
     assert out["bed_depth_at_axis_grains"] == pytest.approx((0.01 + 0.0015) / 0.003)
     assert out["R_wall"] == pytest.approx(0.03 * (2 * math.pi * 2) ** 2 / 9.81)
+
+
+def test_the_profile_figure_says_when_there_is_no_kink_and_keeps_the_grains_readable():
+    from sandspin.figures.dem import plot_dem_profile
+
+    r = np.linspace(0.0015, 0.0855, 29)
+    fluid = xr.Dataset(
+        {
+            "profile": ("r", 0.5 * r),
+            "mobile_fraction": ("r", np.ones(29)),
+            "r_k": ((), np.nan),
+            "r_k_err": ((), 0.0015),
+            "R_k": ((), np.nan),
+            "R_k_err": ((), 0.03),
+        },
+        coords={"r": r},
+    )
+    column = np.where(r > 0.084, 1.8, 0.5 * r)  # the automaton's column at the wall, metres above the grains
+    fig = plot_dem_profile(fluid, {"r": r, "h": column, "r_k": 0.06, "R_k": 1.32, "label": "automaton"})
+    ax = fig.axes[0]
+    assert "no kink: fluid-like to the wall" in ax.get_title()
+    dem = 100 * (0.5 * r - (0.5 * r).mean())
+    assert ax.get_ylim()[1] == pytest.approx(dem.max() + (dem.max() - dem.min()))

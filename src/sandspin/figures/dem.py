@@ -55,7 +55,8 @@ def plot_dem_profile(analysis, automaton=None):
     r = 100 * analysis.r.values
     profile = 100 * analysis.profile.values
     ok = np.isfinite(profile)
-    ax.plot(r[ok], profile[ok] - np.nanmean(profile), "o-", color="k", ms=3, label="DEM (grains)")
+    dem = profile[ok] - np.nanmean(profile)
+    ax.plot(r[ok], dem, "o-", color="k", ms=3, label="DEM (grains)")
     if automaton is not None:
         ax.plot(
             100 * automaton["r"],
@@ -66,6 +67,19 @@ def plot_dem_profile(analysis, automaton=None):
         )
         if math.isfinite(automaton["r_k"]):
             ax.axvline(100 * automaton["r_k"], color="tab:blue", ls="--", lw=1)
+        # the automaton's column at the wall can rise tens of times higher than the grains: keep the grains readable
+        h = 100 * (automaton["h"] - automaton["h"].mean())
+        span = dem.max() - dem.min()
+        top = dem.max() + span
+        if h.max() > top:
+            ax.set_ylim(min(dem.min(), h.min()) - 0.1 * span, top)
+            ax.annotate(
+                f"automaton off scale at the wall: {h.max():.0f} cm",
+                (0.3, 0.93),
+                xycoords="axes fraction",
+                fontsize=8,
+                color="tab:blue",
+            )
     for a in (ax, bx):
         if math.isfinite(float(analysis.r_k)):
             a.axvspan(
@@ -77,9 +91,15 @@ def plot_dem_profile(analysis, automaton=None):
             a.axvline(100 * float(analysis.r_k), color="tab:red", ls=":", lw=1.5)
     ax.set_ylabel("height − its mean (cm)")
     ax.legend(fontsize=8)
+    R_k = float(analysis.R_k)
+    if math.isnan(R_k):
+        kink = "no kink: fluid-like to the wall"
+    elif R_k == 0:
+        kink = "no fluid-like centre"
+    else:
+        kink = f"kink R_k = {R_k:.2f} ± {float(analysis.R_k_err):.2f} (red)"
     ax.set_title(
-        f"Profiles: DEM kink R_k = {float(analysis.R_k):.2f} ± {float(analysis.R_k_err):.2f} (red)"
-        + (f", automaton {automaton['R_k']:.2f} (blue)" if automaton is not None else ""),
+        f"Profiles: DEM {kink}" + (f", automaton {automaton['R_k']:.2f} (blue)" if automaton is not None else ""),
         fontsize=9,
     )
     bx.plot(r, analysis.mobile_fraction.values, "o-", color="tab:orange", ms=3)
