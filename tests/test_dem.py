@@ -51,6 +51,27 @@ def test_bad_dem_parameters():
         DEMMaterial(friction=-1)
 
 
+def test_a_folder_holding_another_run_is_refused_before_anything_runs(tmp_path):
+    from sandspin.dem.bucket import RUN_RECORD, _claim_folder, run_bucket
+
+    _claim_folder(TINY, tmp_path)
+    record = json.loads((tmp_path / RUN_RECORD).read_text())
+    assert record["grains"] == 300 and "rotations" not in record
+    _claim_folder(TINY.replace(rotations=3), tmp_path)  # more rotations extend the same run
+    with pytest.raises(ValueError, match="it holds the chunks of a run with grains = 300, not 400") as err:
+        run_bucket(TINY.replace(grains=400), tmp_path)
+    assert err.value.parameter == "folder"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [RUN_RECORD]  # nothing run, nothing written
+    assert json.loads((tmp_path / RUN_RECORD).read_text()) == record
+    args = ["--grains", "300", "--radius-cm", "1.5", "--rotations", "1", "--alpha", "60", "--theta-f", "30"]
+    cli = subprocess.run(
+        [sys.executable, "-m", "sandspin", "dem", "run", "--out", str(tmp_path), *args],
+        capture_output=True,
+        text=True,
+    )
+    assert cli.returncode == 2 and "alpha = 45.0, not 60.0" in cli.stderr and "Traceback" not in cli.stderr
+
+
 @pytest.mark.slow
 @needs_lammps
 def test_bucket_pipeline_runs_resumes_and_reports(tmp_path):

@@ -1,6 +1,7 @@
-"""Writing files so that each one is complete or absent."""
+"""Writing files so that each one is complete or absent, and reading back the small JSON ones."""
 
 import contextlib
+import json
 import os
 import tempfile
 
@@ -50,3 +51,17 @@ def check_folder(name, path):
     folder = os.path.dirname(os.path.abspath(os.fspath(path)))
     if not os.path.isdir(folder):
         raise ValueError(f"{name} = {os.fspath(path)!r} is not allowed: its folder {folder!r} does not exist")
+
+
+def read_json(path):
+    """The JSON document at ``path``, or ``{}`` where there is none yet (a record a resumed run adds to).
+
+    Examples
+    --------
+    >>> read_json("/no/such/record.json")
+    {}
+    """
+    if not os.path.exists(path):
+        return {}
+    with open(path) as f:
+        return json.load(f)

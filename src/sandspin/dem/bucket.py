@@ -24,7 +24,8 @@ import time
 import numpy as np
 import xarray as xr
 
-from .._io import atomic_path
+from .._io import atomic_path, read_json
+from .._validate import ParameterError
 from .._version import __version__
 from ..params.units import STANDARD_GRAVITY as G
 from .engine import run_script
@@ -171,6 +172,7 @@ def run_bucket(run, folder, ranks=1, checkpoint_every=1, progress=False):
     if not isinstance(run, DEMRun):
         raise ValueError(f"run = {run!r} is not allowed: give a DEMRun")
     os.makedirs(folder, exist_ok=True)
+    _claim_folder(run, folder)
     dt, per_snapshot = timestep(run)
     chunks = _chunks(run, dt, per_snapshot, checkpoint_every)
     end_time = chunks[-1][1] + chunks[-1][3] * dt
@@ -202,12 +204,42 @@ def run_bucket(run, folder, ranks=1, checkpoint_every=1, progress=False):
     return ds
 
 
+#: The parameters of the run whose chunks a folder holds, written before the first chunk.
+RUN_RECORD = "run.json"
+
+
+def _claim_folder(run, folder):
+    """Refuse ``folder`` when its chunks belong to another run; else record ``run`` there.
+
+    A resumed run reuses every restart it finds, so they must come from the same bucket, grains and material:
+    every parameter but the rotations (more rotations extend a run) must match the record. A folder with
+    restarts and no record (made before records were kept) is taken as it is, and recorded.
+    """
+    path = os.path.join(folder, RUN_RECORD)
+    mine = json.loads(json.dumps({k: v for k, v in run.as_attrs().items() if k != "rotations"}))
+    kept = read_json(path)
+    changed = [k for k in mine if k in kept and kept[k] != mine[k]]
+    if changed:
+        k = changed[0]
+        allowed = f"an empty folder, or one holding the same run ({k} = {kept[k]!r}; only rotations may change)"
+        raise ParameterError(
+            f"folder = {os.fspath(folder)!r} is not allowed: it holds the chunks of a run with {k} = {kept[k]!r}, "
+            f"not {mine[k]!r}; give {allowed}",
+            "folder",
+            os.fspath(folder),
+            allowed,
+        )
+    if kept != mine:
+        with atomic_path(path) as tmp, open(tmp, "w") as f:
+            json.dump(mine, f, indent=1)
+
+
 class _Timings:
     """Wall time and steps of every chunk, kept in ``timings.json`` across resumed runs."""
 
     def __init__(self, path):
         self.path = path
-        self.data = json.load(open(path)) if os.path.exists(path) else {}
+        self.data = read_json(path)
 
     @contextlib.contextmanager
     def chunk(self, name, steps, ranks):
@@ -221,7 +253,7 @@ class _Timings:
 def cost(folder, grains):
     """Wall time (s), steps and µs per grain-step of the chunks run in ``folder``, from ``timings.json``."""
     path = os.path.join(folder, "timings.json")
-    data = json.load(open(path)) if os.path.exists(path) else {}
+    data = read_json(path)
     wall = sum(c["wall_s"] for c in data.values())
     steps = sum(c["steps"] for c in data.values())
     ranks = sorted({c["ranks"] for c in data.values()})

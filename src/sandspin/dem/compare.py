@@ -6,7 +6,7 @@ import os
 import numpy as np
 
 from .. import theory
-from .._io import atomic_path
+from .._io import atomic_path, read_json
 from .._validate import ParameterError, check_int, check_number
 from ..materials import Material
 from ..params import ExperimentParams, SurfaceExperimentParams
@@ -51,12 +51,12 @@ def surface_kink(run, folder, theta_f, theta_start=None, progress=False):
     key = f"{theta_f if theta_start is None else theta_start:g}/{theta_f:g}"
     bucket = [run.alpha, run.rpm, run.radius_cm]
     path = os.path.join(folder, SURFACE_AUTOMATA)
-    done = _read_json(path)
+    done = read_json(path)
     if done.get(key, {}).get("bucket") != bucket:
         params, schedule = _automaton_setup(run, theta_f, 1.0, theta_start, surface=True)
         checkpoint = os.path.join(folder, f"surface_automaton_{key.replace('/', '_')}.ckpt")
         ds = run_automaton(params, schedule, progress=progress, checkpoint=checkpoint, checkpoint_every=1)
-        done = _read_json(path) | {
+        done = read_json(path) | {
             key: {
                 "R_k": json_number(ds.R_k),
                 "steady": bool(ds.attrs["steady"]),
@@ -67,13 +67,6 @@ def surface_kink(run, folder, theta_f, theta_start=None, progress=False):
         with atomic_path(path) as tmp, open(tmp, "w") as f:
             json.dump(done, f, indent=1)
     return done[key]
-
-
-def _read_json(path):
-    if not os.path.exists(path):
-        return {}
-    with open(path) as f:
-        return json.load(f)
 
 
 def automaton_at(run, theta_f, dr_mm=0.3):
