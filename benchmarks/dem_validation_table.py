@@ -80,13 +80,18 @@ def tables(summaries):
             f"| {fmt(s.get('R_c_phi'))} |"
         )
         if "R_k_by_rotation" in s:
-            last = ", ".join(fmt(v) for v in s["R_k_by_rotation"][-4:])
+            last4 = s["R_k_by_rotation"][-4:]
+            last = ", ".join(fmt(v) for v in last4)
+            if all(v is None for v in last4):  # no border inside the bucket: nothing to be steady
+                steady = "— (border outside the bucket after each)"
+            else:
+                steady = f"{'yes' if s['steady_last_4'] else 'no'} (spread {fmt(s['spread_last_4_cm'])} cm)"
             grid.append(
                 f"| {name} | {s['grain_mm']:.1f} mm | {s['rpm']:g}, {s['g_over_omega2_cm']:.2f} cm "
                 f"| {s['radius_cm']:g} cm ({s['R_wall']:.2f}) | {s['grains_simulated']} | {s['rotation'][-1]} "
                 f"| {fmt(s['grains_axis_to_kink'], 1)} | {fmt(s['bucket_over_kink'])} "
-                f"| {s['bed_depth_at_axis_grains']:.1f} grains | {last} | {'yes' if s['steady_last_4'] else 'no'} "
-                f"(spread {fmt(s['spread_last_4_cm'])} cm) | {s['cost_wall_s'] / 60:.0f} min, "
+                f"| {s['bed_depth_at_axis_grains']:.1f} grains | {last} | {steady} "
+                f"| {s['cost_wall_s'] / 60:.0f} min, "
                 f"{','.join(map(str, s['cost_ranks']))} ranks |"
             )
     return {
