@@ -164,6 +164,14 @@ def free_flight(summaries):
         rows.append(
             f"\nSeparation above the floor ({100 * floor['separated_surface_share']:.3f} % at 45°) starts {where}."
         )
+    settling = [
+        f"- {_name(s)}: {', '.join(f'{100 * v:.1f}' for v in s['separated_surface_share_by_rotation'])} %"
+        for s in resolved
+        if "separated_surface_share_by_rotation" in s
+    ]
+    if settling:
+        rows.append("\nThe separated share rotation by rotation, from the first (each over its snapshots):\n")
+        rows.extend(settling)
     return "\n".join(rows)
 
 

@@ -262,6 +262,12 @@ def test_free_flight_over_the_last_rotations_is_the_mean_of_their_snapshots():
     # the standard error of the mean over the 16 snapshots, taken as independent
     assert flight["share_err"] == pytest.approx(inner.std(ddof=1) / 4.0)
     assert flight["wall_band_share"] == 1.0  # every grain at the wall is off the ground in this set-up
+    # rotation by rotation: more grains leave the surface in the third rotation only (snapshots 8-11)
+    ds["contacts"].values[8:12, : ds.sizes["grain"] // 2] = 0
+    by_rotation = analysis.free_flight(ds, last=4)["by_rotation"]
+    each = [analysis.airborne(ds, range(4 * k, 4 * k + 4))[0].mean() for k in range(6)]
+    assert by_rotation == pytest.approx(each) and len(by_rotation) == 6
+    assert by_rotation[2] > 5 * max(by_rotation[1], by_rotation[3])
 
 
 def test_the_summary_says_how_well_the_bucket_resolves_the_kink():

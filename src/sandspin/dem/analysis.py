@@ -219,12 +219,15 @@ def free_flight(ds, last=4, n_az=24, wall_band=2.0, clearance_diameters=0.0):
 
     Returns a dict: the interior share's mean over the snapshots, its standard error (the snapshots taken as
     independent: one is an eighth of a rotation, some 50 ms at 141 rpm, after the one before, longer than a hop of
-    a few grain diameters lasts), its largest value, the wall band's mean share, and how many snapshots it used.
+    a few grain diameters lasts), its largest value, the wall band's mean share, and how many snapshots it used;
+    and ``by_rotation``, the interior share's mean over each whole rotation of ``ds`` from the first, to tell
+    whether the share has settled.
     """
     per = int(ds.attrs["snapshots_per_rotation"])
     n = ds.sizes["snapshot"]
-    snaps = list(range(max(0, n - last * per), n))
-    inner, wall = airborne(ds, snaps, n_az, wall_band, clearance_diameters)
+    every, wall_every = airborne(ds, range(n), n_az, wall_band, clearance_diameters)
+    first = max(0, n - last * per)
+    inner, wall = every[first:], wall_every[first:]
     good = inner[np.isfinite(inner)]
     sem = float(good.std(ddof=1) / math.sqrt(good.size)) if good.size > 1 else float("nan")
     return {
@@ -232,7 +235,8 @@ def free_flight(ds, last=4, n_az=24, wall_band=2.0, clearance_diameters=0.0):
         "share_err": sem,
         "share_max": float(good.max()) if good.size else float("nan"),
         "wall_band_share": float(np.nanmean(wall)),
-        "snapshots": len(snaps),
+        "snapshots": n - first,
+        "by_rotation": [float(np.nanmean(every[k * per : (k + 1) * per])) for k in range(n // per)],
     }
 
 

@@ -214,8 +214,8 @@ SEPARATION_DIAMETERS = 0.5
 
 
 def _free_flight(snapshots):
-    """Free flight of surface grains over the last 4 rotations (those the steadiness test looks at): touching
-    nothing, and separated from the surface by :data:`SEPARATION_DIAMETERS`."""
+    """Free flight of surface grains over the last 4 rotations (those the steadiness test looks at), and rotation by
+    rotation: touching nothing, and separated from the surface by :data:`SEPARATION_DIAMETERS`."""
     summary = {"separation_clearance_diameters": SEPARATION_DIAMETERS}
     for name, clear in (("airborne", 0.0), ("separated", SEPARATION_DIAMETERS)):
         flight = free_flight(snapshots, last=4, clearance_diameters=clear)
@@ -224,6 +224,7 @@ def _free_flight(snapshots):
             f"{name}_surface_share_err": json_number(flight["share_err"]),
             f"{name}_surface_share_max": json_number(flight["share_max"]),
             f"{name}_wall_band_share": json_number(flight["wall_band_share"]),
+            f"{name}_surface_share_by_rotation": [json_number(round(v, 5)) for v in flight["by_rotation"]],
         }
     return summary | {"airborne_snapshots": flight["snapshots"]}
 
