@@ -4,6 +4,9 @@
     python benchmarks/dem_validation_table.py --write    # and write them into docs/validation.md
     python benchmarks/dem_validation_table.py --keep DIR # copy DIR/summary.json into docs/data/dem/ first
 
+A kept summary takes the whole-surface automata finished since it was written from ``DIR/surface_automata.json``
+(``compare.surface_kink`` adds each drive there as it ends; the summary has them only once all have ended).
+
 The first table sets each run's kink beside the automata and the critical radii; the second says how well the run
 resolves it; the third sets it beside the coarse run at the same α (``docs/data/dem_coarse_14k.json``); the fourth is
 the free flight of surface grains against α (touching nothing, and separated from the surface), above the
@@ -51,7 +54,7 @@ def _surface(s, one):
     for key, a in items[:1] if one else items[1:]:
         notes = ([] if one else [key]) + ([] if a["steady"] else [f"not steady after {a['rotations']} rotations"])
         cells.append(fmt(a["R_k"]) + (f" ({', '.join(notes)})" if notes else ""))
-    return ", ".join(cells) or "—"
+    return ", ".join(cells) or "not run"
 
 
 def _name(s):
@@ -187,6 +190,24 @@ def _bucket(s):
     return s["rpm"], s["radius_cm"], round(s["grain_mm"], 1)
 
 
+def _add_surface_automata(s, folder):
+    """Put the whole-surface automata of ``folder/surface_automata.json`` run in this bucket into summary ``s``, with
+    the keys ``dem_experiment`` gives them (the one at θ_f first, then those with two angles)."""
+    path = os.path.join(folder, "surface_automata.json")
+    if not os.path.exists(path):
+        return
+    with open(path) as f:
+        done = json.load(f)
+    bucket = [s["alpha"], s["rpm"], s["radius_cm"]]
+    runs = s.get("surface_automata", {}) | {k: v for k, v in done.items() if v["bucket"] == bucket}
+    one = f"{s['theta_f_dem']:g}/{s['theta_f_dem']:g}"
+    if one not in runs:
+        return
+    s["surface_automata"] = {one: runs[one]} | {k: v for k, v in runs.items() if k != one}
+    s["R_k_surface"] = runs[one]["R_k"]
+    s["R_k_surface_two_angles"] = {k: v["R_k"] for k, v in runs.items() if k != one}
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--write", action="store_true", help="write the tables into docs/validation.md")
@@ -197,6 +218,7 @@ def main():
         with open(os.path.join(folder, "summary.json")) as f:
             s = json.load(f)
         s.pop("folder", None)  # a path on the machine that ran it
+        _add_surface_automata(s, folder)
         name = f"a{s['alpha']:g}_{s['grains']}.json"
         with open(os.path.join(DATA, name + ".part"), "w") as f:
             json.dump(s, f, indent=1)
