@@ -21,6 +21,8 @@ import shutil
 
 from _common import ROOT, write_section
 
+from sandspin.dem.compare import SURFACE_AUTOMATA, surface_summary
+
 DATA = os.path.join(ROOT, "docs", "data", "dem")
 COARSE = os.path.join(ROOT, "docs", "data", "dem_coarse_14k.json")
 FLOOR_ALPHA = 45.0  # no grain leaves the surface there, in the paper or in the coarse runs
@@ -193,19 +195,15 @@ def _bucket(s):
 def _add_surface_automata(s, folder):
     """Put the whole-surface automata of ``folder/surface_automata.json`` run in this bucket into summary ``s``, with
     the keys ``dem_experiment`` gives them (the one at θ_f first, then those with two angles)."""
-    path = os.path.join(folder, "surface_automata.json")
+    path = os.path.join(folder, SURFACE_AUTOMATA)
     if not os.path.exists(path):
         return
     with open(path) as f:
         done = json.load(f)
     bucket = [s["alpha"], s["rpm"], s["radius_cm"]]
     runs = s.get("surface_automata", {}) | {k: v for k, v in done.items() if v["bucket"] == bucket}
-    one = f"{s['theta_f_dem']:g}/{s['theta_f_dem']:g}"
-    if one not in runs:
-        return
-    s["surface_automata"] = {one: runs[one]} | {k: v for k, v in runs.items() if k != one}
-    s["R_k_surface"] = runs[one]["R_k"]
-    s["R_k_surface_two_angles"] = {k: v["R_k"] for k, v in runs.items() if k != one}
+    if f"{s['theta_f_dem']:g}/{s['theta_f_dem']:g}" in runs:
+        s.update(surface_summary(runs, s["theta_f_dem"]))
 
 
 def main():

@@ -162,11 +162,26 @@ def _surface_automata(run, folder, theta_f, also, progress):
     for t in also:
         if t > theta_f:
             runs[f"{t:g}/{theta_f:g}"] = surface_kink(run, folder, theta_f, t, progress)
-    one, *two = runs.items()
+    return surface_summary(runs, theta_f)
+
+
+def surface_summary(runs, theta_f):
+    """A summary's keys for the whole-surface automata ``runs`` (:func:`surface_kink` results keyed
+    ``"θ_start/θ_f"``, the one-angle drive ``"θ_f/θ_f"`` among them): that one first, then those with two angles.
+
+    Examples
+    --------
+    >>> runs = {"42.6/34.5": {"R_k": 1.4}, "34.5/34.5": {"R_k": 1.47}}
+    >>> s = surface_summary(runs, 34.5)
+    >>> s["R_k_surface"], s["R_k_surface_two_angles"], list(s["surface_automata"])
+    (1.47, {'42.6/34.5': 1.4}, ['34.5/34.5', '42.6/34.5'])
+    """
+    one = f"{theta_f:g}/{theta_f:g}"
+    two = {k: v for k, v in runs.items() if k != one}
     return {
-        "R_k_surface": one[1]["R_k"],
-        "R_k_surface_two_angles": {k: v["R_k"] for k, v in two},
-        "surface_automata": runs,
+        "R_k_surface": runs[one]["R_k"],
+        "R_k_surface_two_angles": {k: v["R_k"] for k, v in two.items()},
+        "surface_automata": {one: runs[one]} | two,
     }
 
 
