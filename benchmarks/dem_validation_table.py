@@ -21,7 +21,7 @@ import shutil
 
 from _common import ROOT, write_section
 
-from sandspin.dem.compare import SURFACE_AUTOMATA, surface_summary
+from sandspin.dem.compare import SURFACE_AUTOMATA, angle_key, surface_summary
 
 DATA = os.path.join(ROOT, "docs", "data", "dem")
 COARSE = os.path.join(ROOT, "docs", "data", "dem_coarse_14k.json")
@@ -202,7 +202,7 @@ def _add_surface_automata(s, folder):
         done = json.load(f)
     bucket = [s["alpha"], s["rpm"], s["radius_cm"]]
     runs = s.get("surface_automata", {}) | {k: v for k, v in done.items() if v["bucket"] == bucket}
-    if f"{s['theta_f_dem']:g}/{s['theta_f_dem']:g}" in runs:
+    if angle_key(s["theta_f_dem"]) in runs:
         s.update(surface_summary(runs, s["theta_f_dem"]))
 
 

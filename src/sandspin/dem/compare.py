@@ -37,6 +37,17 @@ def kink_of(run, theta_f, theta_start=None):
     return json_number(run_automaton(*_automaton_setup(run, theta_f, 0.3, theta_start)).R_k)
 
 
+def angle_key(theta_f, theta_start=None):
+    """The key ``"θ_start/θ_f"`` under which a summary keeps an automaton's result (``θ_start = θ_f`` with one angle).
+
+    Examples
+    --------
+    >>> angle_key(34.5), angle_key(34.5, 42.6)
+    ('34.5/34.5', '42.6/34.5')
+    """
+    return f"{theta_f if theta_start is None else theta_start:g}/{theta_f:g}"
+
+
 #: Where :func:`surface_kink` keeps the whole-surface automata of a run folder.
 SURFACE_AUTOMATA = "surface_automata.json"
 
@@ -48,7 +59,7 @@ def surface_kink(run, folder, theta_f, theta_start=None, progress=False):
     checkpoints into ``folder`` every rotation, so a killed one carries on, and its result is added to
     ``folder/surface_automata.json``, where a later call in the same bucket (α, ω, radius) finds it without running.
     """
-    key = f"{theta_f if theta_start is None else theta_start:g}/{theta_f:g}"
+    key = angle_key(theta_f, theta_start)
     bucket = [run.alpha, run.rpm, run.radius_cm]
     path = os.path.join(folder, SURFACE_AUTOMATA)
     done = read_json(path)
@@ -137,7 +148,7 @@ def dem_experiment(
         "R_c_range": [min(spread), max(spread)],
         "R_c_phi": float(theory.azimuthal_critical_radius(run.alpha, theta_f)),
         # the two-angle rule with each angle of ``also`` above theta_f as where avalanches start (docs/model.md)
-        "R_k_automaton_two_angles": {f"{t:g}/{theta_f:g}": kink_of(run, theta_f, t) for t in also if t > theta_f},
+        "R_k_automaton_two_angles": {angle_key(theta_f, t): kink_of(run, theta_f, t) for t in also if t > theta_f},
         **(_surface_automata(run, folder, theta_f, also, progress) if surface else {}),
         "free_flight_mean": float(result.free_flight_mean),
         "free_flight_max": int(result.free_flight.max()),
@@ -158,10 +169,10 @@ def dem_experiment(
 
 def _surface_automata(run, folder, theta_f, also, progress):
     """The summary's whole-surface automata: at θ_f, and with each angle of ``also`` above it as θ_start."""
-    runs = {f"{theta_f:g}/{theta_f:g}": surface_kink(run, folder, theta_f, progress=progress)}
+    runs = {angle_key(theta_f): surface_kink(run, folder, theta_f, progress=progress)}
     for t in also:
         if t > theta_f:
-            runs[f"{t:g}/{theta_f:g}"] = surface_kink(run, folder, theta_f, t, progress)
+            runs[angle_key(theta_f, t)] = surface_kink(run, folder, theta_f, t, progress)
     return surface_summary(runs, theta_f)
 
 
@@ -176,7 +187,7 @@ def surface_summary(runs, theta_f):
     >>> s["R_k_surface"], s["R_k_surface_two_angles"], list(s["surface_automata"])
     (1.47, {'42.6/34.5': 1.4}, ['34.5/34.5', '42.6/34.5'])
     """
-    one = f"{theta_f:g}/{theta_f:g}"
+    one = angle_key(theta_f)
     two = {k: v for k, v in runs.items() if k != one}
     return {
         "R_k_surface": runs[one]["R_k"],
