@@ -21,6 +21,7 @@ import shutil
 
 from _common import ROOT, write_section
 
+from sandspin._io import read_json
 from sandspin.dem.compare import SURFACE_AUTOMATA, angle_key, surface_summary
 
 DATA = os.path.join(ROOT, "docs", "data", "dem")
@@ -195,11 +196,7 @@ def _bucket(s):
 def _add_surface_automata(s, folder):
     """Put the whole-surface automata of ``folder/surface_automata.json`` run in this bucket into summary ``s``, with
     the keys ``dem_experiment`` gives them (the one at θ_f first, then those with two angles)."""
-    path = os.path.join(folder, SURFACE_AUTOMATA)
-    if not os.path.exists(path):
-        return
-    with open(path) as f:
-        done = json.load(f)
+    done = read_json(os.path.join(folder, SURFACE_AUTOMATA))
     bucket = [s["alpha"], s["rpm"], s["radius_cm"]]
     runs = s.get("surface_automata", {}) | {k: v for k, v in done.items() if v["bucket"] == bucket}
     if angle_key(s["theta_f_dem"]) in runs:
