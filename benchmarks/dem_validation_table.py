@@ -22,7 +22,8 @@ import shutil
 from _common import ROOT, write_section
 
 from sandspin._io import read_json
-from sandspin.dem.compare import SURFACE_AUTOMATA, angle_key, surface_summary
+from sandspin.dem.compare import SURFACE_AUTOMATA, angle_key, surface_kink_so_far, surface_summary
+from sandspin.dem.params import DEMRun
 
 DATA = os.path.join(ROOT, "docs", "data", "dem")
 COARSE = os.path.join(ROOT, "docs", "data", "dem_coarse_14k.json")
@@ -46,7 +47,8 @@ def _dem_kink(s):
 
 def _surface(s, one):
     """The whole-surface automaton's kink at θ_f (``one``) or with two angles; "not run" when the run left it out,
-    and flagged when its drive ended unsteady (summaries kept before ``surface_automata`` do not say)."""
+    and flagged when its drive ended unsteady (summaries kept before ``surface_automata`` do not say) or was
+    stopped before its end."""
     if "R_k_surface" not in s:
         return "not run"
     runs = s.get("surface_automata")
@@ -55,7 +57,13 @@ def _surface(s, one):
     items = list(runs.items())
     cells = []
     for key, a in items[:1] if one else items[1:]:
-        notes = ([] if one else [key]) + ([] if a["steady"] else [f"not steady after {a['rotations']} rotations"])
+        if not a.get("finished", True):
+            state = f"unfinished: stopped after {a['rotations']} rotations"
+        elif not a["steady"]:
+            state = f"not steady after {a['rotations']} rotations"
+        else:
+            state = None
+        notes = ([] if one else [key]) + ([state] if state else [])
         cells.append(fmt(a["R_k"]) + (f" ({', '.join(notes)})" if notes else ""))
     return ", ".join(cells) or "not run"
 
@@ -195,12 +203,24 @@ def _bucket(s):
 
 def _add_surface_automata(s, folder):
     """Put the whole-surface automata of ``folder/surface_automata.json`` run in this bucket into summary ``s``, with
-    the keys ``dem_experiment`` gives them (the one at θ_f first, then those with two angles)."""
+    the keys ``dem_experiment`` gives them (the one at θ_f first, then those with two angles).
+
+    A two-angle drive that has not finished but left its checkpoint in ``folder`` goes in with what it has found so
+    far (``compare.surface_kink_so_far``), flagged unfinished."""
     done = read_json(os.path.join(folder, SURFACE_AUTOMATA))
     bucket = [s["alpha"], s["rpm"], s["radius_cm"]]
     runs = s.get("surface_automata", {}) | {k: v for k, v in done.items() if v["bucket"] == bucket}
-    if angle_key(s["theta_f_dem"]) in runs:
-        s.update(surface_summary(runs, s["theta_f_dem"]))
+    run = DEMRun(alpha=s["alpha"], rpm=s["rpm"], radius_cm=s["radius_cm"], grains=s["grains"])
+    theta_f = s["theta_f_dem"]
+    for theta_start in (float(t) for t in s.get("automaton_at", {})):
+        key = angle_key(theta_f, theta_start)
+        finished = key in runs and runs[key].get("finished", True)
+        if theta_start > theta_f and not finished:
+            so_far = surface_kink_so_far(run, folder, theta_f, theta_start)
+            if so_far is not None:
+                runs[key] = so_far
+    if angle_key(theta_f) in runs:
+        s.update(surface_summary(runs, theta_f))
 
 
 def main():

@@ -11,7 +11,7 @@ import pytest
 import xarray as xr
 
 import sandspin
-from sandspin.drive import drive
+from sandspin.drive import checkpoint_history, drive
 from sandspin.params import ExperimentParams, RunParams
 from sandspin.protocols import Schedule, Segment, for_params, omega_up
 
@@ -33,6 +33,20 @@ def test_resumed_drive_equals_uninterrupted_across_segments(tmp_path):
     resumed = sandspin.run(e, omega_up(), checkpoint=path, checkpoint_every=1)
     xr.testing.assert_identical(resumed, whole)
     assert not path.exists()  # a finished run leaves no checkpoint behind
+
+
+def test_a_checkpoint_tells_the_kink_of_every_rotation_so_far(tmp_path):
+    """Read from the file alone, in physical units: the first rotations of the whole run's R_k_history (ω²/g
+    from each rotation's rate, across a change of rate)."""
+    e = ExperimentParams(dr_mm=0.6)
+    whole = sandspin.run(e, omega_up())
+    path = tmp_path / "up.npz"
+    first = whole.attrs["total_rotations"] - 2  # into the second segment: two rates
+    drive(e, omega_up(), checkpoint=path, every=1, stop_after=first)
+    so_far = checkpoint_history(path, e, omega_up())
+    np.testing.assert_array_equal(so_far, whole.R_k_history.values[:first])
+    with pytest.raises(ValueError, match="belongs to another run"):
+        checkpoint_history(path, e, omega_up(rpm_to=260))
 
 
 def test_checkpoint_of_another_run_is_refused(tmp_path):

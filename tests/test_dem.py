@@ -118,6 +118,30 @@ def test_the_whole_surface_automaton_of_a_run_is_kept_and_not_run_again(tmp_path
     assert compare.surface_kink(TINY.replace(alpha=30.0), tmp_path, 30.0)["bucket"][0] == 30.0
 
 
+def test_an_unfinished_whole_surface_drive_reports_its_kink_so_far(tmp_path):
+    """Stopped after 2 rotations, the two-angle drive's checkpoint gives the kink radius of each, r ω²/g, flagged
+    unfinished; no checkpoint, nothing; a checkpoint of another bucket is refused."""
+    from sandspin.dem import compare
+    from sandspin.drive import drive
+
+    bucket = TINY.replace(radius_cm=3.0)  # wide enough for a kink inside after 2 rotations
+    assert compare.surface_kink_so_far(bucket, tmp_path, 30.0, 40.0) is None
+    params, schedule = compare._automaton_setup(bucket, 30.0, 1.0, 40.0, surface=True)
+    state = drive(params, schedule, checkpoint=tmp_path / "surface_automaton_40_30.ckpt", every=1, stop_after=2)
+    expected = np.array(state.history) * (2 * math.pi * bucket.rpm / 60) ** 2 / params.g
+    so_far = compare.surface_kink_so_far(bucket, tmp_path, 30.0, 40.0)
+    np.testing.assert_allclose(so_far["R_k_by_rotation"], expected, atol=5e-5)  # kept to 4 decimals
+    assert so_far["R_k"] == pytest.approx(expected[-1], rel=1e-12)
+    assert {k: v for k, v in so_far.items() if k not in ("R_k", "R_k_by_rotation")} == {
+        "steady": False,
+        "rotations": 2,
+        "bucket": [bucket.alpha, bucket.rpm, bucket.radius_cm],
+        "finished": False,
+    }
+    with pytest.raises(ValueError, match="belongs to another run"):
+        compare.surface_kink_so_far(bucket.replace(alpha=30.0), tmp_path, 30.0, 40.0)
+
+
 @pytest.mark.slow
 @needs_lammps
 def test_a_heap_comes_to_rest_below_the_angle_at_which_a_bed_fails(tmp_path):

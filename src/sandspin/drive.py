@@ -235,13 +235,13 @@ def save_checkpoint(path, state, params, schedule, model):
         np.savez(f, meta=np.array(json.dumps(meta)), **arrays)
 
 
-def load_checkpoint(path, params, schedule, model):
-    """The :class:`DriveState` saved at ``path`` (and ``model``'s kernel state); refused if it belongs to another
-    run."""
+def _read_checkpoint(path, params, schedule, arrays=True):
+    """The metadata of the checkpoint at ``path`` and, with ``arrays``, its arrays; refused if it belongs to another
+    run. The arrays of an ``.npz`` are read only when asked for."""
     try:
         with np.load(path, allow_pickle=False) as data:
             meta = json.loads(str(data["meta"]))
-            arrays = {k: data[k] for k in data.files if k != "meta"}
+            stored = {k: data[k] for k in data.files if k != "meta"} if arrays else {}
     except (OSError, ValueError, KeyError) as err:
         raise ValueError(f"checkpoint = {str(path)!r} cannot be read: {err}") from None
     if meta.get("identity") != _identity(params, schedule):
@@ -249,6 +249,35 @@ def load_checkpoint(path, params, schedule, model):
             f"checkpoint = {str(path)!r} belongs to another run (its parameters or schedule differ): "
             "remove it, or give another file"
         )
+    return meta, stored
+
+
+def checkpoint_history(path, params, schedule):
+    """The kink ``R_k`` after each full rotation that the drive checkpointed at ``path`` has turned (``nan``: none).
+
+    What an unfinished drive has found so far, read from its checkpoint without loading its state: the radii of
+    :attr:`DriveState.history` times each rotation's ``ω²/g`` (1 for a dimensionless run), as a finished run's
+    ``R_k_history``. Refused, like :func:`load_checkpoint`, if the file belongs to another run.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from sandspin.params import RunParams
+    >>> p = RunParams(alpha=50, R_max=2.0, dR=0.05, dphi_deg=6.0)
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     path = os.path.join(d, "run.npz")
+    ...     part = drive(p, schedule_for(p), checkpoint=path, every=1, stop_after=2)
+    ...     np.array_equal(checkpoint_history(path, p, schedule_for(p)), part.history, equal_nan=True)
+    True
+    """
+    meta, _ = _read_checkpoint(path, params, schedule, arrays=False)
+    return np.asarray(meta["history"], dtype=float) * np.asarray(meta["history_to_R"], dtype=float)
+
+
+def load_checkpoint(path, params, schedule, model):
+    """The :class:`DriveState` saved at ``path`` (and ``model``'s kernel state); refused if it belongs to another
+    run."""
+    meta, arrays = _read_checkpoint(path, params, schedule)
 
     def window(prefix):
         return model.window_from_arrays({k[len(prefix) :]: v for k, v in arrays.items() if k.startswith(prefix)})

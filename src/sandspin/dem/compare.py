@@ -8,6 +8,7 @@ import numpy as np
 from .. import theory
 from .._io import atomic_path, read_json
 from .._validate import ParameterError, check_int, check_number
+from ..drive import checkpoint_history
 from ..materials import Material
 from ..params import ExperimentParams, SurfaceExperimentParams
 from ..params.units import STANDARD_GRAVITY as G
@@ -65,7 +66,7 @@ def surface_kink(run, folder, theta_f, theta_start=None, progress=False):
     done = read_json(path)
     if done.get(key, {}).get("bucket") != bucket:
         params, schedule = _automaton_setup(run, theta_f, 1.0, theta_start, surface=True)
-        checkpoint = os.path.join(folder, f"surface_automaton_{key.replace('/', '_')}.ckpt")
+        checkpoint = _surface_checkpoint(folder, key)
         ds = run_automaton(params, schedule, progress=progress, checkpoint=checkpoint, checkpoint_every=1)
         done = read_json(path) | {
             key: {
@@ -78,6 +79,33 @@ def surface_kink(run, folder, theta_f, theta_start=None, progress=False):
         with atomic_path(path) as tmp, open(tmp, "w") as f:
             json.dump(done, f, indent=1)
     return done[key]
+
+
+def _surface_checkpoint(folder, key):
+    return os.path.join(folder, f"surface_automaton_{key.replace('/', '_')}.ckpt")
+
+
+def surface_kink_so_far(run, folder, theta_f, theta_start=None):
+    """What an unfinished :func:`surface_kink` drive in ``folder`` has found, from its checkpoint (None if none).
+
+    ``{"R_k", "steady", "rotations", "bucket"}`` as :func:`surface_kink` gives them, at the last rotation
+    checkpointed (``steady`` False: the drive has not met its rule), with ``"finished": False`` and
+    ``"R_k_by_rotation"``, the kink after every rotation so far: the result of a drive that has to be stopped
+    before its end (docs/validation.md: the two-angle drive at 75°).
+    """
+    checkpoint = _surface_checkpoint(folder, angle_key(theta_f, theta_start))
+    if not os.path.exists(checkpoint):
+        return None
+    params, schedule = _automaton_setup(run, theta_f, 1.0, theta_start, surface=True)
+    history = checkpoint_history(checkpoint, params, schedule)
+    return {
+        "R_k": json_number(history[-1]),
+        "steady": False,
+        "rotations": int(history.size),
+        "bucket": [run.alpha, run.rpm, run.radius_cm],
+        "finished": False,
+        "R_k_by_rotation": [json_number(round(v, 4)) for v in history.tolist()],
+    }
 
 
 def automaton_at(run, theta_f, dr_mm=0.3):
