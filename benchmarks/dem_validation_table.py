@@ -205,17 +205,17 @@ def _add_surface_automata(s, folder):
     """Put the whole-surface automata of ``folder/surface_automata.json`` run in this bucket into summary ``s``, with
     the keys ``dem_experiment`` gives them (the one at θ_f first, then those with two angles).
 
-    A two-angle drive that has not finished but left its checkpoint in ``folder`` goes in with what it has found so
-    far (``compare.surface_kink_so_far``), flagged unfinished."""
+    A drive that has not finished but left its checkpoint in ``folder`` goes in with what it has found so far
+    (``compare.surface_kink_so_far``), flagged unfinished."""
     done = read_json(os.path.join(folder, SURFACE_AUTOMATA))
     bucket = [s["alpha"], s["rpm"], s["radius_cm"]]
     runs = s.get("surface_automata", {}) | {k: v for k, v in done.items() if v["bucket"] == bucket}
     run = DEMRun(alpha=s["alpha"], rpm=s["rpm"], radius_cm=s["radius_cm"], grains=s["grains"])
     theta_f = s["theta_f_dem"]
-    for theta_start in (float(t) for t in s.get("automaton_at", {})):
+    starts = [None] + [float(t) for t in s.get("automaton_at", {}) if float(t) > theta_f]  # as dem_experiment runs
+    for theta_start in starts:
         key = angle_key(theta_f, theta_start)
-        finished = key in runs and runs[key].get("finished", True)
-        if theta_start > theta_f and not finished:
+        if not (key in runs and runs[key].get("finished", True)):
             so_far = surface_kink_so_far(run, folder, theta_f, theta_start)
             if so_far is not None:
                 runs[key] = so_far
