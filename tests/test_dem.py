@@ -108,6 +108,7 @@ def test_the_whole_surface_automaton_of_a_run_is_kept_and_not_run_again(tmp_path
         "steady": bool(direct.steady),
         "rotations": direct.rotations,
         "bucket": [TINY.alpha, TINY.rpm, TINY.radius_cm],
+        "R_k_by_rotation": [json_number(round(v, 4)) for v in direct.R_k_history.values],
     }
     assert list(tmp_path.iterdir()) == [tmp_path / "surface_automata.json"]  # its checkpoint is gone
     real = compare.run_automaton

@@ -54,7 +54,8 @@ SURFACE_AUTOMATA = "surface_automata.json"
 
 
 def surface_kink(run, folder, theta_f, theta_start=None, progress=False):
-    """The whole-surface automaton in the bucket of ``run`` (1 mm grid): ``{"R_k", "steady", "rotations", "bucket"}``.
+    """The whole-surface automaton in the bucket of ``run`` (1 mm grid): ``{"R_k", "steady", "rotations", "bucket",
+    "R_k_by_rotation"}``, the last its kink after every rotation.
 
     The slow part of a run's analysis (tens of minutes at 60° and above), so it keeps what it finishes: the drive
     checkpoints into ``folder`` every rotation, so a killed one carries on, and its result is added to
@@ -74,6 +75,7 @@ def surface_kink(run, folder, theta_f, theta_start=None, progress=False):
                 "steady": bool(ds.attrs["steady"]),
                 "rotations": int(ds.attrs["rotations"]),
                 "bucket": bucket,
+                "R_k_by_rotation": _by_rotation(ds.R_k_history.values),
             }
         }
         with atomic_path(path) as tmp, open(tmp, "w") as f:
@@ -88,10 +90,9 @@ def _surface_checkpoint(folder, key):
 def surface_kink_so_far(run, folder, theta_f, theta_start=None):
     """What an unfinished :func:`surface_kink` drive in ``folder`` has found, from its checkpoint (None if none).
 
-    ``{"R_k", "steady", "rotations", "bucket"}`` as :func:`surface_kink` gives them, at the last rotation
-    checkpointed (``steady`` False: the drive has not met its rule), with ``"finished": False`` and
-    ``"R_k_by_rotation"``, the kink after every rotation so far: the result of a drive that has to be stopped
-    before its end (docs/validation.md: the two-angle drive at 75°).
+    The keys of :func:`surface_kink`, at the last rotation checkpointed (``steady`` False: the drive has not met
+    its rule; ``R_k_by_rotation``: every rotation so far), and ``"finished": False``: the result of a drive that
+    has to be stopped before its end (docs/validation.md: the two-angle drive at 75°).
     """
     checkpoint = _surface_checkpoint(folder, angle_key(theta_f, theta_start))
     if not os.path.exists(checkpoint):
@@ -104,8 +105,13 @@ def surface_kink_so_far(run, folder, theta_f, theta_start=None):
         "rotations": int(history.size),
         "bucket": [run.alpha, run.rpm, run.radius_cm],
         "finished": False,
-        "R_k_by_rotation": [json_number(round(v, 4)) for v in history.tolist()],
+        "R_k_by_rotation": _by_rotation(history),
     }
+
+
+def _by_rotation(history):
+    """A drive's kink after each rotation for JSON: to 4 decimals (well below a grid cell), None where it has none."""
+    return [json_number(round(v, 4)) for v in np.asarray(history, dtype=float).tolist()]
 
 
 def automaton_at(run, theta_f, dr_mm=0.3):
