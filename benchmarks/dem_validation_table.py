@@ -22,7 +22,7 @@ import shutil
 from _common import ROOT, write_section
 
 from sandspin._io import read_json
-from sandspin.dem.compare import SURFACE_AUTOMATA, angle_key, surface_kink_so_far, surface_summary
+from sandspin.dem.compare import SURFACE_AUTOMATA, angle_key, surface_kink_so_far, surface_starts, surface_summary
 from sandspin.dem.params import DEMRun
 
 DATA = os.path.join(ROOT, "docs", "data", "dem")
@@ -212,8 +212,7 @@ def _add_surface_automata(s, folder):
     runs = s.get("surface_automata", {}) | {k: v for k, v in done.items() if v["bucket"] == bucket}
     run = DEMRun(alpha=s["alpha"], rpm=s["rpm"], radius_cm=s["radius_cm"], grains=s["grains"])
     theta_f = s["theta_f_dem"]
-    starts = [None] + [float(t) for t in s.get("automaton_at", {}) if float(t) > theta_f]  # as dem_experiment runs
-    for theta_start in starts:
+    for theta_start in surface_starts(theta_f, [float(t) for t in s.get("automaton_at", {})]):
         key = angle_key(theta_f, theta_start)
         if not (key in runs and runs[key].get("finished", True)):
             so_far = surface_kink_so_far(run, folder, theta_f, theta_start)

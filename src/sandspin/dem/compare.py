@@ -62,7 +62,7 @@ def surface_kink(run, folder, theta_f, theta_start=None, progress=False):
     ``folder/surface_automata.json``, where a later call in the same bucket (α, ω, radius) finds it without running.
     """
     key = angle_key(theta_f, theta_start)
-    bucket = [run.alpha, run.rpm, run.radius_cm]
+    bucket = _bucket(run)
     path = os.path.join(folder, SURFACE_AUTOMATA)
     done = read_json(path)
     if done.get(key, {}).get("bucket") != bucket:
@@ -81,6 +81,11 @@ def surface_kink(run, folder, theta_f, theta_start=None, progress=False):
         with atomic_path(path) as tmp, open(tmp, "w") as f:
             json.dump(done, f, indent=1)
     return done[key]
+
+
+def _bucket(run):
+    """What makes a whole-surface result belong to a run: its bucket (α, ω, radius), not its grains."""
+    return [run.alpha, run.rpm, run.radius_cm]
 
 
 def _surface_checkpoint(folder, key):
@@ -103,7 +108,7 @@ def surface_kink_so_far(run, folder, theta_f, theta_start=None):
         "R_k": json_number(history[-1]),
         "steady": False,
         "rotations": int(history.size),
-        "bucket": [run.alpha, run.rpm, run.radius_cm],
+        "bucket": _bucket(run),
         "finished": False,
         "R_k_by_rotation": _by_rotation(history),
     }
@@ -201,12 +206,22 @@ def dem_experiment(
     return summary
 
 
+def surface_starts(theta_f, also):
+    """The θ_start of each whole-surface automaton of a run: None (θ_f alone), then each angle of ``also`` above θ_f.
+
+    Examples
+    --------
+    >>> surface_starts(34.5, [30.0, 42.6])
+    [None, 42.6]
+    """
+    return [None] + [t for t in also if t > theta_f]
+
+
 def _surface_automata(run, folder, theta_f, also, progress):
     """The summary's whole-surface automata: at θ_f, and with each angle of ``also`` above it as θ_start."""
-    runs = {angle_key(theta_f): surface_kink(run, folder, theta_f, progress=progress)}
-    for t in also:
-        if t > theta_f:
-            runs[angle_key(theta_f, t)] = surface_kink(run, folder, theta_f, t, progress)
+    runs = {
+        angle_key(theta_f, t): surface_kink(run, folder, theta_f, t, progress) for t in surface_starts(theta_f, also)
+    }
     return surface_summary(runs, theta_f)
 
 
