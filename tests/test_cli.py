@@ -252,7 +252,8 @@ def test_bad_input_of_every_kind_exit_2_one_line_json_and_nothing_written(tmp_pa
     assert message in out.stderr
     assert "Traceback" not in out.stderr and len(out.stderr.strip().splitlines()) == 1
     error = json.loads(out.stdout)
-    assert set(error) == {"error", "parameter", "value", "allowed"} and message in error["error"]
+    assert set(error) <= {"error", "parameter", "value", "allowed"} and message in error["error"]
+    assert error["parameter"] and error["parameter"] != "None"  # every case names what is wrong
     assert list(tmp_path.iterdir()) == []
 
 

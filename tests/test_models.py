@@ -81,8 +81,8 @@ def test_a_one_row_strip_without_sideways_motion_is_the_1d_model_through_the_sam
     one = drive(line, schedule)
     two = drive(strip, schedule, model=model_for(strip, frames=120))
     assert np.abs(two.h[1, 1:-1] - one.h).max() <= 1e-9
-    assert np.abs(two.ends[-1].frames[:, 1, 1:-1] - one.ends[-1].h).max() <= 1e-9
-    assert np.ptp(one.ends[-1].h, axis=0).max() > 0.05  # the strip really avalanched
+    assert np.abs(two.window.frames[:, 1, 1:-1] - one.window.h).max() <= 1e-9
+    assert np.ptp(one.window.h, axis=0).max() > 0.05  # the strip really avalanched
 
 
 @pytest.mark.parametrize("params", [QUICK_2D, BUCKET_2D], ids=["2d", "2d-cm"])
@@ -97,11 +97,13 @@ def test_a_2d_checkpoint_resumes_to_the_same_result(tmp_path, params):
     drive(params, schedule, checkpoint=path, every=1, stop_after=2)  # as if killed after two rotations
     assert path.exists()
     rest = drive(params, schedule, checkpoint=path, every=1)
-    assert not path.exists()
+    assert path.exists()  # the finished state: removed by whoever writes the result (sandspin.run)
+    again = drive(params, schedule, checkpoint=path)  # nothing left to turn: the same state from the file
+    assert np.array_equal(again.h, whole.h) and again.history == whole.history
     assert np.array_equal(rest.h, whole.h)
     assert json.dumps([rest.history, rest.history_extra]) == json.dumps([whole.history, whole.history_extra])
     assert np.isfinite(whole.history).all()  # a kink inside the container: the comparison means something
-    for a, b in zip(rest.ends[-1].arrays().values(), whole.ends[-1].arrays().values(), strict=True):
+    for a, b in zip(rest.window.arrays().values(), whole.window.arrays().values(), strict=True):
         np.testing.assert_array_equal(a, b)  # NaN where NaN: the rates of a dimensionless run
 
 

@@ -7,8 +7,13 @@ import tempfile
 
 
 @contextlib.contextmanager
-def atomic_path(path):
+def atomic_path(path, make_folder=False):
     """Yield a temporary path beside ``path``; on success it becomes ``path``, on failure it is removed.
+
+    The file is flushed to disk (``os.fsync``) before it is renamed into place, and the folder after,
+    so that a result that exists survives a crash of the machine too: whoever deletes what the result
+    replaces (a checkpoint) may do so once this returns. ``make_folder`` creates a missing folder
+    (a command's output folder); otherwise a missing folder is an error, not a typo made real.
 
     Examples
     --------
@@ -21,7 +26,8 @@ def atomic_path(path):
     """
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
+    if make_folder:
+        os.makedirs(folder, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=os.path.basename(path) + ".", suffix=".part", dir=folder)
     os.close(fd)
     try:
@@ -29,11 +35,36 @@ def atomic_path(path):
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes files private; results are ordinary files
+        _fsync(tmp)
         os.replace(tmp, path)
+        _fsync(folder)
     except BaseException:
         if os.path.exists(tmp):
             os.remove(tmp)
         raise
+
+
+def _fsync(path):
+    """Flush ``path`` (a file or a folder) to disk."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def remove_after(path, result):
+    """Remove ``path`` (a checkpoint) now that ``result`` (the file it became) is written whole.
+
+    Refuses to remove anything while ``result`` is missing: a checkpoint is the only copy of the work
+    until its result is on disk.
+    """
+    if path is None or not os.path.exists(path):
+        return
+    if result is not None and not os.path.isfile(result):
+        raise RuntimeError(f"{result!r} is missing: the checkpoint {os.fspath(path)!r} is kept")
+    os.remove(path)
+    _fsync(os.path.dirname(os.path.abspath(path)))
 
 
 def check_folder(name, path):
@@ -51,6 +82,71 @@ def check_folder(name, path):
     folder = os.path.dirname(os.path.abspath(os.fspath(path)))
     if not os.path.isdir(folder):
         raise ValueError(f"{name} = {os.fspath(path)!r} is not allowed: its folder {folder!r} does not exist")
+
+
+def check_output(name, path, kind="file"):
+    """Refuse ``path`` before any work unless a ``kind`` (``"file"`` or ``"folder"``) can be written there.
+
+    A file's folder must exist and take a new file, and the path must not be a folder or anything but an
+    ordinary file (a device such as ``/dev/full``). A folder may exist (and take a new file) or not yet
+    (its nearest existing parent must take a new folder). Writing is tried, not inferred from permission
+    bits, so read-only file systems and ``/proc`` are found too (and root's bypass of permission bits is
+    no false yes). Raises :class:`~sandspin._validate.ParameterError`.
+
+    Examples
+    --------
+    >>> check_output("out", "/proc/run.nc")
+    Traceback (most recent call last):
+    ...
+    sandspin._validate.ParameterError: out = '/proc/run.nc' is not allowed: its folder '/proc' cannot be written to
+    >>> import tempfile
+    >>> check_output("out", tempfile.gettempdir(), kind="file")
+    Traceback (most recent call last):
+    ...
+    sandspin._validate.ParameterError: out = '/tmp' is not allowed: it is a folder, give a file
+    """
+    from ._validate import ParameterError
+
+    if path is None:
+        return
+    text = os.fspath(path)
+    allowed = (
+        "a new or ordinary file in a folder that can be written to"
+        if kind == "file"
+        else ("a folder that can be written to, or a new one in such a folder")
+    )
+
+    def refuse(why):
+        raise ParameterError(f"{name} = {text!r} is not allowed: {why}", name, text, allowed)
+
+    full = os.path.abspath(text)
+    if kind == "file":
+        if os.path.isdir(full):
+            refuse("it is a folder, give a file")
+        if os.path.lexists(full) and not os.path.isfile(full):
+            refuse("it exists and is not an ordinary file")
+        folder = os.path.dirname(full)
+        if not os.path.isdir(folder):
+            refuse(f"its folder {folder!r} does not exist")
+    else:
+        if os.path.lexists(full) and not os.path.isdir(full):
+            refuse("it exists and is not a folder")
+        folder = full
+        while not os.path.isdir(folder):
+            folder = os.path.dirname(folder)
+    if not _writable(folder):
+        refuse("it cannot be written to" if folder == full else f"its folder {folder!r} cannot be written to")
+
+
+def _writable(folder):
+    """True when a file can be made in ``folder`` (tried, then removed)."""
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".sandspin-probe.", dir=folder)
+    except OSError:
+        return False
+    os.close(fd)
+    os.remove(probe)
+    return True
 
 
 def read_json(path):

@@ -41,16 +41,20 @@ class ParameterError(ValueError):
 
     def __init__(self, message, parameter, value, allowed):
         super().__init__(message)
-        self.parameter = str(parameter)
+        self.parameter = None if parameter is None else str(parameter)  # None: no one parameter is at fault
         self.value = plain(value)
-        self.allowed = list(allowed) if isinstance(allowed, list | tuple) else str(allowed)
+        self.allowed = (
+            list(allowed) if isinstance(allowed, list | tuple) else (None if allowed is None else str(allowed))
+        )
 
     def __reduce__(self):  # pickles (Dask sends errors between processes) with its attributes
         return (type(self), (str(self), self.parameter, self.value, self.allowed))
 
     def as_dict(self):
-        """The error as JSON-ready data: ``{"error": message, "parameter", "value", "allowed"}``."""
-        return {"error": str(self), "parameter": self.parameter, "value": self.value, "allowed": self.allowed}
+        """The error as JSON-ready data: ``{"error": message, "parameter", "value", "allowed"}``, leaving out
+        what is not known (no ``null`` fields)."""
+        known = {"parameter": self.parameter, "value": self.value, "allowed": self.allowed}
+        return {"error": str(self)} | {k: v for k, v in known.items() if v is not None}
 
     def within(self, prefix, parameter=None):
         """The same error, its message prefixed with ``prefix: `` and ``parameter`` (default: unchanged)."""

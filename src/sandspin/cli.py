@@ -9,15 +9,18 @@ each command imports what it needs, so ``sandspin --help`` starts fast.
 """
 
 import argparse
+import contextlib
 import json
 import math
 import os
 import re
 import sys
+import threading
 import time
 from dataclasses import fields
 
-from ._io import check_folder
+from ._io import check_output
+from ._validate import ParameterError
 from ._version import __version__
 from .dem.params import DEMRun
 from .params import (
@@ -192,7 +195,7 @@ def _refuse(args, names, why):
         value = getattr(args, name, None)
         if value is not None and not (name == "frames" and value == 0):
             flag = "--" + name.replace("_", "-")
-            raise ValueError(f"{flag} is not allowed here: {why}")
+            raise ParameterError(f"{flag} is not allowed here: {why}", name, value, why)
 
 
 def _model_of(args, default="1d"):
@@ -209,7 +212,9 @@ def _surface_kwargs(args):
         kw["box"] = tuple(box)
         for name in ("R_max", "radius_cm"):
             if getattr(args, name, None) is not None:
-                raise ValueError(f"--{name.replace('_', '-')} is not allowed with --box: give one container")
+                why = "give one container: --box or the disk's radius"
+                flag = "--" + name.replace("_", "-")
+                raise ParameterError(f"{flag} is not allowed with --box: {why}", name, getattr(args, name), why)
     if axis is not None:
         kw["axis"] = tuple(axis)
     return kw
@@ -230,7 +235,12 @@ def _run_params(args, strict=True, model=None, **extra):
 
         mat = material(args.material)
         if mat.theta_f is None:
-            raise ValueError(f"theta_f is required for material {mat.name!r}, which has none: give --theta-f")
+            raise ParameterError(
+                f"theta_f is required for material {mat.name!r}, which has none: give --theta-f",
+                "theta_f",
+                None,
+                "0 < theta_f < 90 (degrees)",
+            )
         kw["theta_f"] = mat.theta_f
         for name, angle in zip(("theta_start", "theta_stop"), mat.angles, strict=True):
             kw.setdefault(name, angle)
@@ -423,15 +433,17 @@ def _schedule(args):
     return protocols.tilt_then_spin(alpha, args.rpm, rotations)
 
 
-def _run_dataset(args, model):
-    """The run ``sandspin run`` and ``run2d`` describe: validated first, then computed."""
-    check_folder("checkpoint", args.checkpoint)
+def _run_dataset(args, model, out=None):
+    """The run ``sandspin run`` and ``run2d`` describe: validated first, then computed (and written to ``out``)."""
+    check_output("checkpoint", args.checkpoint)
     if args.rpm is not None or args.protocol is not None:
         params, schedule = _experiment(args, model=model), _schedule(args)
     else:
         params, schedule = _run_params(args, model=model, **_given(args, "alpha", "init")), None
     from .simulate import run  # once the input is known to be good: it brings Numba and xarray
 
+    if out is not None:
+        os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)  # run2d's folder, checked before
     return run(
         params,
         schedule,
@@ -439,18 +451,19 @@ def _run_dataset(args, model):
         checkpoint=args.checkpoint,
         checkpoint_every=args.checkpoint_every,
         frames=args.frames if model == "2d" else 0,
+        out=out,
     )
 
 
 def _run(args):
-    if args.out and not args.out.endswith(".nc"):
-        raise ValueError(f"out = {args.out!r} is not allowed: the file name must end in .nc")
-    check_folder("out", args.out)
-    ds = _run_dataset(args, _model_of(args))
-    from .simulate import save, summary
+    if args.out is not None and (not args.out.endswith(".nc") or os.path.basename(args.out) == ".nc"):
+        raise ParameterError(
+            f"out = {args.out!r} is not allowed: give a file name ending in .nc", "out", args.out, "NAME.nc"
+        )
+    check_output("out", args.out)
+    ds = _run_dataset(args, _model_of(args), out=args.out)
+    from .simulate import summary
 
-    if args.out:
-        save(ds, args.out)
     out = summary(ds)
     if args.out:
         out["out"] = args.out
@@ -459,16 +472,15 @@ def _run(args):
 
 def _run2d(args):
     """``run --model 2d`` into a folder: the run (run2d.nc), Figure 1 and the animation of the last rotation."""
-    from .simulate import save, summary
+    from .simulate import summary
 
-    ds = _run_dataset(args, "2d")
+    check_output("out", args.out, kind="folder")
+    path = None if args.out is None else os.path.join(args.out, "run2d.nc")
+    ds = _run_dataset(args, "2d", out=path)
     out = summary(ds)
     if args.out:
         from .figures.fig1 import figure1
 
-        path = os.path.join(args.out, "run2d.nc")
-        os.makedirs(args.out, exist_ok=True)
-        save(ds, path)
         out["paths"] = figure1(ds, args.out) | {"run": path}
     return out, "\n".join([_run_text(out), *out.get("paths", {}).values()])
 
@@ -509,9 +521,13 @@ def _run_text(out):
 def _figure(args):
     from .reproduce import make_figure
 
+    check_output("out", args.out, kind="folder")
     for name in ("surface_dR", "pair"):
         if getattr(args, name) is not None and args.number != 3:
-            raise ValueError(f"--{name.replace('_', '-')} is not allowed here: it belongs to figure 3")
+            why = "it belongs to figure 3"
+            raise ParameterError(
+                f"--{name.replace('_', '-')} is not allowed here: {why}", name, getattr(args, name), why
+            )
     if args.number == 1:
         result = make_figure(1, args.out, progress=_tty(args), surface=_run_params(args, model="2d"))
     elif args.number == 2:
@@ -533,6 +549,7 @@ def _hysteresis(args):
     from . import protocols
     from .reproduce import make_hysteresis
 
+    check_output("out", args.out, kind="folder")
     experiment = _experiment(args)
     if args.protocol.endswith(".toml") or os.path.sep in args.protocol:
         _refuse(
@@ -588,13 +605,19 @@ def _sweep(args):
 
 
 def _dem(args):
+    check_output("out", args.out, kind="folder")
     if args.np < 1:
-        raise ValueError(f"np = {args.np} is out of range: allowed integer np >= 1")
+        raise ParameterError(
+            f"np = {args.np} is out of range: allowed integer np >= 1", "np", args.np, "integer np >= 1"
+        )
     if args.dem_command == "repose":
         from .dem.repose import measure_failure, measure_repose
 
         if args.grains is not None and args.grains < 50:
-            raise ValueError(f"grains = {args.grains} is out of range: allowed integer grains >= 50")
+            allowed = "integer grains >= 50"
+            raise ParameterError(
+                f"grains = {args.grains} is out of range: allowed {allowed}", "grains", args.grains, allowed
+            )
         if args.test == "tilted-bed":
             ds = measure_failure(args.out, grains=args.grains or 1500, ranks=args.np)
             out = {"failure_angle": float(ds.failure_angle), "out": args.out}
@@ -608,14 +631,20 @@ def _dem(args):
     from .dem.params import DEMRun
 
     if (args.repose is None) == (args.theta_f is None):
-        raise ValueError("give either --repose DIR or --theta-f DEGREES: the automaton needs the DEM material's angle")
+        raise ParameterError(
+            "give either --repose DIR or --theta-f DEGREES: the automaton needs the DEM material's angle",
+            "repose" if args.repose is not None else "theta_f",
+            args.repose if args.repose is not None else args.theta_f,
+            "one of --repose DIR and --theta-f DEGREES",
+        )
     theta_f, theta_err = args.theta_f, 0.0
     if args.repose is not None:
         import xarray as xr
 
         path = os.path.join(args.repose, "repose.nc")
         if not os.path.exists(path):
-            raise ValueError(f"repose = {args.repose!r} holds no repose.nc: run 'sandspin dem repose --out DIR' first")
+            why = "a folder of 'sandspin dem repose --out DIR', holding repose.nc"
+            raise ParameterError(f"repose = {args.repose!r} holds no repose.nc: give {why}", "repose", args.repose, why)
         rep = xr.load_dataset(path)
         theta_f, theta_err = float(rep.theta_f), float(rep.theta_f_err)
     kw = {
@@ -659,6 +688,7 @@ def _materials(args):
 def _reproduce(args):
     from .reproduce import reproduce
 
+    check_output("out", args.out, kind="folder")
     params = _run_params(args, strict=False)
     surface = SurfaceParams(theta_f=params.theta_f, dphi_deg=params.dphi_deg, backward=params.backward)
     result = reproduce(args.out, params, _experiment(args, strict=False), progress=_tty(args), surface=surface)
@@ -697,7 +727,12 @@ COMMANDS = {
 
 
 def main(argv=None):
-    """Run the command line ``argv`` (default ``sys.argv[1:]``); returns the exit code (0, 1 or 2)."""
+    """Run the command line ``argv`` (default ``sys.argv[1:]``); returns the exit code.
+
+    0: done; 1: failed for a reason the command cannot fix (the model, the disk, memory); 2: bad input;
+    130 and 143: interrupted by SIGINT or SIGTERM (nothing finished is lost: run it again to resume);
+    141: the reader of standard output went away.
+    """
     argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
     want_json = "--json" in argv
     command = next((a for a in argv if a in COMMANDS), None)
@@ -709,15 +744,61 @@ def main(argv=None):
     except SystemExit as done:  # --help and --version print and end here
         return int(done.code or 0)
     try:
-        out, text = COMMANDS[args.command](args)
+        with _signals_as_exceptions():
+            out, text = COMMANDS[args.command](args)
+            return _print(json.dumps(out) if args.json else text)
     except ValueError as err:
         return _report_error(prog, err, want_json)
-    except RuntimeError as err:  # the model itself failed (e.g. a relaxation that did not converge)
-        print(f"{prog}: failed: {err}", file=sys.stderr)
+    except (RuntimeError, OSError, MemoryError) as err:  # the model failed, or the machine: not the command's fault
+        why = f"out of memory ({err})" if isinstance(err, MemoryError) else str(err)
+        print(f"{prog}: failed: {why}", file=sys.stderr)
         if want_json:
-            print(json.dumps({"error": str(err), "parameter": None, "value": None, "allowed": None}))
+            _print(json.dumps({"error": why}))
         return 1
-    print(json.dumps(out) if args.json else text)
+    except _Interrupted as stop:
+        print(f"{prog}: interrupted; resume with the same command", file=sys.stderr)
+        return 128 + stop.signal
+
+
+class _Interrupted(BaseException):
+    """SIGINT or SIGTERM arrived: a BaseException, so that every ``except Exception`` lets it through and every
+    ``atomic_path`` removes its ``.part`` file on the way out."""
+
+    def __init__(self, signum):
+        super().__init__(signum)
+        self.signal = int(signum)
+
+
+@contextlib.contextmanager
+def _signals_as_exceptions():
+    """Raise :class:`_Interrupted` on SIGINT and SIGTERM while a command runs; the old handlers come back after."""
+    import signal
+
+    if threading.current_thread() is not threading.main_thread():  # only the main thread may set handlers
+        yield
+        return
+
+    def stop(signum, frame):
+        raise _Interrupted(signum)
+
+    old = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    except KeyboardInterrupt:  # raised by code that installed Python's own handler again (Dask, say)
+        raise _Interrupted(signal.SIGINT) from None
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+
+
+def _print(text):
+    """Print ``text``; a reader that went away (``| head``) ends the command quietly, as a pipe would."""
+    try:
+        print(text, flush=True)
+    except BrokenPipeError:
+        # Python flushes stdout again at exit: point it at /dev/null so that flush cannot fail too.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     return 0
 
 
@@ -740,13 +821,19 @@ def _usage_error(message):
     return ParameterError(message, name, value.group(1) if value else None, allowed)
 
 
+#: "segment 2: rpm = 0 is out of range…": the parameter and value of a message that carries no attributes.
+_NAMED = re.compile(r"^(?:[\w ]+: )?(?P<name>-{0,2}[A-Za-z_][\w.\[\]-]*) = (?P<value>'[^']*'|\S+) ")
+
+
 def _report_error(prog, err, want_json):
     """The one-line message on standard error and, with ``--json``, one JSON object on standard output."""
     print(f"{prog}: error: {err}", file=sys.stderr)
     if want_json:
-        fields_ = {"parameter": None, "value": None, "allowed": None}
-        fields_.update({k: getattr(err, k) for k in fields_ if getattr(err, k, None) is not None})
-        print(json.dumps({"error": str(err), **fields_}, default=repr))
+        known = {k: getattr(err, k) for k in ("parameter", "value", "allowed") if getattr(err, k, None) is not None}
+        named = None if known else _NAMED.match(str(err))  # a plain ValueError: every message says "name = value"
+        if named:
+            known = {"parameter": named["name"].lstrip("-").replace("-", "_"), "value": named["value"]}
+        _print(json.dumps({"error": str(err), **known}, default=repr))
     return 2
 
 

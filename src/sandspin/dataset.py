@@ -18,6 +18,7 @@ import xarray as xr
 
 from . import theory
 from ._version import __version__
+from .models.base import end_kinks
 from .params.units import omega_squared_over_g
 
 #: The model's description, by its dimensions.
@@ -36,7 +37,7 @@ def build_dataset(model, schedule, trace):
     """The Dataset of a drive of ``model`` through ``schedule`` (``trace``, a :class:`~sandspin.drive.DriveState`)."""
     params = model.params
     physical = schedule.physical
-    last = trace.ends[-1]
+    last = trace.window
     to_R = float(omega_squared_over_g(last.rpm[-1], params.g)) if physical else 1.0
     unit = "m" if physical else "g/omega^2"
     alpha_final = float(last.alpha[-1])
@@ -72,7 +73,7 @@ def build_dataset(model, schedule, trace):
             ),
             "segment_alpha": (
                 "segment",
-                [float(e.alpha[-1]) for e in trace.ends],
+                [float(e["alpha"]) for e in trace.ends],
                 {"long_name": "tilt at end", "units": "degree"},
             ),
         }
@@ -83,7 +84,7 @@ def build_dataset(model, schedule, trace):
         data["rotation_rpm"] = ("rotation", np.asarray(trace.history_rpm), {"long_name": "rate", "units": "rev/min"})
         data["segment_rpm"] = (
             "segment",
-            [float(e.rpm[-1]) for e in trace.ends],
+            [float(e["rpm"]) for e in trace.ends],
             {"long_name": "rate at end", "units": "rev/min"},
         )
     coords.update(
@@ -114,8 +115,8 @@ def _kink_table(model, schedule, trace):
     """Every kink seen at the end of each segment: one row per side (1D) or per circle (2D, side 0)."""
     rows = []
     for index, end in enumerate(trace.ends, start=1):
-        to_R = omega_squared_over_g(end.rpm[-1], model.params.g) if schedule.physical else 1.0
-        for k in model.kinks_at_end(end):
+        to_R = omega_squared_over_g(float(end["rpm"]), model.params.g) if schedule.physical else 1.0
+        for k in end_kinks(end):
             rows.append((index, k.radius, k.radius * to_R, k.side, k.kind, k.jump_deg))
     columns = list(zip(*rows, strict=True)) if rows else [[]] * 6
     unit = "m" if schedule.physical else "g/omega^2"

@@ -20,9 +20,10 @@ Examples
 ...     path = os.path.join(d, "run.npz")
 ...     part = drive(p, schedule_for(p), checkpoint=path, every=1, stop_after=2)  # as if killed after 2
 ...     rest = drive(p, schedule_for(p), checkpoint=path, every=1)
-...     os.path.exists(path)
-False
->>> bool((rest.ends[-1].h == whole.ends[-1].h).all()), np.array_equal(rest.history, whole.history, equal_nan=True)
+...     again = drive(p, schedule_for(p), checkpoint=path)  # a finished checkpoint: nothing left to turn
+...     os.path.exists(path), len(again.history) == len(rest.history)
+(True, True)
+>>> bool((rest.window.h == whole.window.h).all()), np.array_equal(rest.history, whole.history, equal_nan=True)
 (True, True)
 """
 
@@ -129,8 +130,10 @@ def drive(params, schedule, progress=False, checkpoint=None, every=10, stop_afte
     ``checkpoint`` (a path), the state is written there every ``every`` full
     rotations, and a drive that finds the file carries on from it (it must
     be a checkpoint of the same parameters and schedule), to the same result
-    to the bit. The file is removed when the drive ends. ``stop_after`` stops
-    after that many full rotations, leaving the checkpoint (for tests of
+    to the bit. The finished state is checkpointed too, and the file is kept:
+    whoever writes the result removes it once the result is safe on disk
+    (:func:`sandspin.simulate.run`), so no crash between the two loses the
+    work. ``stop_after`` stops after that many full rotations (for tests of
     resuming).
     """
     model = model or model_for(params)
@@ -182,15 +185,15 @@ def drive(params, schedule, progress=False, checkpoint=None, every=10, stop_afte
             if stop_after is not None and len(state.history) >= stop_after:
                 bar.close()
                 return state
-        state.ends.append(state.window.copy())
+        state.ends.append(model.segment_end(state.window))
         state.segment_rotations.append(len(state.seg_history))
         state.segment_steady.append(is_steady(state.seg_history, params.steady_rotations, tolerance))
         state.seg_alpha = float(alphas[state.done - 1])
         state.seg_rpm = float(rpms[state.done - 1]) if schedule.physical else None
         state.segment, state.done, state.seg_history = state.segment + 1, 0, []
     bar.close()
-    if checkpoint is not None and os.path.exists(checkpoint):
-        os.remove(checkpoint)
+    if checkpoint is not None:  # the finished state: a crash while its result is written loses nothing
+        save_checkpoint(checkpoint, state, params, schedule, model)
     return state
 
 
@@ -229,7 +232,7 @@ def save_checkpoint(path, state, params, schedule, model):
     arrays = {"h": state.h, "h_initial": state.h_initial}
     arrays.update({f"window_{k}": v for k, v in state.window.arrays().items()})
     for i, end in enumerate(state.ends):
-        arrays.update({f"end{i}_{k}": v for k, v in end.arrays().items()})
+        arrays.update({f"end{i}_{k}": v for k, v in end.items()})
     arrays.update({f"kernel_{k}": v for k, v in model.kernel_arrays().items()})
     with atomic_path(path) as tmp, open(tmp, "wb") as f:
         np.savez(f, meta=np.array(json.dumps(meta)), **arrays)
@@ -279,12 +282,11 @@ def load_checkpoint(path, params, schedule, model):
     run."""
     meta, arrays = _read_checkpoint(path, params, schedule)
 
-    def window(prefix):
-        return model.window_from_arrays({k[len(prefix) :]: v for k, v in arrays.items() if k.startswith(prefix)})
+    def part(prefix):
+        return {k[len(prefix) :]: v for k, v in arrays.items() if k.startswith(prefix)}
 
-    state = DriveState(
-        arrays["h"], arrays["h_initial"], window("window_"), ends=[window(f"end{i}_") for i in range(meta["ends"])]
-    )
+    window = model.window_from_arrays(part("window_"))
+    state = DriveState(arrays["h"], arrays["h_initial"], window, ends=[part(f"end{i}_") for i in range(meta["ends"])])
     for k in (*_SCALARS, *_LISTS):
         setattr(state, k, meta[k])
     state.segment_steady = [bool(x) for x in state.segment_steady]

@@ -161,6 +161,7 @@ def reproduce(
     params = params or RunParams()
     surface = surface or SurfaceParams()
     shapes = shapes or SurfaceParams(dR=0.07)
+    os.makedirs(folder, exist_ok=True)
     result = {"sandspin_version": __version__, "folder": os.path.abspath(folder), "figures": {}}
     result["provenance"] = provenance(
         {"params": params, "experiment": experiment, "surface": surface, "shapes": shapes},

@@ -30,7 +30,7 @@ import math
 import numpy as np
 
 from . import kinks
-from ._io import atomic_path, check_folder
+from ._io import atomic_path, check_output, remove_after
 from .dataset import build_dataset
 from .drive import drive, is_steady, schedule_for
 from .models.base import model_for
@@ -41,7 +41,9 @@ from .params.units import omega_squared_over_g
 RUN_ONLY_ATTRS = ("alpha", "protocol", "schedule", "rotations", "total_rotations", "steady")
 
 
-def run(params=None, schedule=None, progress=False, checkpoint=None, checkpoint_every=10, frames=0, **changes):
+def run(
+    params=None, schedule=None, progress=False, checkpoint=None, checkpoint_every=10, frames=0, out=None, **changes
+):
     """Run a surface model through a schedule.
 
     Parameters
@@ -60,10 +62,15 @@ def run(params=None, schedule=None, progress=False, checkpoint=None, checkpoint_
     checkpoint : str or path, optional
         Write the run's state to this file every ``checkpoint_every``
         rotations; a run that finds the file carries on from it, to the same
-        result as an uninterrupted run (:mod:`sandspin.drive`). Removed at the end.
+        result as an uninterrupted run (:mod:`sandspin.drive`). It is removed
+        only once the result is safe: after ``out`` is written whole and
+        flushed to disk, or, without ``out``, once the Dataset is built.
     frames : int
         2D only: surfaces to keep from the last rotation, evenly spaced (for
         animations); the last step's is always kept.
+    out : str or path, optional
+        Also write the result to this NetCDF file (:func:`save`). Its folder
+        is checked before any work.
 
     Returns
     -------
@@ -91,10 +98,15 @@ def run(params=None, schedule=None, progress=False, checkpoint=None, checkpoint_
         params = params.replace(**angles)
     if isinstance(checkpoint_every, bool) or not isinstance(checkpoint_every, int) or checkpoint_every < 1:
         raise ValueError(f"checkpoint_every = {checkpoint_every!r} is out of range: allowed integer >= 1")
-    check_folder("checkpoint", checkpoint)
+    check_output("checkpoint", checkpoint)
+    check_output("out", out)
     model = model_for(params, frames=frames)
     trace = drive(params, schedule, progress, checkpoint, checkpoint_every, model=model)
-    return build_dataset(model, schedule, trace)
+    ds = build_dataset(model, schedule, trace)
+    if out is not None:
+        save(ds, out)
+    remove_after(checkpoint, out)
+    return ds
 
 
 def concentric(ds, segment=None, tolerance=None):
@@ -237,7 +249,11 @@ def json_number(x):
 
 
 def save(ds, path):
-    """Write ``ds`` to NetCDF atomically: a failed write leaves no file behind."""
+    """Write ``ds`` to NetCDF atomically and flushed to disk: a failed write leaves no file behind.
+
+    The folder must exist: a typo in it is an error, not a new folder.
+    """
+    check_output("path", path)
     with atomic_path(path) as tmp:
         ds.to_netcdf(tmp)
 

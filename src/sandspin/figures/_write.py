@@ -14,8 +14,9 @@ from ..simulate import save  # noqa: E402
 def write_figure(fig, ds, folder, name, table):
     """Write ``name``.png/.pdf (the figure), .nc (``ds``) and .csv (``table``).
 
-    Returns the paths written. Each file is complete or absent.
+    Returns the paths written. Each file is complete or absent; ``folder`` is made if missing.
     """
+    os.makedirs(folder, exist_ok=True)
     paths = {ext: os.path.join(folder, f"{name}.{ext}") for ext in ("png", "pdf", "nc", "csv")}
     for ext in ("png", "pdf"):
         with atomic_path(paths[ext]) as tmp:

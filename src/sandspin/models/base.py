@@ -30,15 +30,14 @@ class Window(Protocol):
 
     ``push`` takes the observation of the newest steps with their phases
     (radians), tilts (degrees) and rates; ``new_segment`` is called when a
-    segment starts; ``copy`` freezes it at a segment's end; ``arrays`` and
-    ``from_arrays`` carry it through a checkpoint.
+    segment starts; ``arrays`` and the model's ``window_from_arrays`` carry
+    it through a checkpoint. What a result keeps of a segment's end is the
+    model's ``segment_end``, not the window.
     """
 
     def push(self, observed, phase, alpha, rpm): ...
 
     def new_segment(self): ...
-
-    def copy(self): ...
 
     def arrays(self) -> dict: ...
 
@@ -82,8 +81,48 @@ class SurfaceModel(Protocol):
     def kinks_at_end(self, window: Window) -> list:
         """The kinks at a segment's end, as :class:`sandspin.kinks.Kink` (side 0: a whole circle)."""
 
+    def segment_end(self, window: Window) -> dict:
+        """What the result keeps of a segment's end (:func:`end_record`): a few numbers and arrays of the
+        surface's size, never the window itself, so that a schedule's memory does not grow by a rotation's
+        record per segment."""
+
     def dataset_variables(self, trace, schedule, to_R: float) -> tuple:
         """``(data, coords, attrs)`` of the model's own part of the result (:mod:`sandspin.dataset`)."""
+
+
+def end_record(window, found, **arrays):
+    """A segment's end as plain arrays (a checkpoint keeps it as they are): the last step's tilt and rate,
+    the kinks ``found`` there (:class:`sandspin.kinks.Kink`) and the model's own ``arrays``.
+
+    Examples
+    --------
+    >>> from sandspin.kinks import Kink
+    >>> class W:
+    ...     alpha, rpm = np.array([40.0, 45.0]), np.array([np.nan, np.nan])
+    >>> end = end_record(W(), [Kink(1.5, -1, "border", -12.0)], h=np.zeros(3))
+    >>> float(end["alpha"]), end["kink_kind"].tolist(), end["h"].shape
+    (45.0, ['border'], (3,))
+    """
+    columns = list(zip(*[(k.radius, k.side, k.kind, k.jump_deg) for k in found], strict=True)) or [[]] * 4
+    return {
+        "alpha": np.asarray(float(window.alpha[-1])),
+        "rpm": np.asarray(float(window.rpm[-1])),
+        "kink_radius": np.asarray(columns[0], dtype=float),
+        "kink_side": np.asarray(columns[1], dtype=np.int64),
+        "kink_kind": np.asarray(columns[2], dtype=str),
+        "kink_jump": np.asarray(columns[3], dtype=float),
+        **arrays,
+    }
+
+
+def end_kinks(end):
+    """The kinks of a segment's end record (:func:`end_record`) as :class:`sandspin.kinks.Kink`."""
+    from ..kinks import Kink
+
+    return [
+        Kink(float(r), int(s), str(k), float(j))
+        for r, s, k, j in zip(end["kink_radius"], end["kink_side"], end["kink_kind"], end["kink_jump"], strict=True)
+    ]
 
 
 def model_for(params, frames=0):

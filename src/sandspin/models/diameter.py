@@ -17,6 +17,7 @@ import numpy as np
 
 from .. import kinks
 from . import automaton1d
+from .base import end_record
 
 _WINDOW_FIELDS = ("h", "phase", "alpha", "rpm")
 
@@ -40,9 +41,6 @@ class LineWindow:
 
     def new_segment(self):
         """Nothing to forget: the last rotation may straddle two segments."""
-
-    def copy(self):
-        return LineWindow(self.size, *(getattr(self, k).copy() for k in _WINDOW_FIELDS))
 
     def arrays(self):
         return {k: getattr(self, k) for k in _WINDOW_FIELDS}
@@ -105,9 +103,14 @@ class DiameterModel:
     def kinks_at_end(self, window):
         return kinks.find_kinks(self.radii, window.h, self.params.fluid_threshold)
 
+    def segment_end(self, window):
+        """The end of a segment: its kinks, rotation-averaged profile and fluid-like sites."""
+        fluid = kinks.fluid_map(window.h, self.params.fluid_threshold)
+        return end_record(window, self.kinks_at_end(window), h_mean=window.h.mean(axis=0), fluid=fluid)
+
     def dataset_variables(self, trace, schedule, to_R):
         """The profile's variables: the last rotation, its fluid map, both sides' kink and slope break."""
-        params, last, r = self.params, trace.ends[-1], self.radii
+        params, last, r = self.params, trace.window, self.radii
         space = "r" if schedule.physical else "R"
         length = {"units": "m" if schedule.physical else "g/omega^2"}
         fluid = kinks.fluid_map(last.h, params.fluid_threshold)
@@ -138,12 +141,12 @@ class DiameterModel:
             ),
             "h_end": (
                 ("segment", space),
-                np.stack([e.h.mean(axis=0) for e in trace.ends]),
+                np.stack([e["h_mean"] for e in trace.ends]),
                 {"long_name": "rotation-averaged profile at the end of each segment", **length},
             ),
             "fluid_end": (
                 ("segment", space),
-                np.stack([kinks.fluid_map(e.h, params.fluid_threshold) for e in trace.ends]),
+                np.stack([e["fluid"] for e in trace.ends]),
                 {"long_name": "fluid-like sites during the last rotation of each segment"},
             ),
         }

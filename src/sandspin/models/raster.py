@@ -24,6 +24,7 @@ import numpy as np
 
 from .. import kinks, kinks2d
 from . import automaton2d, sweeping
+from .base import end_record
 
 #: The module that steps each 2D rule: ``advance`` and a state class with ``of(params, grid)``.
 _RULES = {"projection": (sweeping, sweeping.SweepState), "bond-clip": (automaton2d, automaton2d.KernelState)}
@@ -73,15 +74,6 @@ class SurfaceWindow:
     def new_segment(self):
         """The kink's window starts again: the fluid region of another tilt or rate is another region."""
         self.regions.clear()
-
-    def copy(self):
-        return SurfaceWindow(
-            self.size,
-            self.depth,
-            *(getattr(self, k).copy() for k in ("h_min", "h_max", "frames", "phase", "alpha", "rpm")),
-            rounds=self.rounds,
-            regions=deque((r.copy() for r in self.regions), maxlen=self.depth),
-        )
 
     def arrays(self):
         out = {k: getattr(self, k) for k in ("h_min", "h_max", "frames", "phase", "alpha", "rpm")}
@@ -200,11 +192,20 @@ class RasterModel:
         radius, _ = self.circle(self.persistent(window))
         return [kinks.Kink(float(radius), 0, "border", float("nan"))] if radius > 0 else []
 
+    def segment_end(self, window):
+        """The end of a segment: its kink, surface and the kink's fluid-like region."""
+        return end_record(
+            window,
+            self.kinks_at_end(window),
+            h_last=window.h_last.copy(),
+            persistent=self.persistent(window).astype(np.int8),
+        )
+
     def dataset_variables(self, trace, schedule, to_R):
         """The surface's variables: the last rotation's frames, the fluid-like region, the kink's circle."""
         import xarray as xr
 
-        g, last = self.grid, trace.ends[-1]
+        g, last = self.grid, trace.window
         outside = ~g.mask
         length = {"units": "m" if schedule.physical else "g/omega^2"}
         fluid = self.persistent(last)
@@ -263,12 +264,12 @@ class RasterModel:
             ),
             "h_end": (
                 ("segment", "y", "x"),
-                np.stack([masked(e.h_last) for e in trace.ends]),
+                np.stack([masked(e["h_last"]) for e in trace.ends]),
                 {"long_name": "surface at the end of each segment", **length},
             ),
             "fluid_end": (
                 ("segment", "y", "x"),
-                np.stack([self.persistent(e).astype(np.int8) for e in trace.ends]),
+                np.stack([e["persistent"] for e in trace.ends]),
                 {"long_name": "the kink's fluid-like region at the end of each segment"},
             ),
         }
