@@ -151,16 +151,15 @@ def drive(params, schedule, progress=False, checkpoint=None, every=10, stop_afte
     while state.segment < len(schedule.segments):
         seg = schedule.segments[state.segment]
         n = seg.steps(spr)
-        alphas, rpms = seg.values(state.seg_alpha, state.seg_rpm, n)
         if state.done == 0:
             state.window.new_segment()
         while state.done < n:
             m = min(spr, n - state.done)
-            part = slice(state.done, state.done + m)
+            alphas, rpms = seg.values(state.seg_alpha, state.seg_rpm, n, state.done, m)  # this rotation's only
             phases = phase0 + dphi * np.arange(state.step, state.step + m)
-            w2gs = w2g(rpms[part])
-            observed = model.advance(state.h, phases, np.radians(alphas[part]), w2gs)
-            model.push(state.window, observed, phases, alphas[part], rpms[part])
+            w2gs = w2g(rpms)
+            observed = model.advance(state.h, phases, np.radians(alphas), w2gs)
+            model.push(state.window, observed, phases, alphas, rpms)
             state.step, state.done = state.step + m, state.done + m
             bar.update(1)
             if m < spr:
@@ -170,7 +169,7 @@ def drive(params, schedule, progress=False, checkpoint=None, every=10, stop_afte
             state.seg_history.append(radius)
             state.history.append(radius)
             state.history_segment.append(state.segment + 1)
-            state.history_rpm.append(float(rpms[state.done - 1]))
+            state.history_rpm.append(float(rpms[-1]))
             state.history_to_R.append(float(w2gs[-1]))
             state.history_extra.append(kink)
             if (
@@ -188,8 +187,9 @@ def drive(params, schedule, progress=False, checkpoint=None, every=10, stop_afte
         state.ends.append(model.segment_end(state.window))
         state.segment_rotations.append(len(state.seg_history))
         state.segment_steady.append(is_steady(state.seg_history, params.steady_rotations, tolerance))
-        state.seg_alpha = float(alphas[state.done - 1])
-        state.seg_rpm = float(rpms[state.done - 1]) if schedule.physical else None
+        last_alpha, last_rpm = seg.values(state.seg_alpha, state.seg_rpm, n, state.done - 1, 1)  # the last step run
+        state.seg_alpha = float(last_alpha[0])
+        state.seg_rpm = float(last_rpm[0]) if schedule.physical else None
         state.segment, state.done, state.seg_history = state.segment + 1, 0, []
     bar.close()
     if checkpoint is not None:  # the finished state: a crash while its result is written loses nothing

@@ -139,13 +139,28 @@ class Segment:
         """Number of steps, ``round(rotations · steps_per_rotation)`` (at least one)."""
         return max(1, round(self.rotations * steps_per_rotation))
 
-    def values(self, alpha, rpm, steps):
-        """Tilt (degrees) and rate of each of ``steps`` steps, starting from ``alpha`` and ``rpm``."""
-        fraction = np.arange(1, steps + 1) / steps if self.change == "ramp" else np.ones(steps)
+    def values(self, alpha, rpm, steps, first=0, count=None):
+        """Tilt (degrees) and rate of steps ``first … first + count - 1`` of ``steps``, starting from ``alpha``
+        and ``rpm`` (default: every step).
+
+        Only the steps asked for are made, so that a driver taking a rotation at a time needs memory for a
+        rotation, not for the whole segment.
+
+        Examples
+        --------
+        >>> ramp = Segment(rotations=1, alpha=50, change="ramp")
+        >>> whole, _ = ramp.values(40.0, None, 10)
+        >>> part, _ = ramp.values(40.0, None, 10, first=4, count=3)
+        >>> bool((part == whole[4:7]).all()), part.tolist()
+        (True, [45.0, 46.0, 47.0])
+        """
+        count = steps - first if count is None else count
+        index = np.arange(first + 1, first + count + 1)
+        fraction = index / steps if self.change == "ramp" else np.ones(count)
 
         def follow(start, target):
             if target is None or start is None:
-                return np.full(steps, np.nan if start is None else start)
+                return np.full(count, np.nan if start is None else start)
             return start + (target - start) * fraction
 
         return follow(alpha, self.alpha), follow(rpm, self.rpm)
