@@ -1,8 +1,9 @@
 """The report page of a reproduction (``sandspin.report``), its claim table (``sandspin.verdicts``), and the page
 in a real browser.
 
-One small, fast reproduction (coarse grids, few tilts and rates) is made once for the module; the tests read
-it or copies of it. The browser test drives Debian's headless Chromium through Selenium (marker ``browser``).
+One small, fast reproduction (coarse grids, few tilts and rates) is made once for the session (tests/
+test_faults_report.py reads it too); the tests read it or copies of it. The browser test drives Debian's
+headless Chromium through Selenium (marker ``browser``).
 """
 
 import json
@@ -23,20 +24,31 @@ from sandspin.reproduce import reproduce
 pytestmark = pytest.mark.slow
 
 
+_MADE = {}
+
+
+def small_reproduction(tmp_path_factory):
+    """The small reproduction, made on the first call of a session (it takes most of a minute) and shared:
+    tests that change it change a copy."""
+    if "folder" not in _MADE:
+        out = tmp_path_factory.mktemp("reproduction")
+        surface = SurfaceParams(dR=0.25, R_max=2.0, max_rotations=2, dphi_deg=6.0)
+        reproduce(
+            out,
+            RunParams(R_max=1.5, dR=0.05, dphi_deg=6.0),
+            ExperimentParams(dr_mm=1.5, dphi_deg=6.0),
+            alphas=[0, 30, 35, 45, 60],
+            rpms=[200, 250, 300],
+            surface=surface,
+            shapes=surface.replace(dR=0.35),
+        )
+        _MADE["folder"] = out
+    return _MADE["folder"]
+
+
 @pytest.fixture(scope="module")
 def folder(tmp_path_factory):
-    out = tmp_path_factory.mktemp("reproduction")
-    surface = SurfaceParams(dR=0.25, R_max=2.0, max_rotations=2, dphi_deg=6.0)
-    reproduce(
-        out,
-        RunParams(R_max=1.5, dR=0.05, dphi_deg=6.0),
-        ExperimentParams(dr_mm=1.5, dphi_deg=6.0),
-        alphas=[0, 30, 35, 45, 60],
-        rpms=[200, 250, 300],
-        surface=surface,
-        shapes=surface.replace(dR=0.35),
-    )
-    return out
+    return small_reproduction(tmp_path_factory)
 
 
 class _Links(HTMLParser):

@@ -6,6 +6,10 @@ that work opened from disk with no network. The claim table comes from :mod:`san
 also writes the folder's ``reproduction.md`` (and docs/reproduction.md, with ``markdown=``), so the page and
 the documentation cannot disagree. Nothing is run again.
 
+A damaged folder (a file that is not JSON, a
+key the page needs that is missing or holds the wrong kind of value, a figure's lost PNG) is refused with
+one :class:`DamagedFolder` error that names the file and the key, before anything is written.
+
 Examples
 --------
 >>> "cores" in machine()
@@ -14,12 +18,17 @@ True
 ['figure1', 'figure2']
 """
 
+import contextlib
 import datetime
 import json
 import os
 import platform
+import re
 import subprocess
+import tempfile
+from collections.abc import Mapping, Sequence
 from importlib import resources
+from numbers import Number
 from pathlib import Path
 
 import jinja2
@@ -84,35 +93,294 @@ def provenance(parameters, **settings):
     }
 
 
+#: What ``folder`` must be, in every refusal of one.
+_REPRODUCTION = "a folder written by sandspin reproduce (this version)"
+
+#: A figure's name is the stem of its files and an anchor of the page: a plain file name, no path, no scheme.
+_FILE_STEM = re.compile(r"\w[\w.-]*")
+
+
+class DamagedFolder(ParameterError):
+    """A reproduction folder the page cannot be made from: the ``ParameterError`` of ``folder``.
+
+    Attributes
+    ----------
+    where : tuple
+        What is at fault: the file's name (``"summary.json"``, ``"figure3.png"``), then the keys and list
+        indices that lead from the top of that JSON file to the value, e.g.
+        ``("summary.json", "figures", "figure3", "numbers", "R_k", 2)``.
+    """
+
+    def __init__(self, message, parameter, value, allowed, where=()):
+        super().__init__(message, parameter, value, allowed)
+        self.where = tuple(where)
+
+    def __reduce__(self):
+        return (type(self), (str(self), self.parameter, self.value, self.allowed, self.where))
+
+
+class _Damaged(Exception):
+    """Raised while the page is made: ``where`` (as :attr:`DamagedFolder.where`) and what is wrong there.
+
+    Not a ``LookupError`` or ``TypeError``, so that neither Jinja (which turns those into undefined values)
+    nor any code in between can swallow it on its way to :func:`build`.
+    """
+
+    def __init__(self, where, problem):
+        super().__init__(f"{_place(where)} {problem}" if where else problem)
+        self.where = tuple(where or ())
+
+
+def _place(where):
+    """``("summary.json", "figures", "figure3", "R_k", 2)`` as ``summary.json: figures.figure3.R_k[2]``."""
+    file, *keys = where
+    text = ""
+    for key in keys:
+        if isinstance(key, int):
+            text += f"[{key}]"
+        elif re.fullmatch(r"[\w-]+", key):
+            text += f".{key}" if text else key
+        else:  # a key with dots, spaces or markup: quoted, so that the message stays one readable line
+            text += f"[{key!r}]"
+    return f"{file}: {text}" if text else file
+
+
+def _shown(value, limit=40):
+    """A value read from the folder as a message shows it: its ``repr`` (one line, control characters
+    escaped), cut to ``limit`` characters."""
+    if isinstance(value, _Table | _List):
+        return "{…}" if isinstance(value, _Table) else "[…]"
+    text = repr(str(value) if isinstance(value, str) else value)
+    return text if len(text) <= limit else text[: limit - 1] + "…"
+
+
+def _refuse_loading(folder, problem, where):
+    return DamagedFolder(
+        f"folder = {str(folder)!r} is not allowed: {problem}", "folder", str(folder), _REPRODUCTION, where
+    )
+
+
 def load(folder):
     """The :class:`~sandspin.verdicts.Numbers` of a reproduction in ``folder``.
 
     Raises
     ------
     ParameterError
-        If ``summary.json`` or ``claims.json`` is missing (the folder is no reproduction), or an older
-        sandspin wrote them (no provenance, or fewer claims).
+        If ``summary.json`` or ``claims.json`` is missing (the folder is no reproduction), cannot be read,
+        is not JSON or not a JSON object, or an older sandspin wrote them (no provenance, or fewer claims).
+        All but the first are a :class:`DamagedFolder` that names the file.
     """
     folder = Path(folder)
-    allowed = "a folder written by sandspin reproduce (this version)"
     for name in ("summary.json", "claims.json"):
         if not (folder / name).is_file():
             raise ParameterError(
                 f"folder = {str(folder)!r} is not allowed: it has no {name} (run sandspin reproduce)",
                 "folder",
                 str(folder),
-                allowed,
+                _REPRODUCTION,
             )
-    summary = json.loads((folder / "summary.json").read_text())
-    claims = json.loads((folder / "claims.json").read_text())
-    if "provenance" not in summary or "surface_shapes" not in claims:
-        raise ParameterError(
-            f"folder = {str(folder)!r} is not allowed: an older sandspin made it (run sandspin reproduce)",
-            "folder",
-            str(folder),
-            allowed,
-        )
+    summary, claims = (_read_json(folder, name) for name in ("summary.json", "claims.json"))
+    for name, data, key in (("summary.json", summary, "provenance"), ("claims.json", claims, "surface_shapes")):
+        if key not in data:
+            problem = f"an older sandspin made it ({name} has no {key}; run sandspin reproduce)"
+            raise _refuse_loading(folder, problem, (name, key))
     return verdicts.Numbers(summary, claims)
+
+
+def _read_json(folder, name):
+    """The JSON object in ``folder/name``, or the :class:`DamagedFolder` error that says why there is none."""
+    try:
+        data = json.loads((folder / name).read_bytes())
+    except json.JSONDecodeError as err:  # a truncated or hand-edited file
+        problem = f"is not valid JSON (line {err.lineno}, column {err.colno}: {err.msg})"
+        raise _refuse_loading(folder, f"{name} {problem}", (name,)) from None
+    except UnicodeDecodeError as err:
+        raise _refuse_loading(folder, f"{name} is not UTF-8 text ({err.reason})", (name,)) from None
+    except RecursionError:
+        raise _refuse_loading(folder, f"{name} is nested too deeply to be a reproduction's", (name,)) from None
+    except OSError as err:
+        raise _refuse_loading(folder, f"{name} cannot be read ({err.strerror})", (name,)) from None
+    if not isinstance(data, dict):
+        kind = {list: "an array", str: "a string", bool: "a boolean", type(None): "null"}.get(type(data), "a number")
+        raise _refuse_loading(folder, f"{name} holds {kind}, not a JSON object", (name,))
+    return data
+
+
+# What the page is made from is read through these wrappers, so that a missing key, or a string, table or
+# list where a number belongs, stops the build with the key's full path instead of a KeyError or TypeError
+# deep in a caption or a claim's judge. Numbers, booleans and None are returned as they are.
+
+
+def _track(value, where, log):
+    """``value`` read at ``where``: tables, lists and strings wrapped; strings and None written to ``log``."""
+    if isinstance(value, dict):
+        return _Table(value, where, log)
+    if isinstance(value, list):
+        return _List(value, where, log)
+    if isinstance(value, str):
+        log.append((where, value))
+        return _Text(value, where)
+    if value is None:
+        log.append((where, value))
+    return value
+
+
+class _NotANumber:
+    """Arithmetic, numeric formats and comparisons with numbers: each refuses, naming the value's place.
+
+    ``100 * "0.5"`` would repeat the string and ``"0.5" > 0`` names no key; both raise :class:`_Damaged`.
+    """
+
+    def _refuse(self, *_):
+        raise _Damaged(self._where, f"= {_shown(self)} is not a number")
+
+    __float__ = __int__ = __abs__ = __neg__ = __pos__ = __round__ = _refuse
+    __sub__ = __rsub__ = __truediv__ = __rtruediv__ = __floordiv__ = __rfloordiv__ = __pow__ = __rpow__ = _refuse
+
+    def __mul__(self, other):
+        return self._refuse() if isinstance(other, Number) else NotImplemented
+
+    __rmul__ = __radd__ = __mul__
+
+    def __add__(self, other):
+        if isinstance(other, Number):
+            self._refuse()
+        return getattr(super(), "__add__", lambda _: NotImplemented)(other)
+
+    def _compare(name):
+        def compare(self, other):
+            if isinstance(other, Number):
+                self._refuse()
+            return getattr(super(), name, lambda _: NotImplemented)(other)
+
+        return compare
+
+    __lt__, __le__, __gt__, __ge__ = _compare("__lt__"), _compare("__le__"), _compare("__gt__"), _compare("__ge__")
+    del _compare
+
+    def __format__(self, spec):
+        if spec:
+            self._refuse()
+        return str(self)
+
+    def __getattr__(self, name):  # only for names a table has and this value lacks
+        if name in ("items", "keys", "values", "get"):
+            raise _Damaged(self._where, f"= {_shown(self)} is not a table")
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+
+class _Text(_NotANumber, str):
+    """A string read from the folder, knowing where it was read."""
+
+    def __new__(cls, value, where):
+        text = super().__new__(cls, value)
+        text._where = where
+        return text
+
+    def __format__(self, spec):
+        try:
+            return str.__format__(self, spec)
+        except ValueError:  # a number's format code, such as ".3f"
+            self._refuse()
+
+    def __getitem__(self, key):
+        if isinstance(key, str):
+            raise _Damaged(self._where, f"= {_shown(self)} is not a table")
+        return super().__getitem__(key)
+
+
+class _Table(_NotANumber, Mapping):
+    """A JSON object read from the folder: a missing key raises :class:`_Damaged` with its path."""
+
+    def __init__(self, data, where, log):
+        self._data, self._where, self._log = data, where, log
+
+    def __getitem__(self, key):
+        if key not in self._data:
+            raise _Damaged(self._where + (key,), "is missing")
+        return _track(self._data[key], self._where + (key,), self._log)
+
+    def __contains__(self, key):
+        return key in self._data
+
+    def get(self, key, default=None):
+        return self[key] if key in self._data else default
+
+    def __iter__(self):
+        return iter(self._data)
+
+    def __len__(self):
+        return len(self._data)
+
+    def __repr__(self):
+        return repr(self._data)
+
+    __str__ = __repr__
+
+
+class _List(_NotANumber, Sequence):
+    """A JSON array read from the folder: an index past its end raises :class:`_Damaged` with its path."""
+
+    def __init__(self, data, where, log):
+        self._data, self._where, self._log = data, where, log
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return [self[i] for i in range(*index.indices(len(self._data)))]
+        if not isinstance(index, int):
+            raise _Damaged(self._where, f"= {_shown(self)} is not a table")
+        if not -len(self._data) <= index < len(self._data):
+            raise _Damaged(self._where + (index,), f"is missing (the list has {len(self._data)} entries)")
+        index %= len(self._data)
+        return _track(self._data[index], self._where + (index,), self._log)
+
+    def __iter__(self):
+        return (self[i] for i in range(len(self._data)))
+
+    def __len__(self):
+        return len(self._data)
+
+    def __repr__(self):
+        return repr(self._data)
+
+    __str__ = __repr__
+
+
+def _table(parent, key):
+    """``parent[key]``, which must be a JSON object."""
+    value = parent[key]
+    if not isinstance(value, _Table):
+        raise _Damaged(parent._where + (key,), f"= {_shown(value)} is not a table")
+    return value
+
+
+#: What a part of the page can raise when the data it reads is of the wrong kind.
+_FAULTS = (LookupError, TypeError, ValueError, ArithmeticError, AttributeError, jinja2.UndefinedError)
+
+
+@contextlib.contextmanager
+def _part(log, what, where=()):
+    """Make ``what`` (a claim, a caption, a template); turn a failure from the data into :class:`_Damaged`.
+
+    The wrappers name most faults themselves. What they cannot see (None where a number belongs, a string
+    that NumPy rejects, a value Jinja cannot look into) is blamed on the last string or None this part read,
+    which is the value the failing expression had just been given; a fault with no such value names
+    ``where`` and the error.
+    """
+    start = len(log)
+    try:
+        yield
+    except _Damaged:
+        raise
+    except _FAULTS as err:
+        reads = log[start:]
+        if not isinstance(err, TypeError | AttributeError | jinja2.UndefinedError):
+            reads = [r for r in reads if isinstance(r[1], str)] if isinstance(err, ValueError) else []
+        why = "({}: {})".format(type(err).__name__, " ".join(str(err).split()))
+        if reads:
+            place, value = reads[-1]
+            raise _Damaged(place, f"= {_shown(value)} is of the wrong kind for {what} {why}") from err
+        raise _Damaged(where, f"{what} cannot be made from it {why}" if where else f"{what} failed {why}") from err
 
 
 def _caption(name, figure):
@@ -146,9 +414,20 @@ def _caption(name, figure):
     return CAPTIONS["hysteresis"].format(name=name, schedule=schedule, last_rpm=segments[-1]["rpm"], last_border=last)
 
 
-def _figures(folder, numbers):
+def _figures(folder, summary, log):
+    """Every figure of ``summary`` (tracked) as the page shows it; a figure whose PNG is lost is refused."""
     out = []
-    for name, figure in numbers.summary["figures"].items():
+    figures, wall_s = _table(summary, "figures"), _table(_table(summary, "provenance"), "wall_s")
+    for name in figures:
+        if not _FILE_STEM.fullmatch(name):
+            raise _Damaged(("summary.json", "figures", name), "is not a figure's name (a plain file name)")
+        figure = _table(figures, name)
+        command = figure["command"]
+        if not (Path(folder) / f"{name}.png").is_file():
+            problem = f"is missing: summary.json has the figure, so the page needs it (rebuild: {_shown(command, 80)})"
+            raise _Damaged((f"{name}.png",), problem)
+        with _part(log, f"the caption of {name}", ("summary.json", "figures", name)):
+            caption = _caption(name, figure)
         files = {
             ext: f"{name}.{ext}" for ext in ("png", "pdf", "csv", "nc") if (Path(folder) / f"{name}.{ext}").is_file()
         }
@@ -158,12 +437,23 @@ def _figures(folder, numbers):
                 "name": name,
                 "files": files,
                 "extra": extra,
-                "caption": _caption(name, figure),
-                "command": figure["command"],
-                "wall_s": numbers.summary["provenance"]["wall_s"].get(name),
+                "caption": caption,
+                "command": command,
+                "wall_s": wall_s.get(name),
             }
         )
     return out
+
+
+def _claim_rows(numbers, log):
+    """:func:`verdicts.rows` of ``numbers`` (tracked); a failure is judged again claim by claim, to name it."""
+    try:
+        return verdicts.rows(numbers)
+    except _FAULTS:
+        for claim in verdicts.CLAIMS:
+            with _part(log, f"claim {claim.number}"):
+                claim.judge(numbers)
+        raise
 
 
 def _environment():
@@ -190,33 +480,125 @@ def render_markdown(table, provenance):
     )
 
 
+def _render(folder, numbers):
+    """The texts of ``index.html`` and ``reproduction.md``, and the claim table; raises :class:`_Damaged`."""
+    log = []
+    summary = _track(numbers.summary, ("summary.json",), log)
+    tracked = verdicts.Numbers(summary, _track(numbers.claims, ("claims.json",), log))
+    provenance = _table(summary, "provenance")
+    table = _claim_rows(tracked, log)
+    figures = _figures(folder, summary, log)
+    for row in table:  # a claim's link to its figure must not point at nothing
+        if row.figure and row.figure not in summary["figures"]:
+            raise _Damaged(("summary.json", "figures", row.figure), f"is missing (claim {row.number} is shown in it)")
+    parameters = _table(provenance, "parameters")
+    with _part(log, "the page"):
+        page = (
+            _environment()
+            .get_template("report.html.j2")
+            .render(
+                version=__version__,
+                provenance=provenance,
+                figures=figures,
+                rows=table,
+                counts={v: sum(r.verdict == v for r in table) for v in verdicts.VERDICTS},
+                parameters_json=json.dumps(parameters._data, indent=1),
+            )
+        )
+    with _part(log, "reproduction.md"):
+        text = render_markdown(table, provenance)
+    return page, text, table
+
+
+def _check_output(parameter, value, path, what="it"):
+    """Refuse ``path``, a file to write, unless it can be: not a folder, in a folder that exists and takes
+    new files. ``parameter = value`` is what the refusal names; ``what`` is how it calls ``path``.
+
+    Examples
+    --------
+    >>> _check_output("markdown", "/no/such/r.md", "/no/such/r.md")
+    Traceback (most recent call last):
+    ...
+    sandspin._validate.ParameterError: markdown = '/no/such/r.md' is not allowed: the folder '/no/such' does not exist
+    """
+    path = os.path.abspath(os.fspath(path))
+    folder = os.path.dirname(path)
+
+    def refuse(problem):
+        message = f"{parameter} = {str(value)!r} is not allowed: {problem}"
+        return ParameterError(message, parameter, str(value), "a file in a folder that exists and can be written to")
+
+    if os.path.isdir(path):
+        raise refuse(f"{what} is a folder")
+    if os.path.lexists(path) and not os.path.isfile(path):
+        raise refuse(f"{what} exists and is not a plain file")
+    if not os.path.isdir(folder):
+        raise refuse(f"the folder {folder!r} does not exist")
+    try:  # the one sure test (os.access says yes to root on a read-only mount): make a file there
+        fd, probe = tempfile.mkstemp(prefix=".sandspin-", suffix=".probe", dir=folder)
+        os.close(fd)
+        os.remove(probe)
+    except OSError as err:
+        raise refuse(f"the folder {folder!r} cannot be written to ({err.strerror})") from None
+
+
+def _is_file(a, b):
+    """Whether paths ``a`` and ``b`` are the same file (or would be, once written)."""
+    if os.path.exists(a) and os.path.exists(b):
+        return os.path.samefile(a, b)
+    return os.path.abspath(a) == os.path.abspath(b)
+
+
 def build(folder, markdown=None):
     """Write ``index.html`` and ``reproduction.md`` of the reproduction in ``folder``; returns their paths.
 
     ``markdown``, a path, gets the same Markdown as ``reproduction.md`` (docs/reproduction.md is written
-    this way). Both files are written whole or not at all.
+    this way). Every file to write is checked, and both texts are made, before any is written; then all
+    are written whole, or none of them is.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``folder`` (a :class:`DamagedFolder`, whose ``where`` tells the file and key) when it is no
+        reproduction, a JSON file is not valid JSON, a key the page needs is missing or holds the wrong kind
+        of value, a claim's figure is missing, or a figure's PNG is lost: the page exists to show every
+        figure with its numbers, so a damaged folder is refused, not shown with holes (``sandspin
+        reproduce``, or the figure's own command, makes it again). Naming ``folder`` or ``markdown`` when a
+        file to write is a folder, its folder is missing or takes no new files, or ``markdown`` would
+        overwrite the reproduction's own ``index.html``, ``summary.json`` or ``claims.json``.
     """
     numbers = load(folder)
-    provenance = numbers.summary["provenance"]
-    table = verdicts.rows(numbers)
-    page = (
-        _environment()
-        .get_template("report.html.j2")
-        .render(
-            version=__version__,
-            provenance=provenance,
-            figures=_figures(folder, numbers),
-            rows=table,
-            counts={v: sum(r.verdict == v for r in table) for v in verdicts.VERDICTS},
-            parameters_json=json.dumps(provenance["parameters"], indent=1),
-        )
-    )
     path = os.path.join(folder, "index.html")
-    with atomic_path(path) as tmp:
-        Path(tmp).write_text(page, encoding="utf-8")
-    text = render_markdown(table, provenance)
     targets = [os.path.join(folder, "reproduction.md")] + ([str(markdown)] if markdown else [])
-    for target in targets:
-        with atomic_path(target) as tmp:
-            Path(tmp).write_text(text, encoding="utf-8")
+    _check_output("folder", folder, path, "its index.html")
+    _check_output("folder", folder, targets[0], "its reproduction.md")
+    if markdown:
+        _check_output("markdown", markdown, markdown)
+        for own in ("index.html", "summary.json", "claims.json"):
+            if _is_file(markdown, os.path.join(folder, own)):
+                raise ParameterError(
+                    f"markdown = {str(markdown)!r} is not allowed: it is the reproduction's {own}",
+                    "markdown",
+                    str(markdown),
+                    "a file other than the reproduction's index.html, summary.json and claims.json",
+                )
+    try:
+        page, text, table = _render(folder, numbers)
+    except _Damaged as err:
+        raise _refuse_loading(folder, str(err), err.where) from None
+    with contextlib.ExitStack() as written:  # each file replaced only once every one is written
+        for target, content, parameter in [(path, page, "folder"), (targets[0], text, "folder")] + [
+            (target, text, "markdown") for target in targets[1:]
+        ]:
+            tmp = written.enter_context(atomic_path(target))
+            try:
+                Path(tmp).write_text(content, encoding="utf-8")
+            except OSError as err:
+                value = folder if parameter == "folder" else markdown
+                raise ParameterError(
+                    f"{parameter} = {str(value)!r} is not allowed: {target} could not be written ({err.strerror})",
+                    parameter,
+                    str(value),
+                    "a file in a folder that exists and can be written to",
+                ) from None
     return {"path": path, "size_bytes": os.path.getsize(path), "claims": len(table), "markdown": targets}
