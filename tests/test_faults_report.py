@@ -1,6 +1,8 @@
-"""Faults of ``sandspin report`` (issue 27): nothing lost, one line for a damaged folder.
+"""Faults of ``sandspin report`` (issue 27): nothing injected, nothing lost, one line for a damaged folder.
 
-A damaged folder (a key missing, a string where a
+A reproduction folder is shared, so whatever its JSON holds must reach the page and the Markdown as text,
+never as markup: every value and every key is replaced with a script and an image with ``onerror`` (the
+JSON is walked, so a field added later is covered too). A damaged folder (a key missing, a string where a
 number belongs, a lost PNG, a file that is no JSON) and an output that cannot be written are refused on the
 command line with one line and exit code 2, before ``index.html`` is touched.
 
@@ -10,14 +12,20 @@ The tests change copies of the small reproduction of tests/test_report.py, made 
 import json
 import os
 import shutil
+import time
+from html.parser import HTMLParser
 
 import pytest
+from markupsafe import escape
 
 from sandspin.cli import main
 from sandspin.report import DamagedFolder, build
-from test_report import small_reproduction
+from test_report import chromium, small_reproduction
 
 pytestmark = pytest.mark.slow
+
+#: What a hostile value holds; ``{n}`` makes each one findable.
+HOSTILE = "<script>alert({n})</script><img src=x onerror=alert({n})>"
 
 
 @pytest.fixture(scope="module")
@@ -41,6 +49,154 @@ def _at(data, path):
     for key in path:
         data = data[key]
     return data
+
+
+def _documents(folder):
+    return {name: json.loads((folder / name).read_text()) for name in ("summary.json", "claims.json")}
+
+
+def _save(folder, documents):
+    for name, data in documents.items():
+        (folder / name).write_text(json.dumps(data))
+
+
+class _Tags(HTMLParser):
+    """How many of each element a page has, and every attribute whose name starts with ``on``."""
+
+    def __init__(self, text):
+        super().__init__()
+        self.counts, self.handlers = {}, []
+        self.feed(text)
+
+    def handle_starttag(self, tag, attrs):
+        self.counts[tag] = self.counts.get(tag, 0) + 1
+        self.handlers += [(tag, name) for name, _ in attrs if name.startswith("on")]
+
+
+@pytest.fixture(scope="module")
+def hostile(folder, tmp_path_factory):
+    """A copy of the reproduction with a hostile string in every value of its JSON, and the page built from it.
+
+    Where the page needs a number, the build refuses the string, naming it; that value gets its number back
+    and the build is tried again, until the page is built. Returns the copy, the original value of every
+    place (``(file, *path)``) and the places refused.
+    """
+    copy = shutil.copytree(folder, tmp_path_factory.mktemp("hostile") / "reproduction")
+    documents = _documents(copy)
+    original = {}
+    for name, data in documents.items():
+        for path in list(_places(data)):
+            original[(name, *path)] = _at(data, path)
+            _at(data, path[:-1])[path[-1]] = HOSTILE.format(n=len(original))
+    poisoned = {HOSTILE.format(n=n): place for n, place in enumerate(original, start=1)}
+    refused = []
+    for _ in range(len(original) + 1):
+        _save(copy, documents)
+        try:
+            build(copy, markdown=copy / "docs.md")
+            break
+        except DamagedFolder as err:
+            # The refusal names a hostile value, or the missing key that a hostile value was used as.
+            place = err.where if err.where in original else poisoned.get(err.where[-1])
+            assert place is not None and "Traceback" not in str(err), str(err)
+            name, *path = place
+            assert _at(documents[name], path) == HOSTILE.format(n=list(original).index(place) + 1), str(err)
+            _at(documents[name], path[:-1])[path[-1]] = original[place]
+            refused.append(place)
+    else:
+        pytest.fail("the build never succeeded")
+    return copy, original, refused
+
+
+def test_a_hostile_string_in_any_value_reaches_the_page_as_text_or_is_refused(hostile):
+    copy, original, refused = hostile
+    page, markdown = (copy / "index.html").read_text(), (copy / "docs.md").read_text()
+    assert (copy / "reproduction.md").read_text() == markdown
+    tags = _Tags(page)
+    assert "script" not in tags.counts and tags.handlers == []
+    assert "<script" not in page and "<img src=x" not in page and "<script" not in markdown and "<img" not in markdown
+    assert "&lt;script&gt;alert(" in page and "&lt;script&gt;alert(" in markdown
+    # Only numbers are refused: a field that holds a string takes any string.
+    assert refused and all(not isinstance(original[place], str) for place in refused)
+    kept = {place: HOSTILE.format(n=n) for n, place in enumerate(original, start=1) if place not in refused}
+    summary = json.loads((copy / "summary.json").read_text())
+    shown = [("summary.json", "provenance", key) for key in ("sandspin_version", "git_commit", "machine", "started")]
+    shown += [("summary.json", "figures", name, "command") for name in summary["figures"]]
+    shown += [p for p in kept if p[:3] == ("summary.json", "provenance", "parameters")]  # all of them: the <pre>
+    shown += [p for p in kept if p[:3] == ("summary.json", "provenance", "wall_s")]
+    assert all(place in kept and str(escape(kept[place])) in page for place in shown), [
+        place for place in shown if place not in kept or str(escape(kept[place])) not in page
+    ]
+    for place, length in (("git_commit", 12), ("machine", None), ("started", None)):  # the Markdown prints these
+        value = kept[("summary.json", "provenance", place)][:length]
+        assert value.replace("<", "&lt;").replace(">", "&gt;") in markdown
+
+
+def test_a_hostile_string_in_any_key_reaches_the_page_as_text_or_is_refused(folder, tmp_path):
+    """The same with keys: every key of both files gets a hostile suffix; a key the page looks up is refused,
+    naming it, and its object gets its keys back; the keys the page only shows (the parameters, the parts
+    of the wall time) reach it as text."""
+    suffix = HOSTILE.format(n="'key'")
+    copy = shutil.copytree(folder, tmp_path / "copy")
+    documents = _documents(copy)
+
+    def poison(data):
+        if isinstance(data, list):
+            return [poison(v) for v in data]
+        return {k + suffix: poison(v) for k, v in data.items()} if isinstance(data, dict) else data
+
+    documents = {name: poison(data) for name, data in documents.items()}
+    for _ in range(10_000):
+        _save(copy, documents)
+        try:
+            build(copy)
+            break
+        except DamagedFolder as err:
+            name, *path = err.where
+            parent = _at(documents[name], path[:-1])
+            assert isinstance(parent, dict) and any(k.endswith(suffix) for k in parent), str(err)
+            restored = {k.removesuffix(suffix): v for k, v in parent.items()}
+            parent.clear()
+            parent.update(restored)
+    else:
+        pytest.fail("the build never succeeded")
+    page = (copy / "index.html").read_text()
+    assert "<script" not in page and "<img src=x" not in page and _Tags(page).handlers == []
+    assert str(escape(suffix)) in page
+    assert "<script" not in (copy / "reproduction.md").read_text()
+
+
+@pytest.mark.browser
+def test_the_hostile_page_in_a_real_browser_runs_nothing(folder, hostile):
+    """Headless Chromium opens the page with the hostile strings: no alert, no script, no ``on…`` handler,
+    and the same elements, tag by tag, as the page of the untouched reproduction."""
+    from selenium.common.exceptions import NoAlertPresentException
+
+    count = (
+        "return Array.from(document.querySelectorAll('*')).reduce((n, e) => "
+        "(n[e.tagName] = (n[e.tagName] || 0) + 1, n), {});"
+    )
+    handlers = (
+        "return Array.from(document.querySelectorAll('*')).flatMap(e => "
+        "Array.from(e.attributes).filter(a => a.name.startsWith('on')).map(a => e.tagName + ' ' + a.name));"
+    )
+    settled = "return document.readyState === 'complete' && Array.from(document.images).every(i => i.complete);"
+    with chromium() as driver:
+        driver.get((folder / "index.html").as_uri())
+        clean = driver.execute_script(count)
+        driver.get((hostile[0] / "index.html").as_uri())
+        for _ in range(50):  # an onerror handler would run once its image has failed to load
+            if driver.execute_script(settled):
+                break
+            time.sleep(0.1)
+        with pytest.raises(NoAlertPresentException):
+            driver.switch_to.alert  # noqa: B018 (the property raises when no alert is open)
+        assert driver.execute_script(count) == clean
+        assert driver.execute_script(handlers) == []
+        assert "<script>alert(" in driver.find_element("tag name", "dl").text  # shown, as text
+        driver.execute_script("alert('the check sees an alert')")  # and the check would see one
+        assert driver.switch_to.alert.text == "the check sees an alert"
+        driver.switch_to.alert.accept()
 
 
 def _json_edit(name, change):

@@ -6,6 +6,7 @@ test_faults_report.py reads it too); the tests read it or copies of it. The brow
 headless Chromium through Selenium (marker ``browser``).
 """
 
+import contextlib
 import json
 import os
 import re
@@ -145,11 +146,9 @@ def _chromium():
     return None
 
 
-@pytest.mark.browser
-def test_the_page_in_a_real_browser(folder):
-    """Headless Chromium: every image loads, the claim table has every claim with a verdict, the console has
-    no error, and at a phone's 390 px the page does not scroll sideways. Screenshots go to
-    ``$SANDSPIN_SCREENSHOTS`` (default: the folder)."""
+@contextlib.contextmanager
+def chromium():
+    """A headless Chromium driven by Selenium, with the browser's console log kept; skips the test without one."""
     webdriver = pytest.importorskip("selenium.webdriver")
     binary, driver_path = _chromium(), shutil.which("chromedriver")
     if binary is None or driver_path is None:
@@ -159,10 +158,21 @@ def test_the_page_in_a_real_browser(folder):
     for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--hide-scrollbars"):
         options.add_argument(flag)
     options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
-    shots = Path(os.environ.get("SANDSPIN_SCREENSHOTS", folder))
-    shots.mkdir(parents=True, exist_ok=True)
     driver = webdriver.Chrome(service=webdriver.ChromeService(executable_path=driver_path), options=options)
     try:
+        yield driver
+    finally:
+        driver.quit()
+
+
+@pytest.mark.browser
+def test_the_page_in_a_real_browser(folder):
+    """Headless Chromium: every image loads, the claim table has every claim with a verdict, the console has
+    no error, and at a phone's 390 px the page does not scroll sideways. Screenshots go to
+    ``$SANDSPIN_SCREENSHOTS`` (default: the folder)."""
+    shots = Path(os.environ.get("SANDSPIN_SCREENSHOTS", folder))
+    shots.mkdir(parents=True, exist_ok=True)
+    with chromium() as driver:
         driver.set_window_size(1280, 900)
         driver.get((folder / "index.html").as_uri())
         images = driver.execute_script(
@@ -183,5 +193,3 @@ def test_the_page_in_a_real_browser(folder):
         driver.save_screenshot(str(shots / "report_390px.png"))
         errors = [e for e in driver.get_log("browser") if e["level"] == "SEVERE"]
         assert errors == []
-    finally:
-        driver.quit()

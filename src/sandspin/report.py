@@ -6,7 +6,8 @@ that work opened from disk with no network. The claim table comes from :mod:`san
 also writes the folder's ``reproduction.md`` (and docs/reproduction.md, with ``markdown=``), so the page and
 the documentation cannot disagree. Nothing is run again.
 
-A damaged folder (a file that is not JSON, a
+Reproduction folders are shared, so everything read from them is data, never markup: the page is
+autoescaped and the Markdown escapes every value it prints. A damaged folder (a file that is not JSON, a
 key the page needs that is missing or holds the wrong kind of value, a figure's lost PNG) is refused with
 one :class:`DamagedFolder` error that names the file and the key, before anything is written.
 
@@ -456,21 +457,41 @@ def _claim_rows(numbers, log):
         raise
 
 
-def _environment():
-    env = jinja2.Environment(
+def _markdown_text(value):
+    """A value as the Markdown shows it: it can neither add HTML nor break its table row or code span.
+
+    MyST and GitHub pass raw HTML in Markdown through, so ``<``, ``>`` and ``&`` become entities (shown as
+    the characters in text and table cells; a code span shows the entity itself, which only a value with
+    markup in it gets). A backtick, which would close a code span early, becomes an entity too; ``|``,
+    which would end a table cell, is escaped; a line break, which would end the row, becomes a space.
+    This is the template's ``finalize``: every ``{{ … }}`` goes through it, so no value can be forgotten
+    (hence no ``md`` filter, which applied twice would escape ``&`` twice).
+
+    Examples
+    --------
+    >>> _markdown_text("<img src=x onerror=alert(1)> | `R&D`")
+    '&lt;img src=x onerror=alert(1)&gt; \\\\| &#96;R&amp;D&#96;'
+    """
+    text = str(value).replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;").replace("`", "&#96;")
+    return " ".join(text.replace("|", "\\|").splitlines())
+
+
+def _environment(markdown=False):
+    """The Jinja2 environment of the page (autoescaped HTML) or of the Markdown (:func:`_markdown_text`)."""
+    return jinja2.Environment(
         loader=jinja2.FunctionLoader(lambda name: resources.files("sandspin").joinpath("templates", name).read_text()),
-        autoescape=jinja2.select_autoescape(["html"]),
+        # Always on for the page: select_autoescape(["html"]) never matched "report.html.j2".
+        autoescape=not markdown,
+        finalize=_markdown_text if markdown else None,
         undefined=jinja2.StrictUndefined,
         keep_trailing_newline=True,
     )
-    env.filters["md"] = lambda text: str(text).replace("|", "\\|")
-    return env
 
 
 def render_markdown(table, provenance):
     """docs/reproduction.md's text: the introduction and the claim tables of ``table`` (:func:`verdicts.rows`)."""
     return (
-        _environment()
+        _environment(markdown=True)
         .get_template("reproduction.md.j2")
         .render(
             diameter=[r for r in table if not r.whole_surface],
