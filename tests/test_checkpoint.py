@@ -63,7 +63,7 @@ def test_checkpoint_of_another_run_is_refused(tmp_path):
 def test_unreadable_checkpoint_is_refused(tmp_path):
     path = tmp_path / "bad.npz"
     path.write_bytes(b"not a checkpoint")
-    with pytest.raises(ValueError, match="cannot be read"):
+    with pytest.raises(ValueError, match="is not a whole checkpoint"):
         sandspin.run(RunParams(alpha=50, R_max=2.0, dR=0.05, dphi_deg=6.0), checkpoint=path)
 
 

@@ -73,7 +73,7 @@ def test_run_without_kink_reports_zero():
         (["critical-radius", "--alpha", "100"], "alpha = 100.0 is out of range"),
         (["figure", "3", "--out", "figs", "--dR", "-1"], "dR = -1.0 is out of range"),
         (["reproduce", "--out", "figs", "--theta-f", "100"], "theta_f = 100.0 is out of range"),
-        (["run", "--rpm", "0"], "rpm = 0.0 is out of range: allowed 0 < rpm (rev/min)"),
+        (["run", "--rpm", "0"], "rpm = 0.0 is out of range: allowed 0 < rpm <= 1e+06 (rev/min)"),
         (["run", "--rpm", "-50"], "rpm = -50.0 is out of range"),
         (["run", "--rpm", "200", "--material", "glass"], "material = 'glass' is not allowed: choose one of sand"),
         (["run", "--rpm", "200", "--material", "sugar"], "theta_f is required for material 'sugar'"),
@@ -193,7 +193,7 @@ def test_figure2_writes_png_pdf_csv_netcdf(tmp_path):
 TOML_CASES = {
     "rpm is text": (
         'rpm = "fast"\n[[segment]]\nrotations = 2\n',
-        "rpm = 'fast' is not a number: allowed 0 < rpm (rev/min)",
+        "rpm = 'fast' is not a number: allowed 0 < rpm <= 1e+06 (rev/min)",
     ),
     "segment is a number": (
         "rpm = 150\nsegment = 5\n",

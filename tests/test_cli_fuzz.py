@@ -105,6 +105,53 @@ def test_fuzzed_arguments_exit_0_1_or_2_without_traceback_or_files(stubbed, comm
                 assert len(err.strip().splitlines()) == 1, (argv, err)
                 if "--json" in argv:
                     data = json.loads(out)
-                    assert set(data) == {"error", "parameter", "value", "allowed"}, (argv, data)
+                    assert "error" in data and set(data) <= {"error", "parameter", "value", "allowed"}, (argv, data)
+                    assert data.get("parameter", "x") not in ("", "None", None), (argv, data)
+
+    check()
+
+
+#: The parameters that set how much a run asks for, with values from the reasonable to the absurd.
+SIZES = {
+    "--dR": ["1e-9", "1e-6", "1e-4", "0.05", "1"],
+    "--R-max": ["0.5", "4", "1e6", "1e308"],
+    "--dphi-deg": ["1e-6", "0.001", "6", "90"],
+    "--rotations": ["1", "3", "100000", "1000000000"],
+    "--dr-mm": ["1e-6", "0.01", "1"],
+    "--radius-cm": ["1", "1e9", "1e300"],
+    "--rpm": ["1", "230", "1e6", "1e308"],
+}
+
+
+@pytest.fixture
+def small_limit(monkeypatch):
+    """The memory limit in force, and small: what passes it allocates little before the stub."""
+    monkeypatch.setenv("SANDSPIN_MAX_MEMORY", str(64 * 2**20))
+
+
+@pytest.mark.parametrize("command", ["run", "run2d"])
+def test_fuzzed_sizes_are_refused_or_fit_the_limit(stubbed, small_limit, command):
+    """Every combination of the size parameters ends in a refusal naming one of them (exit 2, one line), or
+    reaches the work within the limit (the stub's exit 1): never a MemoryError, an overflow or a traceback."""
+    pairs = st.sampled_from(sorted(SIZES)).flatmap(lambda flag: st.tuples(st.just(flag), st.sampled_from(SIZES[flag])))
+    size_names = {flag.lstrip("-").replace("-", "_") for flag in SIZES} | {"max_rotations", "rotations", "box"}
+
+    @settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True)
+    @given(st.lists(pairs, min_size=1, max_size=4, unique_by=lambda p: p[0]))
+    def check(options):
+        argv = [command, *(token for pair in options for token in pair), "--json"]
+        if command == "run2d":
+            argv = [a for a in argv if a != "--json"] + ["--json"]
+        code, out, err = _call(argv)
+        assert code in (1, 2), (argv, code, err)
+        assert "Traceback" not in err and len(err.strip().splitlines()) == 1, (argv, err)
+        data = json.loads(out)
+        if code == 2:
+            assert data.get("parameter") in size_names | {"model", "out"} or "is not allowed here" in data["error"], (
+                argv,
+                data,
+            )
+        else:
+            assert "stub" in data["error"], (argv, data)
 
     check()

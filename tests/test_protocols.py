@@ -16,7 +16,7 @@ from sandspin.protocols import Schedule, Segment
         ({"rotations": -1}, "rotations = -1 is out of range: allowed 0 < rotations"),
         ({"rotations": 0}, "rotations = 0 is out of range"),
         ({"rotations": float("inf")}, "rotations = inf is out of range"),
-        ({"rotations": 2, "rpm": 0}, "rpm = 0 is out of range: allowed 0 < rpm (rev/min)"),
+        ({"rotations": 2, "rpm": 0}, "rpm = 0 is out of range: allowed 0 < rpm <= 1e+06 (rev/min)"),
         ({"rotations": 2, "rpm": -100}, "rpm = -100 is out of range"),
         ({"rotations": 2, "alpha": 90}, "alpha = 90 is out of range: allowed 0 <= alpha < 90 (degrees)"),
         ({"rotations": 2, "change": "wobble", "rpm": 3}, "change = 'wobble' is not allowed: choose one of hold, ramp"),
@@ -131,7 +131,7 @@ def test_omega_squared_over_g():
     [
         (
             'rpm = "fast"\n[[segment]]\nrotations = 1\n',
-            "rpm = 'fast' is not a number: allowed 0 < rpm (rev/min)",
+            "rpm = 'fast' is not a number: allowed 0 < rpm <= 1e+06 (rev/min)",
             "rpm",
         ),
         ("rpm = 150\nsegment = 5\n", "segment = 5 is not allowed: give one or more [[segment]] tables", "segment"),
@@ -158,7 +158,7 @@ def test_omega_squared_over_g():
         ),
         (
             'rpm = 150\n[[segment]]\nrotations = 1\n[[segment]]\nrotations = 1\nrpm = "up"\n',
-            "segment 2: rpm = 'up' is not a number: allowed 0 < rpm (rev/min)",
+            "segment 2: rpm = 'up' is not a number: allowed 0 < rpm <= 1e+06 (rev/min)",
             "segment[2].rpm",
         ),
         (
@@ -223,13 +223,13 @@ def test_schedule_in_python_refuses_wrong_types():
         ({"changes": -1}, "changes = -1 is out of range: allowed integer changes >= 0"),
         ({"changes": 2.5}, "changes = 2.5 is not an integer: allowed integer changes >= 0"),
         ({"low": 300, "high": 150}, "high = 150 is out of range: allowed high >= low = 300 (rev/min)"),
-        ({"low": "slow"}, "low = 'slow' is not a number: allowed 0 < low (rev/min)"),
-        ({"high": 0}, "high = 0 is out of range: allowed 0 < high (rev/min)"),
+        ({"low": "slow"}, "low = 'slow' is not a number: allowed 0 < low <= 1e+06 (rev/min)"),
+        ({"high": 0}, "high = 0 is out of range: allowed 0 < high <= 1e+06 (rev/min)"),
         ({"rng": 2.5}, "rng = 2.5 is not an integer: allowed a numpy.random.Generator or an integer seed rng >= 0"),
         ({"rng": "7"}, "rng = '7' is not an integer"),
         ({"rng": -1}, "rng = -1 is out of range: allowed a numpy.random.Generator or an integer seed rng >= 0"),
         ({"rng": None}, "rng = None is not an integer"),
-        ({"rpm_to": "x"}, "rpm_to = 'x' is not a number: allowed 0 < rpm_to (rev/min)"),
+        ({"rpm_to": "x"}, "rpm_to = 'x' is not a number: allowed 0 < rpm_to <= 1e+06 (rev/min)"),
         ({"rotations": 0}, "rotations = 0 is out of range: allowed 0 < rotations (rotations)"),
         ({"alpha": 95}, "alpha = 95 is out of range: allowed 0 <= alpha < 90 (degrees)"),
     ],
@@ -248,7 +248,7 @@ def test_random_omega_takes_numpy_integers_and_no_changes():
 @pytest.mark.parametrize(
     "name,options,message",
     [
-        ("omega-up", {"rpm_from": "x"}, "rpm_from = 'x' is not a number: allowed 0 < rpm_from (rev/min)"),
+        ("omega-up", {"rpm_from": "x"}, "rpm_from = 'x' is not a number: allowed 0 < rpm_from <= 1e+06 (rev/min)"),
         ("omega-down", {"rpm_to": -5}, "rpm_to = -5 is out of range"),
         ("alpha-jump", {"alpha_to": 90}, "alpha_to = 90 is out of range: allowed 0 <= alpha_to < 90 (degrees)"),
         ("alpha-jump", {"rotations": "many"}, "rotations = 'many' is not a number"),

@@ -149,6 +149,17 @@ def _writable(folder):
     return True
 
 
+def free_space(path):
+    """The room left on the disk of ``path``'s folder, in words (``'64 KiB'``), or ``'unknown'``."""
+    from .budget import human
+
+    try:
+        stat = os.statvfs(os.path.dirname(os.path.abspath(os.fspath(path))))
+    except OSError:
+        return "unknown"
+    return human(stat.f_bavail * stat.f_frsize)
+
+
 def read_json(path):
     """The JSON document at ``path``, or ``{}`` where there is none yet (a record a resumed run adds to).
 

@@ -108,6 +108,15 @@ def _model_options(p):
         help=f"most rotations until steady (default {_DEFAULTS.max_rotations}; 2D: all {_SURFACE.max_rotations})",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object with the numbers")
+    _memory_option(p)
+
+
+def _memory_option(p):
+    p.add_argument(
+        "--max-memory",
+        metavar="SIZE",
+        help="refuse a run whose estimated memory is over SIZE, e.g. 8G (default: half the machine's memory)",
+    )
 
 
 def _grid_options(p):
@@ -345,6 +354,7 @@ def build_parser():
         "--model", choices=MODELS, default="1d", help="1d: the paper's diameter (default); 2d: the whole surface"
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    _memory_option(p)
     for name in _SWEEP_PARAMETERS:
         p.add_argument("--" + name.replace("_", "-"), dest=f"grid_{name}", metavar="VALUES", help=argparse.SUPPRESS)
 
@@ -744,7 +754,7 @@ def main(argv=None):
     except SystemExit as done:  # --help and --version print and end here
         return int(done.code or 0)
     try:
-        with _signals_as_exceptions():
+        with _signals_as_exceptions(), _memory_limit(getattr(args, "max_memory", None)):
             out, text = COMMANDS[args.command](args)
             return _print(json.dumps(out) if args.json else text)
     except ValueError as err:
@@ -789,6 +799,25 @@ def _signals_as_exceptions():
     finally:
         for sig, handler in old.items():
             signal.signal(sig, handler)
+
+
+@contextlib.contextmanager
+def _memory_limit(size):
+    """Hold every run of the command (a sweep's workers too: they inherit it) to ``--max-memory``."""
+    if size is None:
+        yield
+        return
+    from .budget import ENVIRONMENT, parse_size
+
+    old = os.environ.get(ENVIRONMENT)
+    os.environ[ENVIRONMENT] = str(parse_size("max_memory", size))
+    try:
+        yield
+    finally:
+        if old is None:
+            del os.environ[ENVIRONMENT]
+        else:
+            os.environ[ENVIRONMENT] = old
 
 
 def _print(text):

@@ -30,12 +30,14 @@ Examples
 import json
 import math
 import os
+import zipfile
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from . import protocols
 from ._io import atomic_path
+from ._validate import ParameterError
 from ._version import __version__
 from .models.base import model_for
 from .params.units import CM, omega_squared_over_g
@@ -207,6 +209,9 @@ def _identity(params, schedule):
     return json.loads(json.dumps({"params": params.as_attrs(), "schedule": schedule.as_dict()}))
 
 
+#: The layout of a checkpoint; 2: a segment's end is its record (``model.segment_end``), not a window.
+CHECKPOINT_FORMAT = 2
+
 _SCALARS = ("step", "segment", "done", "seg_alpha", "seg_rpm")
 _LISTS = (
     "seg_history",
@@ -224,6 +229,7 @@ def save_checkpoint(path, state, params, schedule, model):
     """Write ``state`` and ``model``'s kernel state to ``path`` (NumPy ``.npz``) atomically: the old checkpoint
     stays until the new is whole."""
     meta = {
+        "format": CHECKPOINT_FORMAT,
         "identity": _identity(params, schedule),
         "sandspin_version": __version__,
         **{k: getattr(state, k) for k in (*_SCALARS, *_LISTS)},
@@ -239,19 +245,27 @@ def save_checkpoint(path, state, params, schedule, model):
 
 
 def _read_checkpoint(path, params, schedule, arrays=True):
-    """The metadata of the checkpoint at ``path`` and, with ``arrays``, its arrays; refused if it belongs to another
-    run. The arrays of an ``.npz`` are read only when asked for."""
+    """The metadata of the checkpoint at ``path`` and, with ``arrays``, its arrays; refused if it is no
+    checkpoint, is damaged, was written by another format, or belongs to another run. The arrays of an
+    ``.npz`` are read only when asked for."""
+    name = f"checkpoint = {str(path)!r}"
+    remove = "remove it to start the run again, or give another file"
+
+    def refuse(why):
+        raise ParameterError(f"{name} {why}: {remove}", "checkpoint", str(path), "a checkpoint of this run")
+
+    if not zipfile.is_zipfile(path):  # np.load would take it for a pickle and advise allow_pickle
+        refuse("is not a whole checkpoint (truncated, or no NumPy .npz file)")
     try:
         with np.load(path, allow_pickle=False) as data:
             meta = json.loads(str(data["meta"]))
             stored = {k: data[k] for k in data.files if k != "meta"} if arrays else {}
-    except (OSError, ValueError, KeyError) as err:
-        raise ValueError(f"checkpoint = {str(path)!r} cannot be read: {err}") from None
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as err:
+        refuse(f"is damaged ({' '.join(str(err).split()) or type(err).__name__})")
+    if meta.get("format") != CHECKPOINT_FORMAT:
+        refuse(f"was written in another format ({meta.get('format', 1)}, this sandspin reads {CHECKPOINT_FORMAT})")
     if meta.get("identity") != _identity(params, schedule):
-        raise ValueError(
-            f"checkpoint = {str(path)!r} belongs to another run (its parameters or schedule differ): "
-            "remove it, or give another file"
-        )
+        refuse("belongs to another run (its parameters or schedule differ)")
     return meta, stored
 
 

@@ -38,7 +38,7 @@ sandspin._validate.ParameterError: rotations = -1 is out of range: allowed 0 < r
 >>> Schedule([{"rotations": 2, "rpm": 0}], rpm=100)
 Traceback (most recent call last):
 ...
-sandspin._validate.ParameterError: segment 1: rpm = 0 is out of range: allowed 0 < rpm (rev/min)
+sandspin._validate.ParameterError: segment 1: rpm = 0 is out of range: allowed 0 < rpm <= 1e+06 (rev/min)
 
 Every bad value raises :class:`~sandspin._validate.ParameterError` (a
 ``ValueError``) with one line naming it; inside a segment its ``parameter``
@@ -72,8 +72,13 @@ def _check_alpha(name, value):
     return check_optional_number(name, value, 0.0, 90.0, high_open=True, unit="degrees")
 
 
+#: The fastest rate a schedule may ask for, rev/min: ten times an ultracentrifuge's, far past any bucket of
+#: sand, and low enough that ω²/g and every length times it stay finite (1e308 rpm gave R_k = nan, exit 0).
+RPM_MAX = 1e6
+
+
 def _check_rpm(name, value):
-    return check_optional_number(name, value, 0.0, math.inf, low_open=True, unit="rev/min")
+    return check_optional_number(name, value, 0.0, RPM_MAX, low_open=True, unit="rev/min")
 
 
 def _check_rotations(name, value, low_open=True):
@@ -317,7 +322,16 @@ def read_toml(path):
     """Read a :class:`Schedule` from a TOML file (format in the module docstring)."""
     try:
         with open(path, "rb") as f:
-            data = tomllib.load(f)
+            raw = f.read()
+        # A byte-order mark is no part of TOML, but editors on Windows write one: read past it.
+        data = tomllib.loads(raw.removeprefix(b"\xef\xbb\xbf").decode("utf-8"))
+    except UnicodeDecodeError as err:
+        raise ParameterError(
+            f"protocol = {str(path)!r} is not UTF-8 text (byte {raw[err.start]:#04x} at {err.start}): give a TOML file",
+            "protocol",
+            str(path),
+            "a TOML file",
+        ) from None
     except OSError as err:
         raise ParameterError(
             f"protocol = {str(path)!r} cannot be read: {err.strerror}", "protocol", str(path), "a readable TOML file"

@@ -26,11 +26,13 @@ True
 """
 
 import math
+import os
 
 import numpy as np
 
-from . import kinks
-from ._io import atomic_path, check_output, remove_after
+from . import budget, kinks
+from ._io import atomic_path, check_output, free_space, remove_after
+from ._validate import ParameterError
 from .dataset import build_dataset
 from .drive import drive, is_steady, schedule_for
 from .models.base import model_for
@@ -42,7 +44,15 @@ RUN_ONLY_ATTRS = ("alpha", "protocol", "schedule", "rotations", "total_rotations
 
 
 def run(
-    params=None, schedule=None, progress=False, checkpoint=None, checkpoint_every=10, frames=0, out=None, **changes
+    params=None,
+    schedule=None,
+    progress=False,
+    checkpoint=None,
+    checkpoint_every=10,
+    frames=0,
+    out=None,
+    max_memory=None,
+    **changes,
 ):
     """Run a surface model through a schedule.
 
@@ -71,6 +81,10 @@ def run(
     out : str or path, optional
         Also write the result to this NetCDF file (:func:`save`). Its folder
         is checked before any work.
+    max_memory : int, optional
+        Refuse the run, before anything is allocated, if its estimated memory
+        (:func:`sandspin.budget.estimate`) is over this many bytes (default:
+        :func:`sandspin.budget.default_max_memory`, half the machine's).
 
     Returns
     -------
@@ -100,6 +114,9 @@ def run(
         raise ValueError(f"checkpoint_every = {checkpoint_every!r} is out of range: allowed integer >= 1")
     check_output("checkpoint", checkpoint)
     check_output("out", out)
+    if physical:
+        _check_resolution(params, schedule)
+    budget.check(params, schedule, frames, max_memory)
     model = model_for(params, frames=frames)
     trace = drive(params, schedule, progress, checkpoint, checkpoint_every, model=model)
     ds = build_dataset(model, schedule, trace)
@@ -107,6 +124,28 @@ def run(
         save(ds, out)
     remove_after(checkpoint, out)
     return ds
+
+
+#: The coarsest grid, in R = r ω²/g, on which a kink (R_k ≈ 1) is still a radius: four cells from the axis.
+MAX_SPACING_R = 0.25
+
+
+def _check_resolution(params, schedule):
+    """Refuse a physical run whose fastest rate makes the grid too coarse to place a kink (``R_k`` would come
+    out 0 with exit 0, as it did at 10⁶ rpm)."""
+    rates = [schedule.rpm, *(s.rpm for s in schedule.segments)]
+    fastest = max(r for r in rates if r is not None)
+    spacing_R = params.spacing * float(omega_squared_over_g(fastest, params.g))
+    if spacing_R > MAX_SPACING_R:
+        limit = 60.0 / (2.0 * math.pi) * math.sqrt(MAX_SPACING_R * params.g / params.spacing)
+        allowed = f"0 < rpm <= {limit:.4g} (rev/min) on this grid"
+        raise ParameterError(
+            f"rpm = {fastest:g} is out of range: its grid spacing is {spacing_R:.3g} in R = r omega^2/g, coarser "
+            f"than {MAX_SPACING_R:g} (the kink sits near R = 1); allowed {allowed}, or give a finer grid",
+            "rpm",
+            fastest,
+            allowed,
+        )
 
 
 def concentric(ds, segment=None, tolerance=None):
@@ -254,8 +293,11 @@ def save(ds, path):
     The folder must exist: a typo in it is an error, not a new folder.
     """
     check_output("path", path)
-    with atomic_path(path) as tmp:
-        ds.to_netcdf(tmp)
+    try:
+        with atomic_path(path) as tmp:
+            ds.to_netcdf(tmp)
+    except (OSError, RuntimeError) as err:  # netCDF says only "HDF error" when the disk is full
+        raise OSError(f"cannot write {os.fspath(path)!r}: {err} ({free_space(path)} free on its disk)") from err
 
 
 __all__ = ["run", "save", "summary", "concentric", "kink_list", "is_steady", "is_physical", "schedule_for"]

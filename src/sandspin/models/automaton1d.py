@@ -59,6 +59,26 @@ def initial_profile(params, surface=None, alpha=None, fill=None):
     return fill + cone - cone.mean()
 
 
+def height_tolerance(params, h):
+    """How far a height step may stray past its bound and still count as stable: ``slope_tol`` of a
+    spacing, or 16 units in the last place of the tallest height where that is coarser.
+
+    Near α = 90° a level surface rises by ``tan α`` per unit of radius (2 300 g/ω² at 89.9°), where a
+    height moved by half a bond's excess lands within an ulp of its bound, not within 1e-12: a fixed
+    tolerance then never stops relaxing. Elsewhere the first term is the larger and nothing changes.
+
+    Examples
+    --------
+    >>> from sandspin.params import RunParams
+    >>> p = RunParams()
+    >>> height_tolerance(p, np.zeros(3)) == p.slope_tol * p.spacing
+    True
+    >>> bool(height_tolerance(p, np.array([0.0, 2300.0])) > p.slope_tol * p.spacing)
+    True
+    """
+    return max(params.slope_tol * params.spacing, 16.0 * float(np.spacing(np.abs(h).max())))
+
+
 def advance(h, params, phases, alphas, w2g=1.0, record=True, counts=None, out=None):
     """Turn the bucket through ``phases`` (radians) at tilts ``alphas`` (radians).
 
@@ -93,7 +113,7 @@ def advance(h, params, phases, alphas, w2g=1.0, record=True, counts=None, out=No
         math.tan(math.radians(stop)),
         _kernel1d.BETA_CODES[params.beta],
         _kernel1d.BACKWARD_CODES[params.backward],
-        params.slope_tol * params.spacing,
+        height_tolerance(params, h),
         params.max_sweeps,
         out,
         np.empty(0, dtype=np.int64) if counts is None else counts,

@@ -162,6 +162,13 @@ class Container:
         mask[1:-1, 1:-1] = True
         return mask, -0.5 - ax, -0.5 - ay
 
+    def check_whole_cells(self, dR):
+        """Refuse a rectangle whose sides are not whole numbers of cells of ``dR``, without making its grid
+        (a huge box is refused for its memory later, not allocated here)."""
+        if self.shape == "rectangle":
+            for name in ("width", "height"):
+                self._whole_cells(name, dR)
+
     def _whole_cells(self, name, dR):
         cells = getattr(self, name) / dR
         if abs(cells - round(cells)) > 1e-6 or round(cells) < 1:

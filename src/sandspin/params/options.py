@@ -293,7 +293,7 @@ class SurfaceOptions:
                 f"spacing = {self.spacing:g} is out of range: allowed at most the container's size, "
                 f"{box.size * self.box_unit:g}"
             )
-        box.scaled(self.box_unit).cells(self.spacing)  # a rectangle must be whole cells: refuse it now
+        box.scaled(self.box_unit).check_whole_cells(self.spacing)  # a rectangle must be whole cells: refuse it now
 
     def _container(self, radius):
         if self.box is None:
