@@ -58,7 +58,7 @@ def test_local_cluster_sweep_matches_single_runs(tmp_path):
     grid = {"alpha": [30.0, 45.0, 60.0], "init": ["tilt", "spin-then-tilt"]}
     report = {}
     ds = sw.sweep(tmp_path / "s.zarr", grid, QUICK, workers=2, report=report)
-    assert report == {"points": 6, "already_done": 0, "computed": 6, "failed": 0}
+    assert report == {"points": 6, "already_done": 0, "computed": 6, "failed": 0, "repaired": 0}
     assert ds.R_k.dims == ("alpha", "init") and ds.done.values.all() and (ds.status == sw.FINISHED).all()
     assert (ds.message == "").all()
     for alpha in grid["alpha"]:
@@ -70,7 +70,7 @@ def test_local_cluster_sweep_matches_single_runs(tmp_path):
             assert int(got.rotations) == one.attrs["rotations"] and int(got.steady) == one.attrs["steady"]
     again = {}
     xr.testing.assert_identical(sw.sweep(tmp_path / "s.zarr", grid, QUICK, workers=2, report=again), ds)
-    assert again == {"points": 6, "already_done": 6, "computed": 0, "failed": 0}
+    assert again == {"points": 6, "already_done": 6, "computed": 0, "failed": 0, "repaired": 0}
 
 
 def test_physical_sweep_with_profiles(tmp_path):
@@ -239,7 +239,7 @@ def _fails_to_converge(tmp_path, name="f.zarr", **kwargs):
 def test_a_failing_point_is_recorded_and_the_sweep_finishes(tmp_path, monkeypatch):
     report = {}
     ds = _fails_to_converge(tmp_path, report=report)
-    assert report == {"points": 3, "already_done": 0, "computed": 2, "failed": 1}
+    assert report == {"points": 3, "already_done": 0, "computed": 2, "failed": 1, "repaired": 0}
     assert ds.status.values.tolist() == [sw.FINISHED, sw.FAILED, sw.FINISHED]
     assert ds.done.values.tolist() == [1, 0, 1]
     assert ds.message.values.tolist() == ["", "relaxation did not converge within max_sweeps = 1", ""]
@@ -251,10 +251,10 @@ def test_a_failing_point_is_recorded_and_the_sweep_finishes(tmp_path, monkeypatc
     monkeypatch.setattr(sw, "run_point", lambda spec, point: ran.append(point[1]) or run_point(spec, point))
     again = {}
     xr.testing.assert_identical(_fails_to_converge(tmp_path, report=again), ds)
-    assert again == {"points": 3, "already_done": 2, "computed": 0, "failed": 1} and ran == []
+    assert again == {"points": 3, "already_done": 2, "computed": 0, "failed": 1, "repaired": 0} and ran == []
     retried = {}
     xr.testing.assert_identical(_fails_to_converge(tmp_path, report=retried, retry_failed=True), ds)
-    assert retried == {"points": 3, "already_done": 2, "computed": 0, "failed": 1}
+    assert retried == {"points": 3, "already_done": 2, "computed": 0, "failed": 1, "repaired": 0}
     assert ran == [{"max_sweeps": 1}]  # the failed point only
 
 
@@ -273,7 +273,7 @@ def test_a_retried_point_that_now_finishes_loses_its_message(tmp_path, monkeypat
     monkeypatch.setattr(sw, "run_point", run_point)
     report = {}
     ds = sw.sweep(tmp_path / "r.zarr", grid, QUICK, workers=1, processes=False, retry_failed=True, report=report)
-    assert report == {"points": 3, "already_done": 2, "computed": 1, "failed": 0}
+    assert report == {"points": 3, "already_done": 2, "computed": 1, "failed": 0, "repaired": 0}
     assert ds.status.values.tolist() == [1, 1, 1] and (ds.message == "").all()
     sw.sweep(tmp_path / "w.zarr", grid, QUICK, workers=1, processes=False)
     assert store_files(tmp_path / "r.zarr") == store_files(tmp_path / "w.zarr")

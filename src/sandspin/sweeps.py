@@ -34,8 +34,10 @@ import logging
 import math
 import os
 import shutil
+import signal
 import sys
 import tempfile
+import threading
 from dataclasses import fields
 
 import numpy as np
@@ -99,10 +101,17 @@ MESSAGE_MAX = 500
 MESSAGE = (object, "", {"long_name": "why the point failed (empty unless status = 2)"})
 #: How long to wait for a scheduler given by address.
 CONNECT_TIMEOUT = "5s"
+#: Most points a sweep may have (all axes together; ``max_points`` of :func:`sweep` raises it). A point's
+#: bookkeeping takes about 0.4 kB before it runs, so the limit keeps that under half a gigabyte.
+MAX_POINTS = 1_000_000
 
 
-def parse_values(name, text):
+def parse_values(name, text, max_points=None):
     """The values of ``--name``: ``a:b:step`` (``b`` excluded), ``x,y,z`` or one value.
+
+    The number of values is worked out before any is made: more than
+    ``max_points`` (default :data:`MAX_POINTS`) are refused, as are values that
+    are not finite numbers.
 
     Examples
     --------
@@ -111,6 +120,7 @@ def parse_values(name, text):
     """
     kind = _kind_of(name)
     check_string(name, text, "text: start:stop:step, a,b,c or one value")
+    max_points = MAX_POINTS if max_points is None else check_int("max_points", max_points, 1)
     if ":" in text and kind is not str:
         parts = text.split(":")
         if len(parts) != 3:
@@ -128,20 +138,45 @@ def parse_values(name, text):
                 text,
                 "start < stop and step > 0",
             )
-        count = int(math.ceil((stop - start) / step - 1e-9))
+        # Counted from the ends, never by making the values: 40:60:1e-9 would be 2e10 of them.
+        if kind is int:
+            count = -((start - stop) // step)
+        else:
+            ratio = (stop - start) / step  # inf when it overflows, never an error
+            count = math.ceil(ratio - 1e-9) if math.isfinite(ratio) else ratio
+        _check_count(name, text, count, max_points)
         if kind is int:
             return [start + i * step for i in range(count)]
         return [round(start + i * step, 12) for i in range(count)]
+    _check_count(name, text, text.count(",") + 1, max_points)
     return [_number(name, v, kind) if kind is not str else v for v in text.split(",")]
+
+
+def _check_count(name, text, count, max_points):
+    """Refuse ``count`` values of ``name`` beyond ``max_points``, before any is made."""
+    if count > max_points:
+        shown = str(count) if math.isfinite(count) else f"more than {sys.float_info.max:.3g}"
+        allowed = f"at most max_points = {max_points} values"
+        raise ParameterError(
+            f"{name} = {text!r} asks for {shown} values, more than max_points = {max_points}: give a coarser step "
+            f"or a smaller range, or raise the limit with sweep(..., max_points=N)",
+            name,
+            text,
+            allowed,
+        )
 
 
 def _number(name, text, kind):
     try:
-        return kind(text)
+        value = kind(text)
     except ValueError:
         what, allowed = ("an integer", "integers") if kind is int else ("a number", "numbers")
         allowed += ", as start:stop:step, a,b,c or one value"
         raise ParameterError(f"{name} = {text!r} is not {what}: allowed {allowed}", name, text, allowed) from None
+    if not math.isfinite(value):  # float("nan") and float("inf") parse, but no run has them
+        allowed = "finite numbers, as start:stop:step, a,b,c or one value"
+        raise ParameterError(f"{name} = {text!r} is not a finite number: allowed {allowed}", name, text, allowed)
+    return value
 
 
 def _kind_of(name):
@@ -158,8 +193,11 @@ def _kind_of(name):
     raise ParameterError(f"{name} is not a run parameter: allowed {', '.join(allowed)}", name, None, allowed)
 
 
-def _spec(grid, base, fixed, profiles):
-    """The plain-data description of a sweep; a store answers only the sweep it was made for."""
+def _spec(grid, base, fixed, profiles, max_points=MAX_POINTS):
+    """The plain-data description of a sweep; a store answers only the sweep it was made for.
+
+    A grid of more than ``max_points`` points is refused before any point is made.
+    """
     if not isinstance(grid, dict) or not grid:
         raise ParameterError(
             f"grid = {grid!r} is not allowed: give at least one parameter with its values",
@@ -178,11 +216,22 @@ def _spec(grid, base, fixed, profiles):
             f"fixed = {fixed!r} is not allowed: give a dict of parameter names and values", "fixed", fixed, "a dict"
         )
     fixed = dict(fixed or {})
+    points = math.prod(len(values) for values in grid.values())
+    if points > max_points:
+        shape = " x ".join(f"{name} ({len(values)})" for name, values in grid.items())
+        raise ParameterError(
+            f"grid = {shape} has {points} points, more than max_points = {max_points}: give fewer values, "
+            "or raise the limit with sweep(..., max_points=N)",
+            "grid",
+            {name: len(values) for name, values in grid.items()},
+            f"at most max_points = {max_points} points",
+        )
     for name, values in grid.items():
         _kind_of(name)
         if not values or len(set(map(str, values))) != len(values):
+            shown = values if len(values) <= 10 else [*values[:10], "…"]  # a message stays one short line
             raise ParameterError(
-                f"{name} = {values!r} is not allowed: give distinct values", name, values, "distinct values"
+                f"{name} = {shown!r} is not allowed: give distinct values", name, shown, "distinct values"
             )
     for name in fixed:
         _kind_of(name)
@@ -242,17 +291,21 @@ def _spec(grid, base, fixed, profiles):
             True,
             "False when the grid sweeps dR, R_max, dr_mm or radius_cm",
         )
-    points = _points(spec)
-    for point in (points[0], points[-1]):
-        _build(spec, point)  # refuse bad values before anything is written
+    shape = [len(values) for values in grid.values()]
+    for idx in ((0,) * len(shape), tuple(n - 1 for n in shape)):
+        _build(spec, _point(spec, idx))  # refuse bad values before anything is written
     return json.loads(json.dumps(spec))  # as it reads back from the store
 
 
 def _points(spec):
     """Every point as ``(index tuple, {name: value})``, in C order of the grid."""
-    names = list(spec["grid"])
-    shape = [len(spec["grid"][n]) for n in names]
-    return [(idx, {n: spec["grid"][n][i] for n, i in zip(names, idx, strict=True)}) for idx in np.ndindex(*shape)]
+    shape = [len(values) for values in spec["grid"].values()]
+    return [_point(spec, idx) for idx in np.ndindex(*shape)]
+
+
+def _point(spec, idx):
+    """The point at ``idx`` (a tuple of indices) as ``(idx, {name: value})``."""
+    return idx, {n: spec["grid"][n][i] for n, i in zip(spec["grid"], idx, strict=True)}
 
 
 def _build(spec, point):
@@ -335,7 +388,13 @@ def _variables(spec):
 
 
 def _empty_store(path, spec):
-    """Create the store, every point missing, atomically: it is complete or absent."""
+    """Create the store, every point missing, atomically: it is complete or absent.
+
+    Every chunk carries a CRC-32 of its bytes (a ``crc32`` filter): a chunk cut short or changed on disk fails
+    it when read, where Blosc alone may decode it into numbers that were never written.
+    """
+    from numcodecs import CRC32, VLenUTF8
+
     names = list(spec["grid"])
     shape = tuple(len(spec["grid"][n]) for n in names)
     data = {
@@ -345,15 +404,17 @@ def _empty_store(path, spec):
     data["done"] = (names, np.zeros(shape, dtype=DONE[0]), DONE[2])
     data["status"] = (names, np.full(shape, MISSING, dtype=STATUS[0]), STATUS[2])
     coords = {n: (n, np.asarray(spec["grid"][n])) for n in names}
-    encoding = {name: {"chunks": shape} for name in data}  # scalars: one chunk, rewritten whole at each flush
+    # scalars: one chunk, rewritten whole at each flush
+    encoding = {name: {"chunks": shape, "filters": [CRC32()]} for name in data}
     for name, (dtype, _, _) in {**_variables(spec), "done": DONE, "status": STATUS}.items():
         # floats are missing as NaN; integers keep their dtype, their "missing" value is in the data
         encoding[name]["_FillValue"] = np.nan if dtype == "f8" else None
     # messages: variable-length UTF-8 in one chunk, no file until a point fails
     data["message"] = (names, np.full(shape, MESSAGE[1], dtype=MESSAGE[0]), MESSAGE[2])
-    encoding["message"] = {"chunks": shape}
+    encoding["message"] = {"chunks": shape, "filters": [VLenUTF8(), CRC32()]}
+    encoding.update({n: {"filters": [CRC32()]} for n in names})
     if spec["profiles"]:
-        params, _ = _build(spec, _points(spec)[0])
+        params, _ = _build(spec, _point(spec, (0,) * len(names)))
         from .models import site_radii
 
         site = "r" if spec["kind"] == "physical" else "R"
@@ -363,7 +424,12 @@ def _empty_store(path, spec):
             np.full((*shape, params.n_sites), np.nan),
             {"long_name": "surface at the last step", "units": "m" if site == "r" else "g/omega^2"},
         )
-        encoding["h_final"] = {"chunks": (1,) * len(names) + (params.n_sites,), "_FillValue": np.nan}
+        encoding["h_final"] = {
+            "chunks": (1,) * len(names) + (params.n_sites,),
+            "_FillValue": np.nan,
+            "filters": [CRC32()],
+        }
+        encoding[site] = {"filters": [CRC32()]}
     ds = xr.Dataset(data, coords=coords, attrs={"sweep": json.dumps(spec), "sandspin_version": __version__})
     parent = os.path.dirname(os.path.abspath(path))
     tmp = tempfile.mkdtemp(prefix=".sweep-", dir=parent)
@@ -417,7 +483,10 @@ def _client(client=None, scheduler=None, workers=None, processes=True):
     """A Dask client: the one given, one for ``scheduler``, or a LocalCluster over the local cores.
 
     A scheduler that cannot be reached within :data:`CONNECT_TIMEOUT` is refused
-    with a ``ParameterError`` naming ``scheduler``.
+    with a ``ParameterError`` naming ``scheduler``. A client or cluster made here
+    is shut down silently: once the sweep is over, finished or interrupted,
+    what distributed logs while it closes (a heartbeat to a scheduler already
+    gone, a task cancelled, a worker still busy) is no news to the user.
     """
     import dask
     from distributed import Client, LocalCluster
@@ -425,29 +494,91 @@ def _client(client=None, scheduler=None, workers=None, processes=True):
     if client is not None:
         yield client
         return
-    if scheduler is not None:
-        with _connect(scheduler) as made:
-            yield made
+    quiet = logging.root.manager.disable
+    try:
+        if scheduler is not None:
+            with _connect(scheduler) as made:
+                try:
+                    yield made
+                finally:
+                    logging.disable(logging.CRITICAL)
+            return
+        n = workers or os.cpu_count() or 1
+        # Forked workers start in a tenth of the time spawned ones take and inherit the imported package.
+        method = (
+            "fork"
+            if processes and sys.platform.startswith("linux")
+            else dask.config.get("distributed.worker.multiprocessing-method")
+        )
+        with (
+            dask.config.set({"distributed.worker.multiprocessing-method": method}),
+            _forking_workers(),
+            LocalCluster(
+                n_workers=n,
+                threads_per_worker=1,
+                processes=processes,
+                dashboard_address=None,
+                silence_logs=logging.WARNING,
+            ) as cluster,
+            Client(cluster) as made,
+        ):
+            try:
+                yield made
+            finally:
+                logging.disable(logging.CRITICAL)
+    finally:
+        logging.disable(quiet)
+
+
+#: Whether a LocalCluster of :func:`sweep` is forking its workers now (read in the child, see :func:`_in_worker`).
+_FORKING = False
+
+
+@contextlib.contextmanager
+def _forking_workers():
+    """Mark the processes forked meanwhile as the sweep's workers."""
+    global _FORKING
+    _FORKING = True
+    try:
+        yield
+    finally:
+        _FORKING = False
+
+
+class _Closing(logging.Filter):
+    """Drop what distributed logs once this process's worker is closing: the races of its own shutdown."""
+
+    def filter(self, record):
+        from distributed import Worker
+        from distributed.core import Status
+
+        closing = (Status.closing, Status.closing_gracefully, Status.closed)
+        return not any(worker.status in closing for worker in Worker._instances)
+
+
+def _in_worker():
+    """Set up a process forked by the sweep's LocalCluster: it leaves signals and shutdown to the sweep.
+
+    Ctrl-C reaches the whole process group, SIGTERM often does: with the handlers they inherit, the workers
+    would each stop mid-task with a traceback of their own, while the sweep stops them in order. And a worker
+    logs the races of its orderly shutdown as errors (a heartbeat in flight when its connections close, a
+    running task cancelled): those records are dropped. Everything else it logs is kept.
+    """
+    if not _FORKING:
         return
-    n = workers or os.cpu_count() or 1
-    # Forked workers start in a tenth of the time spawned ones take and inherit the imported package.
-    method = (
-        "fork"
-        if processes and sys.platform.startswith("linux")
-        else dask.config.get("distributed.worker.multiprocessing-method")
-    )
-    with (
-        dask.config.set({"distributed.worker.multiprocessing-method": method}),
-        LocalCluster(
-            n_workers=n,
-            threads_per_worker=1,
-            processes=processes,
-            dashboard_address=None,
-            silence_logs=logging.WARNING,
-        ) as cluster,
-        Client(cluster) as made,
-    ):
-        yield made
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    loggers = [logging.root, *(lg for lg in logging.root.manager.loggerDict.values() if isinstance(lg, logging.Logger))]
+    handlers = {handler for lg in loggers for handler in lg.handlers}
+    if logging.lastResort is not None:
+        handlers.add(logging.lastResort)
+    closing = _Closing()
+    for handler in handlers:
+        handler.addFilter(closing)
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_in_worker)
 
 
 def _connect(scheduler):
@@ -516,6 +647,7 @@ def sweep(
     progress=False,
     report=None,
     retry_failed=False,
+    max_points=MAX_POINTS,
 ):
     """Run every missing point of ``grid`` and return the whole store as a Dataset.
 
@@ -545,16 +677,27 @@ def sweep(
     progress : bool
         Show a progress bar (points done, rate, time left).
     report : dict, optional
-        Filled with ``{"points", "already_done", "computed", "failed"}``: all
-        points, those finished before this call, those finished by it, and
-        those failed (``status = 2``) at its end.
+        Filled with ``{"points", "already_done", "computed", "failed", "repaired"}``:
+        all points, those finished before this call, those finished by it,
+        those failed (``status = 2``) at its end, and those the store said were
+        finished or failed but whose values were missing or unreadable (they
+        are run again, and counted in ``computed`` or ``failed``).
     retry_failed : bool
         Also run again the points that failed before.
+    max_points : int
+        Most points of the grid (all axes together), :data:`MAX_POINTS` by
+        default; a larger grid is refused before anything is made.
 
     Bad input raises :class:`~sandspin._validate.ParameterError` before
     anything is written; no store is made until the cluster is there.
+
+    Every point the store says is finished is checked before it is trusted:
+    its chunks must be there and pass their checksum. A point whose values
+    were deleted, cut short or changed on disk is run again, and the chunk
+    rewritten, rather than reported done.
     """
-    spec = _spec(grid, base, fixed, profiles)
+    max_points = check_int("max_points", max_points, 1)
+    spec = _spec(grid, base, fixed, profiles, max_points)
     store = _check_store(store)
     if workers is not None:
         workers = check_int("workers", workers, 1)
@@ -566,18 +709,27 @@ def sweep(
                 "client and scheduler are not allowed together: give one", "scheduler", scheduler, "client or scheduler"
             )
     points = _points(spec)
-    todo = _todo(store, spec, points, retry_failed) if _exists(store) else points
-    _report(report, store, spec, points, computed=0)
-    if todo:
+    state = _read_store(store, spec) if _exists(store) else None
+    todo = points if state is None else _todo(state, points, retry_failed)
+    _report(report, state, points, computed=0)
+    if todo or (state is not None and state.needs_repair):
         # The store is made once the cluster is there (an unreachable scheduler leaves nothing behind);
         # the lock is taken once the workers exist: forked workers must not inherit it.
-        with _client(client, scheduler, workers, processes) as dask:
+        with (
+            _interruptible() as interrupted,
+            _client(client, scheduler, workers, processes) if todo else contextlib.nullcontext() as dask,
+        ):
+            interrupted()
             if not _exists(store):
                 _empty_store(store, spec)
             with _locked(store):
-                todo = _todo(store, spec, points, retry_failed)  # another sweep may have added points meanwhile
-                _report(report, store, spec, points, computed=0)
-                _compute(store, spec, todo, len(points), dask, progress, report)
+                state = _read_store(store, spec)  # another sweep may have added points meanwhile
+                todo = _todo(state, points, retry_failed)
+                _report(report, state, points, computed=0)
+                _repair(store, spec, state)
+                if todo and dask is not None:
+                    _compute(store, spec, state, todo, len(points), dask, progress, report, interrupted)
+                interrupted()
     return open_store(store)
 
 
@@ -595,12 +747,12 @@ def open_store(store):
     return ds
 
 
-def _status(store, spec):
-    """The ``status`` of every point of the store (refusing a store of another sweep)."""
+def _root(store, spec, mode="r"):
+    """The store's Zarr group, refusing a store that is not one of this sweep."""
     import zarr
 
     try:
-        root = zarr.open_group(store, mode="r", zarr_format=2)
+        root = zarr.open_group(store, mode=mode, zarr_format=2)
     except (OSError, ValueError):
         raise ParameterError(
             f"store = {store!r} is not a sweep store: give a store made by sweep, or a new path",
@@ -622,26 +774,268 @@ def _status(store, spec):
             store,
             "a store with the status of its points, or a new path",
         )
-    return root["status"][...]
+    return root
 
 
-def _todo(store, spec, points, retry_failed=False):
-    """The points of ``spec`` to run: the missing ones, and the failed ones if ``retry_failed``."""
-    status = _status(store, spec)
+class _State:
+    """A store as the sweep can trust it.
+
+    Attributes
+    ----------
+    held : dict
+        Name -> values over the grid of ``status``, ``done``, ``message`` and
+        every result, as read; where a chunk is missing or unreadable, its fill
+        value, and every point that needs it has ``status`` MISSING here.
+    bad : dict
+        Name -> why its chunk cannot be trusted ("missing", "unreadable: …",
+        "cut short …"): rewritten from ``held`` before any point runs.
+    damaged : numpy.ndarray of bool
+        The points the store gives as finished or failed whose values are
+        missing or unreadable (every point, where ``status`` itself is): they
+        are run again.
+    bad_profiles : list of tuple
+        Points whose ``h_final`` chunk cannot be read: removed before any point runs.
+    """
+
+    def __init__(self, held, bad, damaged, bad_profiles):
+        self.held, self.bad, self.damaged, self.bad_profiles = held, bad, damaged, bad_profiles
+
+    @property
+    def needs_repair(self):
+        return bool(self.bad or self.bad_profiles or self.damaged.any())
+
+
+def _read_store(store, spec):
+    """The :class:`_State` of ``store`` (refusing a store of another sweep).
+
+    A chunk read back as its fill value cannot say whether it was written: each
+    variable is one chunk, written whole at every flush even when it holds only
+    fill values, so a finished point needs every result's chunk and ``done``'s,
+    a failed one ``message``'s. Each chunk must also pass its CRC-32 (stores
+    made before it had one: Blosc's own length). On top, a finished point must
+    have ``done = 1``, a failed one ``done = 0`` and a message.
+    """
+    root = _root(store, spec)
+    status, why = _chunk(root, store, "status", STATUS[0], MISSING)
+    if why is None and not np.isin(status, (MISSING, FINISHED, FAILED)).all():
+        why = "values that are no status"
+    if why == "missing" and not ("done" in root and root["done"].nchunks_initialized):
+        why = None  # nothing has run yet (every flush writes both)
+    bad = {} if why is None else {"status": why}
+    damaged = np.full(status.shape, why is not None)  # no status: no point can be trusted, run them all
+    if why is not None:
+        status = np.full(status.shape, MISSING, dtype=STATUS[0])
+    held = {"status": status.copy()}
+    finished, failed = status == FINISHED, status == FAILED
+    for name, (dtype, fill, _) in {**_variables(spec), "done": DONE, "message": MESSAGE}.items():
+        held[name], why = _chunk(root, store, name, dtype, fill)
+        needed_by = failed if name == "message" else finished
+        if why == "missing" and not needed_by.any():
+            why = None  # never written, and no point needs it
+        if why is not None:
+            bad[name] = why
+            damaged |= needed_by
+    damaged |= finished & (held["done"] != 1)
+    damaged |= failed & ((held["done"] != 0) | (held["message"] == MESSAGE[1]))
+    for name, values in spec["grid"].items():  # the coordinates: known from the spec, rewritten if damaged
+        read, why = _chunk(root, store, name, None, None)
+        if why is None and not np.array_equal(read, np.asarray(values)):
+            why = "other values than the sweep's"
+        if why is not None:
+            bad[name], held[name] = why, np.asarray(values)
+    bad_profiles = _check_profiles(root, finished, damaged) if spec["profiles"] else []
+    for name, (_, fill, _) in {**_variables(spec), "done": DONE, "message": MESSAGE, "status": STATUS}.items():
+        held[name][damaged] = fill  # run again from nothing, as a missing point is
+    return _State(held, bad, damaged, bad_profiles)
+
+
+def _chunk(root, store, name, dtype, fill):
+    """``(values, why)``: the values of variable ``name`` (one chunk), and ``None`` or why they cannot be trusted.
+
+    Values that cannot be trusted come back as the fill value (``None`` when ``dtype`` is).
+    """
+    try:
+        array = root[name]
+    except KeyError:
+        raise ParameterError(
+            f"store = {store!r} is damaged: it has no variable {name}; give a new store",
+            "store",
+            store,
+            "a sweep store with all its variables, or a new path",
+        ) from None
+    why = None
+    if array.nchunks_initialized < array.nchunks:
+        why = "missing"
+    else:
+        why = _cut_short(store, name, array)
+    if why is None:
+        try:
+            return array[...], None
+        except Exception as err:  # numcodecs raises RuntimeError, ValueError… for bytes it cannot decode
+            why = f"unreadable: {_one_line(err)}"
+    return (None if dtype is None else np.full(array.shape, fill, dtype=dtype)), why
+
+
+def _cut_short(store, name, array):
+    """Why the Blosc chunk of ``array`` is not whole, or ``None``: for chunks without a checksum.
+
+    Blosc decodes a chunk cut short without a word, into whatever memory held;
+    its 16-byte header gives the chunk's length (bytes 12 to 16, little-endian).
+    """
+    meta = array.metadata
+    if any(f.codec_id == "crc32" for f in meta.filters or ()) or getattr(meta.compressor, "codec_id", "") != "blosc":
+        return None  # the checksum sees it (or there is no Blosc header to ask)
+    with open(os.path.join(store, name, meta.encode_chunk_key((0,) * array.ndim)), "rb") as f:
+        raw = f.read()
+    size = int.from_bytes(raw[12:16], "little") if len(raw) >= 16 else None
+    return None if size == len(raw) else f"cut short ({len(raw)} bytes of {size or 'a Blosc header'})"
+
+
+def _check_profiles(root, finished, damaged):
+    """The points whose ``h_final`` chunk cannot be read; finished points without a whole surface are damaged."""
+    array = root["h_final"]
+    try:
+        values = array[...]
+    except Exception:  # some chunk is unreadable: find which
+        values = np.full(array.shape, np.nan)
+        unreadable = []
+        for idx in np.ndindex(*finished.shape):
+            try:
+                values[idx] = array[idx]
+            except Exception:
+                unreadable.append(idx)
+    else:
+        unreadable = []
+    damaged |= finished & np.isnan(values).all(axis=-1)  # a finished point's surface is never all NaN
+    for idx in unreadable:
+        damaged[idx] |= finished[idx]
+    return unreadable
+
+
+def _todo(state, points, retry_failed=False):
+    """The points to run: the missing ones (damaged ones included), and the failed ones if ``retry_failed``."""
     run = (MISSING, FAILED) if retry_failed else (MISSING,)
-    return [p for p in points if status[p[0]] in run]
+    return [p for p in points if state.held["status"][p[0]] in run]
 
 
-def _report(report, store, spec, points, computed):
+def _report(report, state, points, computed):
     if report is None:
         return
-    status = _status(store, spec) if _exists(store) else np.zeros(1)
+    status = np.zeros(1) if state is None else state.held["status"]
     report.update(
         points=len(points),
         already_done=int((status == FINISHED).sum()),
         computed=computed,
         failed=int((status == FAILED).sum()),
+        repaired=0 if state is None else int(state.damaged.sum()),
     )
+
+
+def _write(root, name, values):
+    """Write ``values`` as the whole chunk of ``name``; every chunk but ``message``'s is written even when it
+    holds only fill values, so that a missing chunk always means a lost one."""
+    array = root[name] if name == "message" else root[name].with_config({"write_empty_chunks": True})
+    array[...] = values
+
+
+def _repair(store, spec, state):
+    """Make the store say what :func:`_read_store` found, before any point runs.
+
+    The damaged points become missing first, so that a kill from then on
+    leaves them missing; then every variable is written again from what the
+    sweep holds, the unreadable surfaces are removed, and so are the temporary
+    files of writes a kill cut short.
+    """
+    import zarr
+
+    if state.needs_repair:
+        root = zarr.open_group(store, mode="r+", zarr_format=2)
+        with _signals_held():
+            _write(root, "status", state.held["status"])
+            for name in [*_variables(spec), "done", "message", *(n for n in spec["grid"] if n in state.bad)]:
+                _write(root, name, state.held[name])
+            for idx in state.bad_profiles:
+                root["h_final"][idx] = np.nan  # all fill values: Zarr removes the chunk
+    for path in _partial_files(store):
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(path)
+
+
+def _partial_files(store):
+    """Zarr's temporary files (``<chunk>.<uuid>.partial``) in ``store``: under the lock, left by a killed sweep."""
+    return [
+        os.path.join(folder, name) for folder, _, names in os.walk(store) for name in names if name.endswith(".partial")
+    ]
+
+
+@contextlib.contextmanager
+def _interruptible():
+    """Make sure SIGINT and SIGTERM stop the sweep: yields ``interrupted()``, to call where it may stop.
+
+    The handler in place (Python's, raising ``KeyboardInterrupt``, or the
+    command line's) raises where the main thread happens to be; where that is a
+    garbage-collection callback or a ``__del__`` (distributed has both), Python
+    prints "Exception ignored" and carries on, and the signal is lost. Here each
+    signal is noted as it is handled; ``interrupted()`` handles it again if the
+    sweep is still running, and the lost exception is not printed.
+    """
+    if threading.current_thread() is not threading.main_thread():  # only there are Python's handlers run
+        yield lambda: None
+        return
+    caught = []
+    old = {}
+
+    def note(signum, frame):
+        caught.append(signum)
+        handler = old[signum]
+        if callable(handler):
+            handler(signum, frame)
+        elif handler in (signal.SIG_DFL, None):  # the process ends, as it would have
+            signal.signal(signum, signal.SIG_DFL)
+            signal.raise_signal(signum)
+
+    def interrupted():
+        if caught:
+            signum = caught.pop()
+            old[signum](signum, None)  # a callable: where the handler was SIG_DFL, the process has ended
+
+    def unraisable(info, hook=sys.unraisablehook):
+        if caught and info.exc_value is not None and not isinstance(info.exc_value, Exception):
+            return  # the handler's exception, dropped where it was raised: interrupted() raises it again
+        hook(info)
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        if signal.getsignal(sig) is not signal.SIG_IGN:
+            old[sig] = signal.signal(sig, note)
+    hook, sys.unraisablehook = sys.unraisablehook, unraisable
+    try:
+        yield interrupted
+    finally:
+        sys.unraisablehook = hook
+        for sig, handler in old.items():
+            signal.signal(sig, signal.SIG_DFL if handler is None else handler)
+
+
+@contextlib.contextmanager
+def _signals_held():
+    """Hold SIGINT and SIGTERM back while the block runs, then deliver them: a batch's chunks are written
+    together, so that an interrupted sweep leaves no write of its own still going on once it has stopped."""
+    if threading.current_thread() is not threading.main_thread():  # only there are Python's handlers run
+        yield
+        return
+    caught = []
+
+    def hold(signum, frame):
+        caught.append(signum)
+
+    old = {sig: signal.signal(sig, hold) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, signal.SIG_DFL if handler is None else handler)
+        for sig in dict.fromkeys(caught):
+            signal.raise_signal(sig)
 
 
 def _batches(points, workers):
@@ -650,14 +1044,14 @@ def _batches(points, workers):
     return [points[i : i + size] for i in range(0, len(points), size)]
 
 
-def _compute(store, spec, todo, total, dask, progress, report):
+def _compute(store, spec, state, todo, total, dask, progress, report, interrupted):
     import zarr
     from distributed import as_completed
     from tqdm.auto import tqdm
 
     root = zarr.open_group(store, mode="r+", zarr_format=2)
     variables = _variables(spec)
-    held = {name: root[name][...] for name in [*variables, "message", "done", "status"]}
+    held = state.held
     bar = tqdm(total=total, initial=total - len(todo), unit="point", desc="sweep", disable=not progress)
     n_workers = max(1, len(dask.scheduler_info().get("workers", {})))
     futures = [dask.submit(run_points, spec, batch, pure=False) for batch in _batches(todo, n_workers)]
@@ -672,8 +1066,6 @@ def _compute(store, spec, todo, total, dask, progress, report):
                 if error is None:
                     for name in variables:
                         held[name][idx] = out[name]
-                    if spec["profiles"]:
-                        root["h_final"][idx] = out["h_final"]
                     held["done"][idx], held["status"][idx] = 1, FINISHED
                 else:
                     for name, (_, fill, _) in variables.items():
@@ -681,12 +1073,18 @@ def _compute(store, spec, todo, total, dask, progress, report):
                     held["done"][idx], held["status"][idx] = 0, FAILED
             # Each chunk is written atomically; the status goes last: a rerun trusts it, so a point whose
             # done flag, message or results were written but not its status is simply computed again.
-            for name in written:
-                root[name][...] = held[name]
+            with _signals_held():
+                if spec["profiles"]:
+                    for idx, out, error in results:
+                        if error is None:
+                            root["h_final"][idx] = out["h_final"]
+                for name in written:
+                    _write(root, name, held[name])
             bar.update(len(results))
             if report is not None:
                 report["computed"] += sum(error is None for _, _, error in results)
                 report["failed"] = int((held["status"] == FAILED).sum())
+            interrupted()
     finally:
         dask.cancel(futures)
         bar.close()
