@@ -1,8 +1,10 @@
 """Writing files so that each one is complete or absent, and reading back the small JSON ones."""
 
 import contextlib
+import glob
 import json
 import os
+import pathlib
 import tempfile
 
 
@@ -42,6 +44,24 @@ def atomic_path(path, make_folder=False):
         if os.path.exists(tmp):
             os.remove(tmp)
         raise
+
+
+def remove_stale_parts(path, pattern=None):
+    """Remove what killed writers of ``path`` left (``atomic_path``'s ``<name>.*.part``; ``pattern`` another
+    glob in the same folder). Only a writer that owns ``path`` calls it: a kill -9 cannot tidy up itself.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (folder / "run.nc.x1y2.part").write_text("half")
+    >>> remove_stale_parts(folder / "run.nc"); sorted(p.name for p in folder.iterdir())
+    []
+    """
+    folder = pathlib.Path(os.path.abspath(os.fspath(path))).parent
+    for stale in folder.glob(pattern or glob.escape(os.path.basename(os.fspath(path))) + ".*.part"):
+        with contextlib.suppress(FileNotFoundError):
+            stale.unlink()
 
 
 def _fsync(path):

@@ -104,6 +104,8 @@ def _model_options(p):
     p.add_argument("--backward", choices=BACKWARD_CHOICES, help=f"backward propagation (default {_DEFAULTS.backward})")
     p.add_argument(
         "--rotations",
+        "--max-rotations",  # the name a sweep gives it (the parameter's)
+        dest="rotations",
         type=_rotation_count,
         help=f"most rotations until steady (default {_DEFAULTS.max_rotations}; 2D: all {_SURFACE.max_rotations})",
     )
@@ -195,7 +197,6 @@ def _model_kwargs(args):
     kw = _given(args, "dphi_deg", "beta", "backward", "theta_start", "theta_stop")
     if args.rotations is not None:
         kw["max_rotations"] = args.rotations
-        kw["min_rotations"] = min(_DEFAULTS.min_rotations, args.rotations)
     return kw
 
 
@@ -261,7 +262,7 @@ def _experiment(args, strict=True, model=None):
     model = model or _model_of(args)
     if strict:
         _refuse(args, ("dR", "R_max"), "a run in physical units takes --dr-mm and --radius-cm")
-    kw = {k: v for k, v in _model_kwargs(args).items() if k not in ("max_rotations", "min_rotations")}
+    kw = {k: v for k, v in _model_kwargs(args).items() if k != "max_rotations"}
     kw.update(_given(args, "radius_cm", "dr_mm", "material", "theta_f"))
     if model == "2d":
         kw.update(_surface_kwargs(args))
@@ -356,7 +357,8 @@ def build_parser():
     p.add_argument("--json", action="store_true", help="print one JSON object")
     _memory_option(p)
     for name in _SWEEP_PARAMETERS:
-        p.add_argument("--" + name.replace("_", "-"), dest=f"grid_{name}", metavar="VALUES", help=argparse.SUPPRESS)
+        flags = ["--" + name.replace("_", "-")] + (["--rotations"] if name == "max_rotations" else [])  # as in run
+        p.add_argument(*flags, dest=f"grid_{name}", metavar="VALUES", help=argparse.SUPPRESS)
 
     p = sub.add_parser("dem", help="a particle simulation of the bucket on LAMMPS (needs sandspin[dem])")
     dem = p.add_subparsers(dest="dem_command", required=True, parser_class=_Parser)

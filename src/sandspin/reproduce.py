@@ -23,7 +23,7 @@ import time
 import numpy as np
 
 from . import claims, figures, protocols
-from ._io import atomic_path
+from ._io import atomic_path, remove_stale_parts
 from ._version import __version__
 from .figures import FIGURE2_RPMS, FIGURE3_ALPHAS
 from .figures.fig3 import PAIR_GAP_DEG
@@ -162,6 +162,7 @@ def reproduce(
     surface = surface or SurfaceParams()
     shapes = shapes or SurfaceParams(dR=0.07)
     os.makedirs(folder, exist_ok=True)
+    remove_stale_parts(os.path.join(folder, "x"), "*.part")  # of a reproduction killed before in this folder
     result = {"sandspin_version": __version__, "folder": os.path.abspath(folder), "figures": {}}
     result["provenance"] = provenance(
         {"params": params, "experiment": experiment, "surface": surface, "shapes": shapes},

@@ -31,7 +31,7 @@ import os
 import numpy as np
 
 from . import budget, kinks
-from ._io import atomic_path, check_output, free_space, remove_after
+from ._io import atomic_path, check_output, free_space, remove_after, remove_stale_parts
 from ._validate import ParameterError
 from .dataset import build_dataset
 from .drive import drive, is_steady, schedule_for
@@ -293,6 +293,7 @@ def save(ds, path):
     The folder must exist: a typo in it is an error, not a new folder.
     """
     check_output("path", path)
+    remove_stale_parts(path)  # of a writer killed before
     try:
         with atomic_path(path) as tmp:
             ds.to_netcdf(tmp)

@@ -57,8 +57,9 @@ class RunParams(ModelOptions):
     R_max : float
         Half width of the container; sites run over ``|R| <= R_max`` (paper: 4).
     max_rotations : int
-        Most rotations at the final tilt; the run stops earlier once the kink
-        radius has stopped moving (:class:`ModelOptions`).
+        Most rotations at the final tilt (at least 1); the run stops earlier
+        once the kink radius has stopped moving (:class:`ModelOptions`), but
+        never before ``min_rotations``.
     tilt_rotations : int
         Rotations spent tilting from 0 to ``alpha`` in preparation (b).
     fill : float
@@ -83,7 +84,9 @@ class RunParams(ModelOptions):
         self._set("dR", check_number("dR", self.dR, 0.0, math.inf, low_open=True))
         self._set("R_max", check_number("R_max", self.R_max, self.dR, math.inf))
         super().__post_init__()
-        self._set("max_rotations", check_int("max_rotations", self.max_rotations, self.min_rotations))
+        # Fewer than min_rotations is a run that turns them all (it cannot be called steady sooner), as on the
+        # command line: both take one rotation and more.
+        self._set("max_rotations", check_int("max_rotations", self.max_rotations, 1))
         self._set("tilt_rotations", check_int("tilt_rotations", self.tilt_rotations, 0))
         self._set("fill", check_number("fill", self.fill, -math.inf, math.inf))
 
