@@ -225,7 +225,7 @@ BAD_CASES = [
     ),
     (
         ["run", "--alpha", "45", "--checkpoint", "missing/run.npz"],
-        "checkpoint = 'missing/run.npz' is not allowed: its folder",
+        "checkpoint = 'missing/run.npz' is not allowed: the folder",
     ),
     (
         ["hysteresis", "--protocol", "omega-random", "--changes", "-1", "--out", "figs"],
@@ -236,6 +236,7 @@ BAD_CASES = [
         "max_rotations = '2.5' is not an integer",
     ),
     (["dem", "run", "--theta-f", "95", "--out", "dem"], "theta_f = 95.0 is out of range: allowed 0 < theta_f < 90"),
+    (["dem", "repose", "--out", "dem", "--radius-cm", "-1"], "radius_cm = -1.0 is out of range"),  # no empty folder
     (["run", "--box", "2", "2"], "--box is not allowed here: it belongs to the whole surface: give --model 2d"),
     (["figure", "1", "--out", "figs", "--radius-cm", "5"], "--radius-cm is not allowed here"),
     (["figure", "1", "--out", "figs", "--beta", "eq6"], "beta = 'eq6' is not allowed in the 2D model"),

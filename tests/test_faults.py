@@ -384,3 +384,68 @@ def test_api_save_does_not_make_missing_folders(tmp_path):
     with pytest.raises(ValueError, match="does not exist"):
         api.save(ds, tmp_path / "typo" / "run.nc")
     assert not (tmp_path / "typo").exists()
+
+
+#: The small reproduction of test_report.py, into the folder given, with the command line's signal handling.
+REPRODUCE = """
+import sys
+from sandspin.cli import _signals_as_exceptions
+from sandspin.params import ExperimentParams, RunParams, SurfaceParams
+from sandspin.reproduce import reproduce
+
+surface = SurfaceParams(dR=0.25, R_max=2.0, max_rotations=2, dphi_deg=6.0)
+with _signals_as_exceptions():
+    reproduce(
+        sys.argv[1],
+        RunParams(R_max=1.5, dR=0.05, dphi_deg=6.0),
+        ExperimentParams(dr_mm=1.5, dphi_deg=6.0),
+        alphas=[0, 30, 35, 45, 60],
+        rpms=[200, 250, 300],
+        surface=surface,
+        shapes=surface.replace(dR=0.35),
+    )
+"""
+
+
+def _reproduction(folder):
+    """What a reproduction found: its claims and every figure's numbers (not its times or its date)."""
+    summary = json.loads((folder / "summary.json").read_text())
+    figures = {name: {k: v for k, v in f.items() if k != "paths"} for name, f in summary["figures"].items()}
+    return json.loads((folder / "claims.json").read_text()), figures
+
+
+def _whole_files(folder):
+    """Every file a stopped reproduction left is whole: JSON parses, NetCDF loads; no .part after a signal."""
+    for path in folder.iterdir():
+        if path.suffix == ".json":
+            json.loads(path.read_text())
+        elif path.suffix == ".nc":
+            xr.load_dataset(path)
+    return sorted(p.name for p in folder.iterdir() if p.name.endswith(".part"))
+
+
+@pytest.mark.slow
+def test_reproduce_stopped_at_random_moments_reruns_to_the_same_numbers(tmp_path):
+    """kill -9 twice and SIGTERM once, at moments drawn over the reproduction's length: what it had written
+    is whole, and the same command again gives the same claims and figures (and tidies the .part files)."""
+    script = tmp_path / "reproduce.py"
+    script.write_text(REPRODUCE)
+    begun = time.monotonic()
+    subprocess.run([sys.executable, str(script), str(tmp_path / "whole")], check=True, timeout=900)
+    duration = time.monotonic() - begun
+    whole = _reproduction(tmp_path / "whole")
+    rng = random.Random(1999)
+    for i, signum in enumerate([signal.SIGKILL, signal.SIGKILL, signal.SIGTERM]):
+        folder = tmp_path / f"stopped{i}"
+        proc = subprocess.Popen([sys.executable, str(script), str(folder)], stderr=subprocess.PIPE, text=True)
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            proc.wait(timeout=rng.uniform(0.2, 0.9) * duration)
+        proc.send_signal(signum)
+        _, err = proc.communicate(timeout=600)
+        assert proc.returncode in (0, 1, -signal.SIGKILL), (signum, proc.returncode, err)  # 1: the script lets it out
+        left = _whole_files(folder)
+        if signum == signal.SIGTERM and proc.returncode == 1:
+            assert left == [] and "_Interrupted" in err
+        subprocess.run([sys.executable, str(script), str(folder)], check=True, timeout=900)
+        assert _whole_files(folder) == []
+        assert _reproduction(folder) == whole

@@ -12,6 +12,7 @@ The tests change copies of the small reproduction of tests/test_report.py, made 
 import json
 import os
 import shutil
+import subprocess
 import time
 from html.parser import HTMLParser
 
@@ -393,12 +394,17 @@ def test_a_reproduction_md_that_is_a_folder_is_refused_before_index_html_is_writ
     assert ((copy / "index.html").read_bytes(), (copy / "index.html").stat().st_mtime_ns) == index
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into a read-only folder")
 def test_a_read_only_reproduction_is_refused_before_anything_is_written(folder, tmp_path, capsys):
-    copy = shutil.copytree(folder, tmp_path / "copy")
-    copy.chmod(0o555)
+    """On a file system mounted read-only (a tmpfs, remounted: root writes through permission bits)."""
+    mount = tmp_path / "ro"
+    mount.mkdir()
+    made = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256m", "tmpfs", str(mount)], capture_output=True)
+    if made.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here: {made.stderr.decode().strip()}")
     try:
+        copy = shutil.copytree(folder, mount / "copy")
+        subprocess.run(["mount", "-o", "remount,ro", str(mount)], check=True)
         err = _run_refused(capsys, copy)
     finally:
-        copy.chmod(0o755)
+        subprocess.run(["umount", str(mount)], check=True)
     assert f"the folder {str(copy)!r} cannot be written to" in err

@@ -87,49 +87,33 @@ def remove_after(path, result):
     _fsync(os.path.dirname(os.path.abspath(path)))
 
 
-def check_folder(name, path):
-    """Refuse ``path`` (a file to write) when its folder does not exist, before any work is done.
-
-    Examples
-    --------
-    >>> check_folder("out", "/no/such/folder/run.nc")
-    Traceback (most recent call last):
-    ...
-    ValueError: out = '/no/such/folder/run.nc' is not allowed: its folder '/no/such/folder' does not exist
-    """
-    if path is None:
-        return
-    folder = os.path.dirname(os.path.abspath(os.fspath(path)))
-    if not os.path.isdir(folder):
-        raise ValueError(f"{name} = {os.fspath(path)!r} is not allowed: its folder {folder!r} does not exist")
-
-
-def check_output(name, path, kind="file"):
+def check_output(name, path, kind="file", value=None, what="it"):
     """Refuse ``path`` before any work unless a ``kind`` (``"file"`` or ``"folder"``) can be written there.
 
     A file's folder must exist and take a new file, and the path must not be a folder or anything but an
     ordinary file (a device such as ``/dev/full``). A folder may exist (and take a new file) or not yet
     (its nearest existing parent must take a new folder). Writing is tried, not inferred from permission
     bits, so read-only file systems and ``/proc`` are found too (and root's bypass of permission bits is
-    no false yes). Raises :class:`~sandspin._validate.ParameterError`.
+    no false yes). The refusal, a :class:`~sandspin._validate.ParameterError`, names ``name = value``
+    (default: the path) and calls the path ``what``.
 
     Examples
     --------
     >>> check_output("out", "/proc/run.nc")
     Traceback (most recent call last):
     ...
-    sandspin._validate.ParameterError: out = '/proc/run.nc' is not allowed: its folder '/proc' cannot be written to
+    sandspin._validate.ParameterError: out = '/proc/run.nc' is not allowed: the folder '/proc' cannot be written to
     >>> import tempfile
-    >>> check_output("out", tempfile.gettempdir(), kind="file")
+    >>> check_output("folder", tempfile.gettempdir(), value="results", what="its index.html")
     Traceback (most recent call last):
     ...
-    sandspin._validate.ParameterError: out = '/tmp' is not allowed: it is a folder, give a file
+    sandspin._validate.ParameterError: folder = 'results' is not allowed: its index.html is a folder
     """
     from ._validate import ParameterError
 
     if path is None:
         return
-    text = os.fspath(path)
+    shown = os.fspath(path) if value is None else os.fspath(value)
     allowed = (
         "a new or ordinary file in a folder that can be written to"
         if kind == "file"
@@ -137,25 +121,25 @@ def check_output(name, path, kind="file"):
     )
 
     def refuse(why):
-        raise ParameterError(f"{name} = {text!r} is not allowed: {why}", name, text, allowed)
+        raise ParameterError(f"{name} = {shown!r} is not allowed: {why}", name, shown, allowed)
 
-    full = os.path.abspath(text)
+    full = os.path.abspath(os.fspath(path))
     if kind == "file":
         if os.path.isdir(full):
-            refuse("it is a folder, give a file")
+            refuse(f"{what} is a folder")
         if os.path.lexists(full) and not os.path.isfile(full):
-            refuse("it exists and is not an ordinary file")
+            refuse(f"{what} exists and is not an ordinary file")
         folder = os.path.dirname(full)
         if not os.path.isdir(folder):
-            refuse(f"its folder {folder!r} does not exist")
+            refuse(f"the folder {folder!r} does not exist")
     else:
         if os.path.lexists(full) and not os.path.isdir(full):
-            refuse("it exists and is not a folder")
+            refuse(f"{what} exists and is not a folder")
         folder = full
         while not os.path.isdir(folder):
             folder = os.path.dirname(folder)
     if not _writable(folder):
-        refuse("it cannot be written to" if folder == full else f"its folder {folder!r} cannot be written to")
+        refuse(f"{what} cannot be written to" if folder == full else f"the folder {folder!r} cannot be written to")
 
 
 def _writable(folder):

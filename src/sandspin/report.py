@@ -26,7 +26,6 @@ import os
 import platform
 import re
 import subprocess
-import tempfile
 from collections.abc import Mapping, Sequence
 from importlib import resources
 from numbers import Number
@@ -35,7 +34,7 @@ from pathlib import Path
 import jinja2
 
 from . import verdicts
-from ._io import atomic_path
+from ._io import atomic_path, check_output
 from ._validate import ParameterError
 from ._version import __version__
 
@@ -531,38 +530,6 @@ def _render(folder, numbers):
     return page, text, table
 
 
-def _check_output(parameter, value, path, what="it"):
-    """Refuse ``path``, a file to write, unless it can be: not a folder, in a folder that exists and takes
-    new files. ``parameter = value`` is what the refusal names; ``what`` is how it calls ``path``.
-
-    Examples
-    --------
-    >>> _check_output("markdown", "/no/such/r.md", "/no/such/r.md")
-    Traceback (most recent call last):
-    ...
-    sandspin._validate.ParameterError: markdown = '/no/such/r.md' is not allowed: the folder '/no/such' does not exist
-    """
-    path = os.path.abspath(os.fspath(path))
-    folder = os.path.dirname(path)
-
-    def refuse(problem):
-        message = f"{parameter} = {str(value)!r} is not allowed: {problem}"
-        return ParameterError(message, parameter, str(value), "a file in a folder that exists and can be written to")
-
-    if os.path.isdir(path):
-        raise refuse(f"{what} is a folder")
-    if os.path.lexists(path) and not os.path.isfile(path):
-        raise refuse(f"{what} exists and is not a plain file")
-    if not os.path.isdir(folder):
-        raise refuse(f"the folder {folder!r} does not exist")
-    try:  # the one sure test (os.access says yes to root on a read-only mount): make a file there
-        fd, probe = tempfile.mkstemp(prefix=".sandspin-", suffix=".probe", dir=folder)
-        os.close(fd)
-        os.remove(probe)
-    except OSError as err:
-        raise refuse(f"the folder {folder!r} cannot be written to ({err.strerror})") from None
-
-
 def _is_file(a, b):
     """Whether paths ``a`` and ``b`` are the same file (or would be, once written)."""
     if os.path.exists(a) and os.path.exists(b):
@@ -591,10 +558,10 @@ def build(folder, markdown=None):
     numbers = load(folder)
     path = os.path.join(folder, "index.html")
     targets = [os.path.join(folder, "reproduction.md")] + ([str(markdown)] if markdown else [])
-    _check_output("folder", folder, path, "its index.html")
-    _check_output("folder", folder, targets[0], "its reproduction.md")
+    check_output("folder", path, value=folder, what="its index.html")
+    check_output("folder", targets[0], value=folder, what="its reproduction.md")
     if markdown:
-        _check_output("markdown", markdown, markdown)
+        check_output("markdown", markdown)
         for own in ("index.html", "summary.json", "claims.json"):
             if _is_file(markdown, os.path.join(folder, own)):
                 raise ParameterError(

@@ -20,6 +20,7 @@ import numpy as np
 import xarray as xr
 
 from .._io import atomic_path
+from .._validate import check_int, check_number
 from .bucket import G, header, pour, read_dump
 from .engine import run_script
 from .params import DEMMaterial
@@ -104,6 +105,9 @@ def measure_repose(
     material = material or DEMMaterial()
     if not isinstance(material, DEMMaterial):
         raise ValueError(f"material = {material!r} is not allowed: give a DEMMaterial")
+    # Checked here, not by LAMMPS after the folder is made: a refused run leaves no empty folder behind.
+    check_number("radius_cm", radius_cm, 0.0, math.inf, low_open=True, unit="cm")
+    check_int("grains", grains, 50)
     os.makedirs(folder, exist_ok=True)
     bar = tqdm(total=settle_s + slump_s, desc="simulated time (s)", disable=not progress)
     text = repose_script(material, grains, radius_cm * 1e-2, seed, settle_s, slump_s)
@@ -208,6 +212,8 @@ def failure_angle(tilt_deg, kinetic, factor=100.0):
 def measure_failure(folder, material=None, grains=1500, width_cm=3.0, seed=999, settle_s=0.3, rate_deg_s=20.0, ranks=1):
     """Tilt a bed of the material until it flows: its angle of maximum stability (``failure.nc``)."""
     material = material or DEMMaterial()
+    check_number("width_cm", width_cm, 0.0, math.inf, low_open=True, unit="cm")
+    check_int("grains", grains, 50)
     os.makedirs(folder, exist_ok=True)
     start, stop = 15.0, 75.0
     text = tilted_bed_script(material, grains, width_cm * 1e-2, seed, settle_s, rate_deg_s, start, stop)
