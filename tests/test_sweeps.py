@@ -2,6 +2,7 @@
 
 import json
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -50,6 +51,51 @@ def test_parse_values():
         sw.parse_values("alpha", "10:0:1")
     with pytest.raises(ValueError, match="spin is not a run parameter"):
         sw.parse_values("spin", "1")
+
+
+def test_parse_values_counts_before_it_makes_and_refuses_what_is_no_number():
+    """40:60:1e-9 made 2e10 values (minutes, +60 MB/s) before anything said no."""
+    with pytest.raises(ValueError) as err:
+        sw.parse_values("alpha", "40:60:1e-9")
+    assert str(err.value) == (
+        "alpha = '40:60:1e-9' asks for 20000000000 values, more than max_points = 1000000: give a coarser step "
+        "or a smaller range, or raise the limit with sweep(..., max_points=N)"
+    )
+    assert (err.value.parameter, err.value.value) == ("alpha", "40:60:1e-9")
+    with pytest.raises(ValueError, match=r"^alpha = '0:1e308:1e-308' asks for more than 1.8e\+308 values"):
+        sw.parse_values("alpha", "0:1e308:1e-308")  # the count itself overflows
+    with pytest.raises(ValueError, match=r"^max_rotations = '1:10{19}1:1' asks for 10{20} values"):
+        sw.parse_values("max_rotations", f"1:{10**20 + 1}:1")
+    assert len(sw.parse_values("alpha", "0:90:0.001", max_points=90_000)) == 90_000
+    with pytest.raises(ValueError, match="asks for 90000 values, more than max_points = 89999"):
+        sw.parse_values("alpha", "0:90:0.001", max_points=89_999)
+    with pytest.raises(ValueError, match="asks for 3 values, more than max_points = 2"):
+        sw.parse_values("alpha", "1,2,3", max_points=2)
+    for text, bad in (("nan", "nan"), ("30,nan", "nan"), ("inf", "inf"), ("0:-inf:1", "-inf"), ("0:90:nan", "nan")):
+        with pytest.raises(ValueError) as err:
+            sw.parse_values("alpha", text)
+        assert str(err.value) == (
+            f"alpha = '{bad}' is not a finite number: allowed finite numbers, as start:stop:step, a,b,c or one value"
+        )
+        assert err.value.parameter == "alpha"
+
+
+def test_a_grid_beyond_max_points_is_refused_before_anything_is_made(tmp_path):
+    grid = {"alpha": list(np.arange(1000.0) / 20), "theta_f": list(np.arange(1001.0) / 40 + 20)}
+    with pytest.raises(ValueError) as err:
+        sw.sweep(tmp_path / "s.zarr", grid, QUICK, workers=1, processes=False)
+    assert str(err.value) == (
+        "grid = alpha (1000) x theta_f (1001) has 1001000 points, more than max_points = 1000000: give fewer "
+        "values, or raise the limit with sweep(..., max_points=N)"
+    )
+    assert err.value.parameter == "grid" and err.value.value == "alpha (1000) x theta_f (1001)"
+    with pytest.raises(ValueError, match=r"^grid = alpha \(3\) has 3 points, more than max_points = 2"):
+        sw.sweep(tmp_path / "s.zarr", {"alpha": [30.0, 40.0, 50.0]}, QUICK, workers=1, processes=False, max_points=2)
+    with pytest.raises(ValueError, match="max_points = 0 is out of range"):
+        sw.sweep(tmp_path / "s.zarr", {"alpha": [30.0, 40.0]}, QUICK, processes=False, max_points=0)
+    assert list(tmp_path.iterdir()) == []
+    ds = sw.sweep(tmp_path / "s.zarr", {"alpha": [30.0, 40.0]}, QUICK, workers=1, processes=False, max_points=2)
+    assert ds.status.values.tolist() == [1, 1]
 
 
 @pytest.mark.cluster
@@ -170,6 +216,7 @@ def test_killed_sweep_resumes_to_an_identical_store(tmp_path, request, grid, poi
     assert 1 <= before < points, before  # killed in the middle
     out = cli("sweep", *grid, "--store", str(store), "--json")
     assert out.returncode == 0, out.stderr
+    assert out.stderr == ""  # no log of distributed's shutdown
     report = json.loads(out.stdout)
     assert report["already_done"] == before and report["computed"] == points - before
     uninterrupted = request.getfixturevalue(whole)
@@ -216,6 +263,9 @@ def test_sweep_on_a_scheduler_and_two_workers_started_with_the_dask_command(tmp_
     "args,needle",
     [
         (["--alpha", "45"], "grid is empty"),
+        (["--alpha", "nan"], "alpha = 'nan' is not a finite number"),
+        (["--alpha", "40:60:1e-9"], "alpha = '40:60:1e-9' asks for 20000000000 values, more than max_points"),
+        (["--alpha", "0:90:0.1", "--theta-f", "20:45:0.02"], "grid = alpha (900) x theta_f (1250) has 1125000"),
         (["--alpha", "80:100:5"], "alpha = 95.0 is out of range"),
         (["--alpha", "30,40", "--workers", "0"], "workers = 0 is out of range"),
         (["--alpha", "30,40", "--dR", "0.1,0.05", "--profiles"], "profiles = True is not allowed"),
@@ -325,6 +375,158 @@ def test_unreachable_scheduler_is_refused_quickly_and_no_store_is_made(tmp_path)
     with pytest.raises(ValueError, match="scheduler = 'udp://x:1' is not allowed: unknown scheme 'udp'"):
         sw.sweep(tmp_path / "s.zarr", {"alpha": [30.0, 40.0]}, QUICK, scheduler="udp://x:1")
     assert list(tmp_path.iterdir()) == []
+
+
+#: The three-point sweep the damaged-store tests break.
+GRID3 = {"alpha": [30.0, 45.0, 60.0]}
+
+
+@pytest.fixture(scope="module")
+def intact(tmp_path_factory):
+    path = tmp_path_factory.mktemp("intact") / "s.zarr"
+    return path, sw.sweep(path, GRID3, QUICK, workers=1, processes=False)
+
+
+def _damage(path, how):
+    """Damage the file at ``path`` as a disk or a person does."""
+    data = path.read_bytes()
+    if how == "deleted":
+        path.unlink()
+    elif how == "cut short":
+        path.write_bytes(data[: len(data) // 2])
+    elif how == "bit flipped":
+        path.write_bytes(data[:-3] + bytes([data[-3] ^ 0x10]) + data[-2:])
+    else:  # garbled: other bytes of the same length
+        path.write_bytes(bytes(np.random.default_rng(27).integers(0, 256, len(data), dtype=np.uint8)))
+
+
+@pytest.mark.parametrize("how", ["deleted", "cut short", "bit flipped", "garbled"])
+@pytest.mark.parametrize("name", ["R_k", "R_k_right", "rotations", "steady", "done", "status", "alpha"])
+def test_a_damaged_chunk_is_never_reported_done_its_points_run_again(tmp_path, intact, name, how):
+    """A deleted R_k chunk read back as NaN, a cut-short one as whatever memory held: the rerun said
+    already_done = 3. Each chunk is now checked (there, CRC-32), and the points that need it are run again."""
+    whole, ds = intact
+    path = tmp_path / "s.zarr"
+    shutil.copytree(whole, path)
+    _damage(path / name / "0", how)
+    report = {}
+    again = sw.sweep(path, GRID3, QUICK, workers=1, processes=False, report=report)
+    if name == "alpha":  # a coordinate: known from the sweep, written again, no point touched
+        assert report == {"points": 3, "already_done": 3, "computed": 0, "failed": 0, "repaired": 0}
+    else:
+        assert report == {"points": 3, "already_done": 0, "computed": 3, "failed": 0, "repaired": 3}
+    xr.testing.assert_identical(again, ds)
+    assert store_files(path) == store_files(whole)
+
+
+def test_a_damaged_message_runs_the_failed_points_again(tmp_path):
+    ds = _fails_to_converge(tmp_path, "f.zarr")
+    for how in ("deleted", "bit flipped"):
+        path = tmp_path / f"{how}.zarr"
+        shutil.copytree(tmp_path / "f.zarr", path)
+        _damage(path / "message" / "0", how)
+        report = {}
+        xr.testing.assert_identical(_fails_to_converge(tmp_path, path.name, report=report), ds)
+        assert report == {"points": 3, "already_done": 2, "computed": 0, "failed": 1, "repaired": 1}
+        assert store_files(path) == store_files(tmp_path / "f.zarr")
+
+
+def test_a_damaged_final_surface_runs_its_point_again(tmp_path):
+    base = ExperimentParams(dr_mm=1.0, dphi_deg=6.0)
+    kwargs = {"fixed": {"alpha": 45.0}, "workers": 1, "processes": False, "profiles": True}
+    ds = sw.sweep(tmp_path / "p.zarr", {"rpm": [150.0, 250.0]}, base, **kwargs)
+    for how in ("deleted", "cut short"):
+        path = tmp_path / f"{how}.zarr"
+        shutil.copytree(tmp_path / "p.zarr", path)
+        _damage(path / "h_final" / "1.0", how)
+        report = {}
+        xr.testing.assert_identical(sw.sweep(path, {"rpm": [150.0, 250.0]}, base, report=report, **kwargs), ds)
+        assert report == {"points": 2, "already_done": 1, "computed": 1, "failed": 0, "repaired": 1}
+        assert store_files(path) == store_files(tmp_path / "p.zarr")
+
+
+def test_a_chunk_cut_short_in_a_store_without_checksums_is_found(tmp_path):
+    """Stores made before the CRC-32 filter: Blosc's header gives the length a chunk must have."""
+    import zarr
+
+    path = tmp_path / "old.zarr"
+    ds = sw.sweep(path, GRID3, QUICK, workers=1, processes=False)
+    root = zarr.open_group(str(path), mode="r+", zarr_format=2)
+    old = root["R_k"]
+    values, attrs, compressor = old[...], dict(old.attrs), old.metadata.compressor
+    new = root.create_array(
+        "R_k", shape=old.shape, chunks=old.chunks, dtype=old.dtype, fill_value=np.nan, filters=None,
+        compressors=compressor, overwrite=True,
+    )  # fmt: skip
+    new[...] = values
+    new.attrs.update(attrs)
+    zarr.consolidate_metadata(str(path), zarr_format=2)
+    report = {}
+    xr.testing.assert_identical(sw.sweep(path, GRID3, QUICK, workers=1, processes=False, report=report), ds)
+    assert report["already_done"] == 3  # as it was: nothing damaged
+    _damage(path / "R_k" / "0", "cut short")
+    assert not np.array_equal(sw.open_store(path).R_k.values, ds.R_k.values)  # Blosc says nothing
+    xr.testing.assert_identical(sw.sweep(path, GRID3, QUICK, workers=1, processes=False, report=report), ds)
+    assert report == {"points": 3, "already_done": 0, "computed": 3, "failed": 0, "repaired": 3}
+
+
+def test_a_stale_partial_file_of_a_killed_write_is_removed(tmp_path, intact):
+    """Zarr writes a chunk to <chunk>.<uuid>.partial and renames it; kill -9 in between leaves the file."""
+    whole, ds = intact
+    path = tmp_path / "s.zarr"
+    shutil.copytree(whole, path)
+    (path / "status" / "0.0123abcd.partial").write_bytes(b"half")
+    (path / "status" / "0").unlink()  # as if killed before the status of the last batch was in place
+    xr.testing.assert_identical(sw.sweep(path, GRID3, QUICK, workers=1, processes=False), ds)
+    assert store_files(path) == store_files(whole)
+
+
+def test_a_signal_that_python_drops_still_stops_the_sweep(capfd):
+    """A handler's exception raised in a garbage-collection callback or a __del__ (distributed has both) is
+    printed as 'Exception ignored' and lost: the sweep went on to the end and exited 0 after a Ctrl-C."""
+
+    class Dropper:
+        def __del__(self):
+            signal.raise_signal(signal.SIGINT)  # handled here, inside __del__: Python drops the exception
+            sum(range(10))
+
+    with pytest.raises(KeyboardInterrupt):
+        with sw._interruptible() as interrupted:
+            Dropper()
+            interrupted()  # where the sweep may stop: the signal is handled again
+            pytest.fail("the interrupt was lost")
+    assert "Exception ignored" not in capfd.readouterr().err
+    with sw._interruptible() as interrupted:
+        interrupted()  # no signal: nothing happens
+
+
+LOUD_PLUGIN = """
+import logging
+from distributed import WorkerPlugin
+from sandspin import sweeps as sw
+
+class Loud(WorkerPlugin):
+    def setup(self, worker):
+        logging.getLogger("distributed.worker").warning("the worker started")
+
+    def teardown(self, worker):  # while it closes, as the heartbeat race does
+        logging.getLogger("distributed.worker").error("Failed to communicate with scheduler during heartbeat.")
+
+with sw._client(workers=1) as client:
+    client.register_plugin(Loud())
+print("closed")
+"""
+
+
+@pytest.mark.cluster
+def test_a_worker_says_nothing_once_it_is_closing(tmp_path):
+    """A heartbeat in flight when a worker's connections close was logged as a 30-line ERROR after a sweep
+    that had finished (at random, more often on a loaded machine): a forked worker keeps what it logs while
+    it runs and drops what it logs once it is closing."""
+    out = subprocess.run([sys.executable, "-c", LOUD_PLUGIN], capture_output=True, text=True, cwd=tmp_path)
+    assert out.returncode == 0 and out.stdout == "closed\n", out.stderr
+    assert "the worker started" in out.stderr
+    assert "heartbeat" not in out.stderr and "ERROR" not in out.stderr, out.stderr
 
 
 def test_a_store_without_status_is_refused(tmp_path):
