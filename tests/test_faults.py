@@ -449,3 +449,23 @@ def test_reproduce_stopped_at_random_moments_reruns_to_the_same_numbers(tmp_path
         subprocess.run([sys.executable, str(script), str(folder)], check=True, timeout=900)
         assert _whole_files(folder) == []
         assert _reproduction(folder) == whole
+
+
+@pytest.mark.slow
+def test_a_signal_inside_a_compiled_kernel_s_callback_is_still_one_line(tmp_path):
+    """A schedule of many short segments spends its time in and out of Numba's dispatcher, where a signal
+    raised in Python's handler arrives wrapped in a SystemError: it is still an interruption (143, one line).
+    Seen with a million one-rotation segments, before the wrapped error was recognised."""
+    many = 'name = "many"\nalpha = 45\nrpm = 230\n' + "".join(
+        f"[[segment]]\nrotations = 1\nrpm = {200 + 30 * (i % 2)}\n" for i in range(20000)
+    )  # a minute's work: every signal lands inside it
+    (tmp_path / "many.toml").write_text(many)
+    rng = random.Random(143)
+    for signum, code in [(signal.SIGTERM, 143), (signal.SIGINT, 130)] * 3:
+        proc = start("run", "--protocol", "many.toml", "--dr-mm", "1", cwd=tmp_path)
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            proc.wait(timeout=rng.uniform(2.0, 5.0))
+        proc.send_signal(signum)
+        _, err = proc.communicate(timeout=120)
+        assert proc.returncode == code, err
+        assert one_line(err) == "sandspin run: interrupted; resume with the same command"

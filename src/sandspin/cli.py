@@ -759,17 +759,33 @@ def main(argv=None):
         with _signals_as_exceptions(), _memory_limit(getattr(args, "max_memory", None)):
             out, text = COMMANDS[args.command](args)
             return _print(json.dumps(out) if args.json else text)
-    except ValueError as err:
-        return _report_error(prog, err, want_json)
-    except (RuntimeError, OSError, MemoryError) as err:  # the model failed, or the machine: not the command's fault
-        why = f"out of memory ({err})" if isinstance(err, MemoryError) else str(err)
-        print(f"{prog}: failed: {why}", file=sys.stderr)
-        if want_json:
-            _print(json.dumps({"error": why}))
-        return 1
-    except _Interrupted as stop:
-        print(f"{prog}: interrupted; resume with the same command", file=sys.stderr)
-        return 128 + stop.signal
+    except BaseException as err:
+        # First whether a signal is behind it: raised inside a library's callback (Numba's dispatcher, say),
+        # the interruption arrives wrapped in that library's SystemError or ValueError.
+        stop = _interruption(err)
+        if stop is not None:
+            print(f"{prog}: interrupted; resume with the same command", file=sys.stderr)
+            return 128 + stop.signal
+        if isinstance(err, ValueError):
+            return _report_error(prog, err, want_json)
+        if isinstance(err, RuntimeError | OSError | MemoryError):  # the model or the machine: not the command's fault
+            why = f"out of memory ({err})" if isinstance(err, MemoryError) else str(err)
+            print(f"{prog}: failed: {why}", file=sys.stderr)
+            if want_json:
+                _print(json.dumps({"error": why}))
+            return 1
+        raise
+
+
+def _interruption(err):
+    """The :class:`_Interrupted` that ``err`` is, or was caused by or raised during; ``None`` if none."""
+    seen = set()
+    while err is not None and id(err) not in seen:
+        if isinstance(err, _Interrupted):
+            return err
+        seen.add(id(err))
+        err = err.__cause__ or err.__context__
+    return None
 
 
 class _Interrupted(BaseException):
@@ -791,6 +807,8 @@ def _signals_as_exceptions():
         return
 
     def stop(signum, frame):
+        for sig in old:  # once: a second Ctrl-C must not break the cleanup the first one started
+            signal.signal(sig, signal.SIG_IGN)
         raise _Interrupted(signum)
 
     old = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
