@@ -74,6 +74,18 @@ def start(store):
     )
 
 
+def running(group):
+    """The pids of the live (not zombie) processes of process group ``group``."""
+    out = []
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        with contextlib.suppress(OSError):
+            with open(f"/proc/{pid}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()  # after "pid (name)": state, ppid, pgrp, …
+            if int(fields[2]) == group and fields[0] != "Z":
+                out.append(int(pid))
+    return out
+
+
 def wait_for_points(proc, store, at_least):
     """Poll the store until ``at_least`` points are finished (or the sweep has ended)."""
     deadline = time.monotonic() + 120
@@ -127,6 +139,7 @@ def test_a_signal_mid_sweep_says_one_line_and_the_rerun_completes_it(tmp_path, u
     assert proc.returncode == code, err
     assert err == INTERRUPTED, err
     assert out == ""
+    assert not running(proc.pid)  # its workers are gone with it
     before = finished(store)
     assert 1 <= before[0].sum() < POINTS
     assert not [name for name in store_files(store) if name.endswith(".partial")]
@@ -143,7 +156,9 @@ def test_kill_9_at_random_moments_loses_nothing_finished(tmp_path, uninterrupted
     """kill -9 the sweep (with its workers, or alone as the OOM killer might) at KILLS moments drawn over
     the length of a whole sweep: they fall before the store is made, before the first batch, between
     batches, during the last write or after the end. Each time every point finished before the kill is still
-    there with the same values after the rerun, and the store is the uninterrupted one."""
+    there with the same values after the rerun, and the store is the uninterrupted one. Killed alone, the
+    sweep takes its workers with it: a kill while they started left some alive for good, idle, holding the
+    pipes of whatever ran the sweep."""
     _, duration = uninterrupted
     rng = random.Random(27 + group)
     reports = []
@@ -159,13 +174,11 @@ def test_kill_9_at_random_moments_loses_nothing_finished(tmp_path, uninterrupted
                 os.killpg(proc.pid, signal.SIGKILL)
             else:
                 proc.kill()
-        proc.communicate(timeout=120)
-        if not group:  # its workers end once their parent is gone
-            with contextlib.suppress(ProcessLookupError):
-                deadline = time.monotonic() + 30
-                while time.monotonic() < deadline:
-                    os.killpg(proc.pid, 0)
-                    time.sleep(0.05)
+        proc.communicate(timeout=120)  # its workers hold its pipes: this returns once they are gone too
+        deadline = time.monotonic() + 30
+        while running(proc.pid) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not running(proc.pid), f"workers outlived the sweep killed after {delay:.2f} s"
         before = finished(store)
         reports.append((round(delay, 2), proc.returncode, None if before is None else int(before[0].sum())))
         rerun_and_compare(store, before, uninterrupted)

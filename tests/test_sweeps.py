@@ -512,19 +512,30 @@ class Loud(WorkerPlugin):
     def teardown(self, worker):  # while it closes, as the heartbeat race does
         logging.getLogger("distributed.worker").error("Failed to communicate with scheduler during heartbeat.")
 
+def setup():
+    import ctypes, signal
+
+    death = ctypes.c_int()
+    ctypes.CDLL(None).prctl(2, ctypes.byref(death))  # PR_GET_PDEATHSIG
+    ignored = [signal.getsignal(sig) is signal.SIG_IGN for sig in (signal.SIGINT, signal.SIGTERM)]
+    return (*ignored, death.value)
+
 with sw._client(workers=1) as client:
     client.register_plugin(Loud())
+    print(list(client.run(setup).values()))
 print("closed")
 """
 
 
 @pytest.mark.cluster
-def test_a_worker_says_nothing_once_it_is_closing(tmp_path):
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="workers are forked on Linux only")
+def test_a_forked_worker_leaves_signals_to_the_sweep_dies_with_it_and_says_nothing_once_closing(tmp_path):
     """A heartbeat in flight when a worker's connections close was logged as a 30-line ERROR after a sweep
     that had finished (at random, more often on a loaded machine): a forked worker keeps what it logs while
-    it runs and drops what it logs once it is closing."""
+    it runs and drops what it logs once it is closing. It ignores SIGINT and SIGTERM (a Ctrl-C reaches the
+    whole group: each worker printed its own traceback) and is killed by the system when the sweep dies."""
     out = subprocess.run([sys.executable, "-c", LOUD_PLUGIN], capture_output=True, text=True, cwd=tmp_path)
-    assert out.returncode == 0 and out.stdout == "closed\n", out.stderr
+    assert out.returncode == 0 and out.stdout == f"[(True, True, {int(signal.SIGKILL)})]\nclosed\n", out.stderr
     assert "the worker started" in out.stderr
     assert "heartbeat" not in out.stderr and "ERROR" not in out.stderr, out.stderr
 

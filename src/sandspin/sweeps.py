@@ -223,7 +223,7 @@ def _spec(grid, base, fixed, profiles, max_points=MAX_POINTS):
             f"grid = {shape} has {points} points, more than max_points = {max_points}: give fewer values, "
             "or raise the limit with sweep(..., max_points=N)",
             "grid",
-            {name: len(values) for name, values in grid.items()},
+            shape,
             f"at most max_points = {max_points} points",
         )
     for name, values in grid.items():
@@ -530,19 +530,26 @@ def _client(client=None, scheduler=None, workers=None, processes=True):
         logging.disable(quiet)
 
 
-#: Whether a LocalCluster of :func:`sweep` is forking its workers now (read in the child, see :func:`_in_worker`).
-_FORKING = False
+#: The pid of the process whose LocalCluster of :func:`sweep` forks its workers now, else 0 (read in the
+#: child, see :func:`_in_worker`); and Linux's prctl, to have a worker killed when that process dies.
+_FORKING = 0
+_PRCTL = None
+PR_SET_PDEATHSIG = 1
 
 
 @contextlib.contextmanager
 def _forking_workers():
     """Mark the processes forked meanwhile as the sweep's workers."""
-    global _FORKING
-    _FORKING = True
+    global _FORKING, _PRCTL
+    if _PRCTL is None and sys.platform.startswith("linux"):
+        import ctypes
+
+        _PRCTL = ctypes.CDLL(None, use_errno=True).prctl
+    _FORKING = os.getpid()
     try:
         yield
     finally:
-        _FORKING = False
+        _FORKING = 0
 
 
 class _Closing(logging.Filter):
@@ -557,7 +564,8 @@ class _Closing(logging.Filter):
 
 
 def _in_worker():
-    """Set up a process forked by the sweep's LocalCluster: it leaves signals and shutdown to the sweep.
+    """Set up a process forked by the sweep's LocalCluster: it leaves signals and shutdown to the sweep, and
+    dies with it.
 
     Ctrl-C reaches the whole process group, SIGTERM often does: with the handlers they inherit, the workers
     would each stop mid-task with a traceback of their own, while the sweep stops them in order. And a worker
@@ -566,6 +574,12 @@ def _in_worker():
     """
     if not _FORKING:
         return
+    if _PRCTL is not None:
+        # A forked worker holds its siblings' ends of distributed's "parent alive" pipes: after a kill -9 of
+        # the sweep alone, some lived on, idle, for good (holding the pipes of the shell that ran it).
+        _PRCTL(PR_SET_PDEATHSIG, signal.SIGKILL)
+        if os.getppid() != _FORKING:  # the sweep died before that: no signal will come
+            os._exit(1)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     loggers = [logging.root, *(lg for lg in logging.root.manager.loggerDict.values() if isinstance(lg, logging.Logger))]
