@@ -32,7 +32,10 @@ def test_resumed_drive_equals_uninterrupted_across_segments(tmp_path):
     assert path.exists()
     resumed = sandspin.run(e, omega_up(), checkpoint=path, checkpoint_every=1)
     xr.testing.assert_identical(resumed, whole)
-    assert not path.exists()  # a finished run leaves no checkpoint behind
+    assert path.exists()  # without out, the finished state stays: the result is only in memory
+    again = sandspin.run(e, omega_up(), checkpoint=path, out=tmp_path / "up.nc")
+    xr.testing.assert_identical(again, whole)
+    assert not path.exists() and (tmp_path / "up.nc").exists()  # removed once the result was on disk
 
 
 def test_a_checkpoint_tells_the_kink_of_every_rotation_so_far(tmp_path):

@@ -81,7 +81,7 @@ def remove_after(path, result):
     """
     if path is None or not os.path.exists(path):
         return
-    if result is not None and not os.path.isfile(result):
+    if not os.path.isfile(result):
         raise RuntimeError(f"{result!r} is missing: the checkpoint {os.fspath(path)!r} is kept")
     os.remove(path)
     _fsync(os.path.dirname(os.path.abspath(path)))

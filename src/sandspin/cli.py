@@ -294,7 +294,11 @@ def build_parser():
             p.add_argument("--out", help="write the run to this NetCDF file")
         else:
             p.add_argument("--out", help="folder for the run (run2d.nc) and Figure 1 (PNG, PDF, CSV, NetCDF, GIF)")
-        p.add_argument("--checkpoint", help="save the run's state to this file (.npz) and resume from it if it exists")
+        p.add_argument(
+            "--checkpoint",
+            help="save the run's state to this file (.npz) and resume from it if it exists; removed once --out is "
+            "written (without --out it keeps the finished state)",
+        )
         p.add_argument(
             "--checkpoint-every",
             type=_count("checkpoint_every"),

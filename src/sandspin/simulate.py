@@ -73,8 +73,10 @@ def run(
         Write the run's state to this file every ``checkpoint_every``
         rotations; a run that finds the file carries on from it, to the same
         result as an uninterrupted run (:mod:`sandspin.drive`). It is removed
-        only once the result is safe: after ``out`` is written whole and
-        flushed to disk, or, without ``out``, once the Dataset is built.
+        only once the result is safe on disk: after ``out`` is written whole
+        and flushed. Without ``out`` it is kept, holding the finished state
+        (the same call again returns at once): remove it once the result is
+        stored.
     frames : int
         2D only: surfaces to keep from the last rotation, evenly spaced (for
         animations); the last step's is always kept.
@@ -122,7 +124,7 @@ def run(
     ds = build_dataset(model, schedule, trace)
     if out is not None:
         save(ds, out)
-    remove_after(checkpoint, out)
+        remove_after(checkpoint, out)
     return ds
 
 

@@ -6,7 +6,7 @@ import os
 import numpy as np
 
 from .. import theory
-from .._io import atomic_path, read_json
+from .._io import atomic_path, read_json, remove_after
 from .._validate import ParameterError, check_int, check_number
 from ..drive import checkpoint_history
 from ..materials import Material
@@ -80,6 +80,7 @@ def surface_kink(run, folder, theta_f, theta_start=None, progress=False):
         }
         with atomic_path(path) as tmp, open(tmp, "w") as f:
             json.dump(done, f, indent=1)
+        remove_after(checkpoint, path)  # the drive's finished state, kept until its result was written
     return done[key]
 
 
