@@ -146,29 +146,36 @@ def test_a_signal_mid_sweep_says_one_line_and_the_rerun_completes_it(tmp_path, u
     rerun_and_compare(store, before, uninterrupted)
 
 
-#: Moments of kill -9, drawn (seeded) over the whole length of an uninterrupted sweep.
+#: Moments of kill -9 per test, drawn (seeded): by the clock over the first half of a whole sweep's time
+#: (starting the cluster, making the store, the first batches), and after a drawn number of finished points.
 KILLS = 5
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("group", [True, False], ids=["with-its-workers", "alone"])
 def test_kill_9_at_random_moments_loses_nothing_finished(tmp_path, uninterrupted, group):
-    """kill -9 the sweep (with its workers, or alone as the OOM killer might) at KILLS moments drawn over
-    the length of a whole sweep: they fall before the store is made, before the first batch, between
-    batches, during the last write or after the end. Each time every point finished before the kill is still
-    there with the same values after the rerun, and the store is the uninterrupted one. Killed alone, the
-    sweep takes its workers with it: a kill while they started left some alive for good, idle, holding the
-    pipes of whatever ran the sweep."""
+    """kill -9 the sweep (with its workers, or alone as the OOM killer might) at KILLS moments. Each time
+    every point finished before the kill is still there with the same values after the rerun, and the store
+    is the uninterrupted one. Killed alone, the sweep takes its workers with it: a kill while they started
+    left some alive for good, idle, holding the pipes of whatever ran the sweep."""
     _, duration = uninterrupted
     rng = random.Random(27 + group)
     reports = []
     for i in range(KILLS):
-        delay = rng.uniform(0.0, 1.1 * duration)
         store = tmp_path / f"kill{i}" / "s.zarr"
         store.parent.mkdir()
         proc = start(store)
-        with contextlib.suppress(subprocess.TimeoutExpired):
-            proc.wait(timeout=delay)
+        begun = time.monotonic()
+        if i % 2 == 0:
+            delay = rng.uniform(0.0, 0.5 * duration)
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                proc.wait(timeout=delay)
+            moment = f"{delay:.2f} s"
+        else:
+            points, extra = rng.randrange(1, POINTS), rng.uniform(0.0, 0.2)
+            wait_for_points(proc, store, points)
+            time.sleep(extra)
+            moment = f"{points} points + {extra:.2f} s ({time.monotonic() - begun:.2f} s)"
         with contextlib.suppress(ProcessLookupError):
             if group:
                 os.killpg(proc.pid, signal.SIGKILL)
@@ -178,9 +185,9 @@ def test_kill_9_at_random_moments_loses_nothing_finished(tmp_path, uninterrupted
         deadline = time.monotonic() + 30
         while running(proc.pid) and time.monotonic() < deadline:
             time.sleep(0.05)
-        assert not running(proc.pid), f"workers outlived the sweep killed after {delay:.2f} s"
+        assert not running(proc.pid), f"workers outlived the sweep killed at {moment}"
         before = finished(store)
-        reports.append((round(delay, 2), proc.returncode, None if before is None else int(before[0].sum())))
+        reports.append((moment, proc.returncode, None if before is None else int(before[0].sum())))
         rerun_and_compare(store, before, uninterrupted)
-    print("kill -9 (delay s, exit code, points finished before):", reports)
+    print("kill -9 (moment, exit code, points finished before):", reports)
     assert any(code == -signal.SIGKILL and done and done < POINTS for _, code, done in reports), reports
