@@ -409,6 +409,11 @@ def test_a_damaged_chunk_is_never_reported_done_its_points_run_again(tmp_path, i
     path = tmp_path / "s.zarr"
     shutil.copytree(whole, path)
     _damage(path / name / "0", how)
+    if how != "deleted":  # a missing chunk reads as its fill value; only the sweep, knowing the points, can tell
+        with pytest.raises(ValueError) as err:
+            sw.open_store(path)
+        assert str(err.value).startswith(f"store = '{path}' is damaged: {name} cannot be read (")
+        assert str(err.value).endswith("); run the same sweep again to repair it") and err.value.parameter == "store"
     report = {}
     again = sw.sweep(path, GRID3, QUICK, workers=1, processes=False, report=report)
     if name == "alpha":  # a coordinate: known from the sweep, written again, no point touched
@@ -435,13 +440,15 @@ def test_a_damaged_final_surface_runs_its_point_again(tmp_path):
     base = ExperimentParams(dr_mm=1.0, dphi_deg=6.0)
     kwargs = {"fixed": {"alpha": 45.0}, "workers": 1, "processes": False, "profiles": True}
     ds = sw.sweep(tmp_path / "p.zarr", {"rpm": [150.0, 250.0]}, base, **kwargs)
-    for how in ("deleted", "cut short"):
+    for chunk, how in (("h_final/1.0", "deleted"), ("h_final/1.0", "cut short"), ("r/0", "bit flipped")):
         path = tmp_path / f"{how}.zarr"
         shutil.copytree(tmp_path / "p.zarr", path)
-        _damage(path / "h_final" / "1.0", how)
+        _damage(path / chunk, how)
         report = {}
         xr.testing.assert_identical(sw.sweep(path, {"rpm": [150.0, 250.0]}, base, report=report, **kwargs), ds)
-        assert report == {"points": 2, "already_done": 1, "computed": 1, "failed": 0, "repaired": 1}
+        repaired = int(chunk.startswith("h_final"))  # the sites are known from the sweep: no point runs again
+        assert report == {"points": 2, "already_done": 2 - repaired, "computed": repaired, "failed": 0,
+                          "repaired": repaired}  # fmt: skip
         assert store_files(path) == store_files(tmp_path / "p.zarr")
 
 

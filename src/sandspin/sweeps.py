@@ -387,6 +387,14 @@ def _variables(spec):
     return out
 
 
+def _site(spec):
+    """The sites of a sweep with profiles: ``("r" or "R", their radii)`` (the grid is the same at every point)."""
+    from .models import site_radii
+
+    params, _ = _build(spec, _point(spec, (0,) * len(spec["grid"])))
+    return ("r" if spec["kind"] == "physical" else "R"), np.asarray(site_radii(params))
+
+
 def _empty_store(path, spec):
     """Create the store, every point missing, atomically: it is complete or absent.
 
@@ -414,18 +422,15 @@ def _empty_store(path, spec):
     encoding["message"] = {"chunks": shape, "filters": [VLenUTF8(), CRC32()]}
     encoding.update({n: {"filters": [CRC32()]} for n in names})
     if spec["profiles"]:
-        params, _ = _build(spec, _point(spec, (0,) * len(names)))
-        from .models import site_radii
-
-        site = "r" if spec["kind"] == "physical" else "R"
-        coords[site] = (site, site_radii(params), {"units": "m" if site == "r" else "g/omega^2"})
+        site, radii = _site(spec)
+        coords[site] = (site, radii, {"units": "m" if site == "r" else "g/omega^2"})
         data["h_final"] = (
             [*names, site],
-            np.full((*shape, params.n_sites), np.nan),
+            np.full((*shape, radii.size), np.nan),
             {"long_name": "surface at the last step", "units": "m" if site == "r" else "g/omega^2"},
         )
         encoding["h_final"] = {
-            "chunks": (1,) * len(names) + (params.n_sites,),
+            "chunks": (1,) * len(names) + (radii.size,),
             "_FillValue": np.nan,
             "filters": [CRC32()],
         }
@@ -750,15 +755,42 @@ def sweep(
 def open_store(store):
     """The sweep's results as a Dataset (loaded): missing and failed points as NaN and -1, with their ``status``.
 
-    ``message`` is fixed-width unicode, as wide as the longest message.
+    ``message`` is fixed-width unicode, as wide as the longest message. A chunk
+    that cannot be read is a ``ParameterError`` naming ``store`` and the
+    variable; :func:`sweep` on the same store finds it and repairs it.
     """
-    ds = xr.open_zarr(store, consolidated=True, chunks=None).load()
+    try:
+        ds = xr.open_zarr(store, consolidated=True, chunks=None).load()  # coordinates are read at opening
+    except Exception:  # numcodecs raises RuntimeError, ValueError… for a chunk it cannot decode
+        _refuse_unreadable(store)
+        raise  # not a damaged chunk
     if "message" in ds:
         text = ds.message.values
         width = int(np.strings.str_len(text).max()) if text.size else 0
         ds["message"] = ds.message.copy(data=text.astype(f"<U{max(1, width)}"))
         ds.message.encoding = {}
     return ds
+
+
+def _refuse_unreadable(store):
+    """Raise a ``ParameterError`` naming ``store`` and the first variable with a chunk that cannot be read."""
+    import zarr
+
+    try:
+        arrays = list(zarr.open_group(store, mode="r", zarr_format=2).arrays())
+    except Exception:  # not even a group: the caller's error says more
+        return
+    for name, array in arrays:
+        try:
+            array[...]
+        except Exception as err:
+            raise ParameterError(
+                f"store = {str(store)!r} is damaged: {name} cannot be read ({_one_line(err)}); run the same "
+                "sweep again to repair it",
+                "store",
+                str(store),
+                "a sweep store whose chunks can be read",
+            ) from None
 
 
 def _root(store, spec, mode="r"):
@@ -857,6 +889,13 @@ def _read_store(store, spec):
             why = "other values than the sweep's"
         if why is not None:
             bad[name], held[name] = why, np.asarray(values)
+    if spec["profiles"]:
+        site, radii = _site(spec)
+        read, why = _chunk(root, store, site, None, None)
+        if why is None and not np.array_equal(read, radii):
+            why = "other values than the sweep's"
+        if why is not None:
+            bad[site], held[site] = why, radii
     bad_profiles = _check_profiles(root, finished, damaged) if spec["profiles"] else []
     for name, (_, fill, _) in {**_variables(spec), "done": DONE, "message": MESSAGE, "status": STATUS}.items():
         held[name][damaged] = fill  # run again from nothing, as a missing point is
@@ -966,7 +1005,8 @@ def _repair(store, spec, state):
         root = zarr.open_group(store, mode="r+", zarr_format=2)
         with _signals_held():
             _write(root, "status", state.held["status"])
-            for name in [*_variables(spec), "done", "message", *(n for n in spec["grid"] if n in state.bad)]:
+            coords = [*spec["grid"], *(_site(spec)[:1] if spec["profiles"] else ())]
+            for name in [*_variables(spec), "done", "message", *(n for n in coords if n in state.bad)]:
                 _write(root, name, state.held[name])
             for idx in state.bad_profiles:
                 root["h_final"][idx] = np.nan  # all fill values: Zarr removes the chunk
