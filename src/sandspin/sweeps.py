@@ -11,7 +11,10 @@ parameters that do not fit together) does not stop the sweep: it is stored with
 interruption (Ctrl-C, kill -9) and only the missing points are computed (with
 ``retry_failed=True`` the failed ones too); the finished store is the same as
 that of an uninterrupted run. A lock held for the whole sweep refuses a second
-sweep on the same store.
+sweep on the same store. Every chunk carries a CRC-32, and a rerun trusts a
+point only once the chunks it needs are there and whole: a point whose values
+were deleted, cut short or garbled on disk is run again. A grid of more than
+:data:`MAX_POINTS` points is refused before anything is made.
 
 Every point has ``status`` (0 missing, 1 done, 2 failed), ``done`` (1 when it
 finished successfully) and ``message`` (why it failed, else empty).
