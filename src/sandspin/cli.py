@@ -613,8 +613,9 @@ def _sweep(args):
         retry_failed=args.retry_failed,
     )
     out = {"store": args.store, "model": args.model, **report, "dims": {k: int(v) for k, v in ds.sizes.items()}}
+    repaired = f" ({report['repaired']} of them damaged in the store, run again)" if report.get("repaired") else ""
     text = (
-        f"{args.store}: {report['computed']} points computed, {report['failed']} failed, "
+        f"{args.store}: {report['computed']} points computed{repaired}, {report['failed']} failed, "
         f"{report['already_done']} already there, {report['points']} in all"
     )
     return out, text
