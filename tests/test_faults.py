@@ -386,24 +386,15 @@ def test_api_save_does_not_make_missing_folders(tmp_path):
     assert not (tmp_path / "typo").exists()
 
 
-#: The small reproduction of test_report.py, into the folder given, with the command line's signal handling.
-REPRODUCE = """
+#: The small reproduction of the report tests, into the folder given, with the command line's signal handling.
+REPRODUCE = f"""
 import sys
+sys.path.insert(0, {os.path.dirname(os.path.abspath(__file__))!r})
 from sandspin.cli import _signals_as_exceptions
-from sandspin.params import ExperimentParams, RunParams, SurfaceParams
-from sandspin.reproduce import reproduce
+from small_reproduction import reproduce_small
 
-surface = SurfaceParams(dR=0.25, R_max=2.0, max_rotations=2, dphi_deg=6.0)
 with _signals_as_exceptions():
-    reproduce(
-        sys.argv[1],
-        RunParams(R_max=1.5, dR=0.05, dphi_deg=6.0),
-        ExperimentParams(dr_mm=1.5, dphi_deg=6.0),
-        alphas=[0, 30, 35, 45, 60],
-        rpms=[200, 250, 300],
-        surface=surface,
-        shapes=surface.replace(dR=0.35),
-    )
+    reproduce_small(sys.argv[1])
 """
 
 

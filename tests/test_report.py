@@ -18,9 +18,8 @@ import pytest
 
 from sandspin import verdicts
 from sandspin.cli import main
-from sandspin.params import ExperimentParams, RunParams, SurfaceParams
 from sandspin.report import build, load
-from sandspin.reproduce import reproduce
+from small_reproduction import reproduce_small
 
 pytestmark = pytest.mark.slow
 
@@ -33,16 +32,7 @@ def small_reproduction(tmp_path_factory):
     tests that change it change a copy."""
     if "folder" not in _MADE:
         out = tmp_path_factory.mktemp("reproduction")
-        surface = SurfaceParams(dR=0.25, R_max=2.0, max_rotations=2, dphi_deg=6.0)
-        reproduce(
-            out,
-            RunParams(R_max=1.5, dR=0.05, dphi_deg=6.0),
-            ExperimentParams(dr_mm=1.5, dphi_deg=6.0),
-            alphas=[0, 30, 35, 45, 60],
-            rpms=[200, 250, 300],
-            surface=surface,
-            shapes=surface.replace(dR=0.35),
-        )
+        reproduce_small(out)
         _MADE["folder"] = out
     return _MADE["folder"]
 

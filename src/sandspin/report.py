@@ -289,11 +289,23 @@ class _Text(_NotANumber, str):
         return super().__getitem__(key)
 
 
-class _Table(_NotANumber, Mapping):
-    """A JSON object read from the folder: a missing key raises :class:`_Damaged` with its path."""
+class _Container(_NotANumber):
+    """A JSON object or array read from the folder, at ``where``, its reads noted in ``log``."""
 
     def __init__(self, data, where, log):
         self._data, self._where, self._log = data, where, log
+
+    def __len__(self):
+        return len(self._data)
+
+    def __repr__(self):
+        return repr(self._data)
+
+    __str__ = __repr__
+
+
+class _Table(_Container, Mapping):
+    """A JSON object read from the folder: a missing key raises :class:`_Damaged` with its path."""
 
     def __getitem__(self, key):
         if key not in self._data:
@@ -309,20 +321,9 @@ class _Table(_NotANumber, Mapping):
     def __iter__(self):
         return iter(self._data)
 
-    def __len__(self):
-        return len(self._data)
 
-    def __repr__(self):
-        return repr(self._data)
-
-    __str__ = __repr__
-
-
-class _List(_NotANumber, Sequence):
+class _List(_Container, Sequence):
     """A JSON array read from the folder: an index past its end raises :class:`_Damaged` with its path."""
-
-    def __init__(self, data, where, log):
-        self._data, self._where, self._log = data, where, log
 
     def __getitem__(self, index):
         if isinstance(index, slice):
@@ -336,14 +337,6 @@ class _List(_NotANumber, Sequence):
 
     def __iter__(self):
         return (self[i] for i in range(len(self._data)))
-
-    def __len__(self):
-        return len(self._data)
-
-    def __repr__(self):
-        return repr(self._data)
-
-    __str__ = __repr__
 
 
 def _table(parent, key):
