@@ -275,12 +275,16 @@ OVER_THE_LIMIT = [
 
 
 def _peak_of(argv, cwd):
-    """Exit code, standard error and peak memory (kB) of the command run in a process of its own."""
+    """Exit code, standard error and peak memory (kB) of the command run in a process of its own.
+
+    The peak is the process's VmHWM: ru_maxrss would carry over, through exec, the peak of the pytest process
+    that forked it (Linux keeps it across execve), which is most of a GB late in the suite."""
     code = (
-        "import resource, sys\n"
+        "import re, sys\n"
         "from sandspin.cli import main\n"
         f"rc = main({argv!r})\n"
-        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr)\n"
+        "status = open('/proc/self/status').read()\n"
+        "print(re.search(r'VmHWM:\\s*(\\d+) kB', status).group(1), file=sys.stderr)\n"
         "sys.exit(rc)\n"
     )
     got = subprocess.run([sys.executable, "-c", code], cwd=cwd, capture_output=True, text=True, timeout=600)

@@ -54,7 +54,7 @@ def test_numpy_integers_are_integers():
 @pytest.mark.parametrize(
     "changes,message",
     [
-        ({"max_rotations": 2.5}, "max_rotations = 2.5 is not an integer: allowed integer max_rotations >= 3"),
+        ({"max_rotations": 2.5}, "max_rotations = 2.5 is not an integer: allowed integer max_rotations >= 1"),
         ({"max_rotations": "10"}, "max_rotations = '10' is not an integer"),
         ({"max_sweeps": True}, "max_sweeps = True is not an integer: allowed integer max_sweeps >= 1"),
         ({"alpha": "45"}, "alpha = '45' is not a number: allowed 0 <= alpha < 90 (degrees)"),

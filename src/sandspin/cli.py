@@ -750,6 +750,7 @@ def main(argv=None):
     130 and 143: interrupted by SIGINT or SIGTERM (nothing finished is lost: run it again to resume);
     141: the reader of standard output went away.
     """
+    argv_given = argv is not None
     argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
     want_json = "--json" in argv
     command = next((a for a in argv if a in COMMANDS), None)
@@ -761,7 +762,12 @@ def main(argv=None):
     except SystemExit as done:  # --help and --version print and end here
         return int(done.code or 0)
     try:
-        with _signals_as_exceptions(), _memory_limit(getattr(args, "max_memory", None)):
+        # As the program (no argv given), signals stay off after the command: one landing while the interpreter
+        # shuts down would end a finished command with -15 instead of its own exit code.
+        with (
+            _signals_as_exceptions(after=None if argv_given else "ignore"),
+            _memory_limit(getattr(args, "max_memory", None)),
+        ):
             out, text = COMMANDS[args.command](args)
             return _print(json.dumps(out) if args.json else text)
     except BaseException as err:
@@ -803,8 +809,9 @@ class _Interrupted(BaseException):
 
 
 @contextlib.contextmanager
-def _signals_as_exceptions():
-    """Raise :class:`_Interrupted` on SIGINT and SIGTERM while a command runs; the old handlers come back after."""
+def _signals_as_exceptions(after=None):
+    """Raise :class:`_Interrupted` on SIGINT and SIGTERM while a command runs; the old handlers come back after,
+    or, with ``after="ignore"``, both signals are ignored from then on (the process is about to exit)."""
     import signal
 
     if threading.current_thread() is not threading.main_thread():  # only the main thread may set handlers
@@ -823,7 +830,7 @@ def _signals_as_exceptions():
         raise _Interrupted(signal.SIGINT) from None
     finally:
         for sig, handler in old.items():
-            signal.signal(sig, handler)
+            signal.signal(sig, signal.SIG_IGN if after == "ignore" else handler)
 
 
 @contextlib.contextmanager
