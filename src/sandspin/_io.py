@@ -9,13 +9,13 @@ import tempfile
 
 
 @contextlib.contextmanager
-def atomic_path(path, make_folder=False):
+def atomic_path(path):
     """Yield a temporary path beside ``path``; on success it becomes ``path``, on failure it is removed.
 
     The file is flushed to disk (``os.fsync``) before it is renamed into place, and the folder after,
     so that a result that exists survives a crash of the machine too: whoever deletes what the result
-    replaces (a checkpoint) may do so once this returns. ``make_folder`` creates a missing folder
-    (a command's output folder); otherwise a missing folder is an error, not a typo made real.
+    replaces (a checkpoint) may do so once this returns. A missing folder is an error, not a typo made
+    real: a command makes its output folder itself.
 
     Examples
     --------
@@ -28,8 +28,6 @@ def atomic_path(path, make_folder=False):
     """
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
-    if make_folder:
-        os.makedirs(folder, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=os.path.basename(path) + ".", suffix=".part", dir=folder)
     os.close(fd)
     try:
@@ -46,20 +44,23 @@ def atomic_path(path, make_folder=False):
         raise
 
 
-def remove_stale_parts(path, pattern=None):
-    """Remove what killed writers of ``path`` left (``atomic_path``'s ``<name>.*.part``; ``pattern`` another
-    glob in the same folder). Only a writer that owns ``path`` calls it: a kill -9 cannot tidy up itself.
+def remove_stale_parts(folder, name=None):
+    """Remove from ``folder`` what killed writers left: ``atomic_path``'s ``<name>.*.part`` of the file
+    ``name``, or every ``.part`` file (``name`` None). Only a writer that owns the file, or the folder,
+    calls it: a kill -9 cannot tidy up after itself.
 
     Examples
     --------
     >>> import pathlib, tempfile
     >>> folder = pathlib.Path(tempfile.mkdtemp())
     >>> _ = (folder / "run.nc.x1y2.part").write_text("half")
-    >>> remove_stale_parts(folder / "run.nc"); sorted(p.name for p in folder.iterdir())
+    >>> remove_stale_parts(folder, "other.nc"); sorted(p.name for p in folder.iterdir())
+    ['run.nc.x1y2.part']
+    >>> remove_stale_parts(folder, "run.nc"); sorted(p.name for p in folder.iterdir())
     []
     """
-    folder = pathlib.Path(os.path.abspath(os.fspath(path))).parent
-    for stale in folder.glob(pattern or glob.escape(os.path.basename(os.fspath(path))) + ".*.part"):
+    pattern = "*.part" if name is None else glob.escape(name) + ".*.part"
+    for stale in pathlib.Path(folder).glob(pattern):
         with contextlib.suppress(FileNotFoundError):
             stale.unlink()
 

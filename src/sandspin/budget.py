@@ -92,11 +92,11 @@ def parse_size(name, text):
 
 def human(size):
     """``size`` bytes in words: ``'1.5 GiB'``."""
-    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
-        if size < 1024 or unit == "PiB":
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB"):
+        if size < 1024:
             return f"{size:.3g} {unit}"
         size /= 1024
-    return f"{size:.3g} PiB"  # pragma: no cover
+    return f"{size:.3g} PiB"
 
 
 def _cells(params):

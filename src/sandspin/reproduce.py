@@ -162,7 +162,7 @@ def reproduce(
     surface = surface or SurfaceParams()
     shapes = shapes or SurfaceParams(dR=0.07)
     os.makedirs(folder, exist_ok=True)
-    remove_stale_parts(os.path.join(folder, "x"), "*.part")  # of a reproduction killed before in this folder
+    remove_stale_parts(folder)  # of a reproduction killed before in this folder
     result = {"sandspin_version": __version__, "folder": os.path.abspath(folder), "figures": {}}
     result["provenance"] = provenance(
         {"params": params, "experiment": experiment, "surface": surface, "shapes": shapes},

@@ -295,7 +295,7 @@ def save(ds, path):
     The folder must exist: a typo in it is an error, not a new folder.
     """
     check_output("path", path)
-    remove_stale_parts(path)  # of a writer killed before
+    remove_stale_parts(os.path.dirname(os.path.abspath(path)), os.path.basename(path))  # a killed writer's
     try:
         with atomic_path(path) as tmp:
             ds.to_netcdf(tmp)
