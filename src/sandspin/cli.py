@@ -630,18 +630,12 @@ def _dem(args):
     if args.dem_command == "repose":
         from .dem.repose import measure_failure, measure_repose
 
-        if args.grains is not None and args.grains < 50:
-            allowed = "integer grains >= 50"
-            raise ParameterError(
-                f"grains = {args.grains} is out of range: allowed {allowed}", "grains", args.grains, allowed
-            )
+        grains = _given(args, "grains")  # the tests' own defaults (2000, 1500) and their check, >= 50
         if args.test == "tilted-bed":
-            ds = measure_failure(args.out, grains=args.grains or 1500, ranks=args.np)
+            ds = measure_failure(args.out, ranks=args.np, **grains)
             out = {"failure_angle": float(ds.failure_angle), "out": args.out}
             return out, f"the bed starts to flow at a tilt of {out['failure_angle']:.1f}° ({args.out}/failure.nc)"
-        ds = measure_repose(
-            args.out, grains=args.grains or 2000, radius_cm=args.radius_cm, ranks=args.np, progress=_tty(args)
-        )
+        ds = measure_repose(args.out, radius_cm=args.radius_cm, ranks=args.np, progress=_tty(args), **grains)
         out = {"theta_f": float(ds.theta_f), "theta_f_err": float(ds.theta_f_err), "out": args.out}
         return out, f"angle of repose {out['theta_f']:.1f} ± {out['theta_f_err']:.1f}° ({args.out}/repose.nc)"
     from .dem.compare import dem_experiment
@@ -765,7 +759,7 @@ def main(argv=None):
         # As the program (no argv given), signals stay off after the command: one landing while the interpreter
         # shuts down would end a finished command with -15 instead of its own exit code.
         with (
-            _signals_as_exceptions(after=None if argv_given else "ignore"),
+            _signals_as_exceptions(ignore_after=not argv_given),
             _memory_limit(getattr(args, "max_memory", None)),
         ):
             out, text = COMMANDS[args.command](args)
@@ -809,9 +803,9 @@ class _Interrupted(BaseException):
 
 
 @contextlib.contextmanager
-def _signals_as_exceptions(after=None):
+def _signals_as_exceptions(ignore_after=False):
     """Raise :class:`_Interrupted` on SIGINT and SIGTERM while a command runs; the old handlers come back after,
-    or, with ``after="ignore"``, both signals are ignored from then on (the process is about to exit)."""
+    or, with ``ignore_after``, both signals are ignored from then on (the process is about to exit)."""
     import signal
 
     if threading.current_thread() is not threading.main_thread():  # only the main thread may set handlers
@@ -830,7 +824,7 @@ def _signals_as_exceptions(after=None):
         raise _Interrupted(signal.SIGINT) from None
     finally:
         for sig, handler in old.items():
-            signal.signal(sig, signal.SIG_IGN if after == "ignore" else handler)
+            signal.signal(sig, signal.SIG_IGN if ignore_after else handler)
 
 
 @contextlib.contextmanager
@@ -890,11 +884,11 @@ def _report_error(prog, err, want_json):
     """The one-line message on standard error and, with ``--json``, one JSON object on standard output."""
     print(f"{prog}: error: {err}", file=sys.stderr)
     if want_json:
-        known = {k: getattr(err, k) for k in ("parameter", "value", "allowed") if getattr(err, k, None) is not None}
-        named = None if known else _NAMED.match(str(err))  # a plain ValueError: every message says "name = value"
+        data = err.as_dict() if isinstance(err, ParameterError) else {"error": str(err)}
+        named = None if len(data) > 1 else _NAMED.match(str(err))  # a plain ValueError still says "name = value"
         if named:
-            known = {"parameter": named["name"].lstrip("-").replace("-", "_"), "value": named["value"]}
-        _print(json.dumps({"error": str(err), **known}, default=repr))
+            data |= {"parameter": named["name"].lstrip("-").replace("-", "_"), "value": named["value"]}
+        _print(json.dumps(data, default=repr))
     return 2
 
 
