@@ -3,7 +3,7 @@
 Case: α = 45°, θ_f = 34°, ΔR = 0.01, |R| <= 4 (800 bonds), δφ = (π/3)·10⁻² rad,
 from the steady state, 20 rotations (12 000 steps). Figure of merit:
 bond-steps per second = bonds × steps / wall time, one core. The reference
-(pure Python, ``tests/reference/automaton1d.py``, band by the addition theorem
+(pure Python, ``tests/reference/diameter.py``, band by the addition theorem
 as the kernel computes it) runs the first ``--reference-steps`` steps of the
 same case; both profiles after those steps are compared.
 
@@ -25,13 +25,13 @@ import numpy as np
 from _common import machine, write_section
 
 import sandspin
-from sandspin.models import advance
+from sandspin.models.diameter import advance
 
 FIRST_CALL = """
 import time, math, numpy as np
 t = time.perf_counter()
 import sandspin
-from sandspin.models import advance
+from sandspin.models.diameter import advance
 from sandspin.params import RunParams
 p = RunParams(R_max=0.1, dR=0.05)
 advance(np.zeros(p.n_sites), p, np.array([1.0]), np.array([math.radians(45)]), record=False)

@@ -18,7 +18,8 @@ from _common import machine, write_section
 from numba import njit
 
 import sandspin
-from sandspin.models import _kernel1d, advance, bond_radii
+from sandspin.models.diameter import _kernel as _kernel1d
+from sandspin.models.diameter import advance, bond_radii
 
 
 @njit(cache=True)

@@ -6,7 +6,7 @@ from the surface after ``--warm`` rotations, then ``--rotations`` more in one
 call. Figure of merit: bond-steps per second = bonds × steps / wall time, on
 all cores. Then ``--rotations`` more, one call per rotation, with a fresh
 ``KernelState`` each call and with one shared by all (what sharing saves). The
-reference (pure Python, ``tests/reference/automaton2d.py``) runs
+reference (pure Python, ``tests/reference/bondclip.py``) runs
 ``--reference-steps`` steps of a small disk (radius 1.5, ΔR = 0.1), where both
 are compared, and the kernel the same steps. Last, a whole 2D run
 (``sandspin.simulate.run``, as ``sandspin run --model 2d``) of a 201 × 201
@@ -22,7 +22,8 @@ import time
 import numpy as np
 from _common import machine, write_section
 
-from sandspin.models import automaton2d
+from sandspin.models.surface.bondclip import rule as bondclip
+from sandspin.models.surface.grid import Grid, initial_surface
 from sandspin.params import SurfaceParams
 from sandspin.simulate import run
 
@@ -43,12 +44,12 @@ def main():
     from reference import automaton2d as ref
 
     p = SurfaceParams()
-    grid = automaton2d.Grid.of(p)
-    h = automaton2d.initial_surface(p, grid)
+    grid = Grid.of(p)
+    h = initial_surface(p, grid)
     n = p.steps_per_rotation
-    automaton2d.advance(h, p, grid, *_phases(p, 1, args.warm * n))
+    bondclip.advance(h, p, grid, *_phases(p, 1, args.warm * n))
     t = time.perf_counter()
-    stats = automaton2d.advance(h, p, grid, *_phases(p, 1 + args.warm * n, args.rotations * n))
+    stats = bondclip.advance(h, p, grid, *_phases(p, 1 + args.warm * n, args.rotations * n))
     fast_time = time.perf_counter() - t
     bonds = grid.n_bonds(p.neighbours)
     fast_rate = bonds * args.rotations * n / fast_time
@@ -57,23 +58,23 @@ def main():
     per_rotation, ends = {}, {}
     for shared in (False, True):
         h_r = h.copy()
-        state = automaton2d.KernelState.of(p, grid) if shared else None
+        state = bondclip.KernelState.of(p, grid) if shared else None
         t = time.perf_counter()
         for r in range(args.rotations):
             first = 1 + (args.warm + args.rotations + r) * n
-            automaton2d.advance(h_r, p, grid, *_phases(p, first, n), state=state)
+            bondclip.advance(h_r, p, grid, *_phases(p, first, n), state=state)
         per_rotation[shared] = time.perf_counter() - t
         ends[shared] = h_r
     if not np.array_equal(ends[False], ends[True]):
         raise SystemExit("a shared KernelState changed the surface")
 
     small = p.replace(dR=0.1, R_max=1.5)
-    sgrid = automaton2d.Grid.of(small)
-    h0 = automaton2d.initial_surface(small, sgrid)
+    sgrid = Grid.of(small)
+    h0 = initial_surface(small, sgrid)
     steps = args.reference_steps
     phases, alphas = _phases(small, 1, steps)
     t = time.perf_counter()
-    fast_small = automaton2d.advance(h0.copy(), small, sgrid, phases, alphas, frame_steps=np.arange(steps))
+    fast_small = bondclip.advance(h0.copy(), small, sgrid, phases, alphas, frame_steps=np.arange(steps))
     small_time = time.perf_counter() - t
     t = time.perf_counter()
     slow = ref.run(
@@ -85,7 +86,7 @@ def main():
         phases,
         alphas[0],
         math.radians(small.theta_f),
-        theta_stop=math.radians(small.theta_f - small.stop_margin_deg),
+        theta_stop=math.radians(small.theta_f - small.rule_options.stop_margin_deg),
         neighbours=small.neighbours,
         tol=small.slope_tol * small.dR,
     )

@@ -21,7 +21,9 @@ from _common import machine
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from reference import sweeping2d as ref  # noqa: E402
-from sandspin.models import automaton2d, sweeping  # noqa: E402
+from sandspin.models.surface.bondclip import rule as bondclip
+from sandspin.models.surface.grid import Grid, initial_surface  # noqa: E402
+from sandspin.models.surface.projection import rule as projection  # noqa: E402
 from sandspin.params import SurfaceParams  # noqa: E402
 
 
@@ -31,16 +33,16 @@ def _steps(alpha, start, n):
 
 def rate(alpha=45.0, dR=0.05, warm_rotations=3, reference_steps=5, blocks=5):
     p = SurfaceParams(alpha=alpha, dR=dR)
-    grid = automaton2d.Grid.of(p)
-    h = automaton2d.initial_surface(p, grid)
-    state = sweeping.SweepState.of(p, grid)
-    sweeping.advance(h, p, grid, *_steps(alpha, 1, warm_rotations * 600), state=state)
+    grid = Grid.of(p)
+    h = initial_surface(p, grid)
+    state = projection.SweepState.of(p, grid)
+    projection.advance(h, p, grid, *_steps(alpha, 1, warm_rotations * 600), state=state)
     n_bonds = state.graph.bonds.size
     start = warm_rotations * 600 + 1
     rates, seconds, rounds = [], [], []
     for block in range(blocks):  # one rotation each: the rate's spread on a shared machine
         t0 = time.perf_counter()
-        stats = sweeping.advance(h, p, grid, *_steps(alpha, start + 600 * block, 600), state=state)
+        stats = projection.advance(h, p, grid, *_steps(alpha, start + 600 * block, 600), state=state)
         seconds.append(time.perf_counter() - t0)
         rounds.append(stats.rounds.sum())
         rates.append(n_bonds * rounds[-1] / seconds[-1])
@@ -50,7 +52,7 @@ def rate(alpha=45.0, dR=0.05, warm_rotations=3, reference_steps=5, blocks=5):
     t0 = time.perf_counter()
     frames = ref.run(h_ref, grid, 8, phases, alphas[0], np.radians(p.theta_f))
     reference = (time.perf_counter() - t0) / reference_steps
-    stats = sweeping.advance(h, p, grid, phases, alphas, frame_steps=np.arange(reference_steps), state=state)
+    stats = projection.advance(h, p, grid, phases, alphas, frame_steps=np.arange(reference_steps), state=state)
     agree = float(np.abs(stats.frames - frames)[:, grid.mask].max())
     return {
         "cells": int(grid.mask.sum()),
@@ -69,14 +71,14 @@ def against_bond_clip(steady_rotations):
     out = {}
     for rule, rotations in (("bond-clip", 10), ("projection", steady_rotations)):
         p = SurfaceParams(alpha=45.0, dR=0.035, rule=rule)
-        grid = automaton2d.Grid.of(p)
-        h = automaton2d.initial_surface(p, grid)
+        grid = Grid.of(p)
+        h = initial_surface(p, grid)
         module, state_class = (
-            (sweeping, sweeping.SweepState) if rule == "projection" else (automaton2d, automaton2d.KernelState)
+            (projection, projection.SweepState) if rule == "projection" else (bondclip, bondclip.KernelState)
         )
         state = state_class.of(p, grid)
         module.advance(h, p, grid, *_steps(45.0, 1, 2), state=state)  # compiled, warm
-        h = automaton2d.initial_surface(p, grid)
+        h = initial_surface(p, grid)
         state = state_class.of(p, grid)
         t0 = time.perf_counter()
         module.advance(h, p, grid, *_steps(45.0, 1, rotations * 600), state=state)

@@ -1,7 +1,7 @@
 """Along one line: the paper's rule against the exact projection (issue 12, item 3).
 
 A one-cell-wide strip along a diameter with sideways motion off is the 1D model's diameter. With the
-paper's rule as the line map it gives the 1D automaton's profiles (tests/test_sweeping.py); with the exact
+paper's rule as the line map it gives the 1D automaton's profiles (tests/test_projection.py); with the exact
 projection it is another map. This runs both on the paper's grid (ΔR = 0.01, R_max = 4, 600 steps a
 rotation) from the same level start for ``--rotations`` rotations and prints the border of the sand that
 moved in the last rotation (the 1D kink definition, ``kinks.border_radii``), left and right, and the
@@ -19,8 +19,10 @@ import numpy as np
 from _common import machine
 
 from sandspin import kinks
-from sandspin.models import automaton1d, sweeping
-from sandspin.models.automaton2d import Grid, initial_surface
+from sandspin.models import diameter
+from sandspin.models.surface.grid import Grid, initial_surface
+from sandspin.models.surface.projection import rule as projection
+from sandspin.models.surface.projection.options import ProjectionOptions
 from sandspin.params import RunParams, SurfaceParams
 
 OUT = Path(__file__).resolve().parents[1] / "docs" / "data" / "line_maps.json"
@@ -40,21 +42,23 @@ def one(alpha, rotations, dR=0.01, R_max=4.0):
     alphas = np.full(phases.size, np.radians(alpha))
     out = {"alpha": alpha, "dR": dR, "rotations": rotations}
     t0 = time.perf_counter()
-    h1 = automaton1d.initial_profile(p1)
-    automaton1d.advance(h1, p1, phases[:1], alphas[:1], record=False)  # at rest first, as the driver does
-    automaton1d.advance(h1, p1, phases[:-spr], alphas[:-spr], record=False)
-    last = automaton1d.advance(h1, p1, phases[-spr:], alphas[-spr:])
+    h1 = diameter.initial_profile(p1)
+    diameter.advance(h1, p1, phases[:1], alphas[:1], record=False)  # at rest first, as the driver does
+    diameter.advance(h1, p1, phases[:-spr], alphas[:-spr], record=False)
+    last = diameter.advance(h1, p1, phases[-spr:], alphas[-spr:])
     out["1d"] = border(R, last.min(axis=0), last.max(axis=0))
     out["1d_wall_s"] = time.perf_counter() - t0
     for line_map in ("paper", "exact"):
-        p2 = SurfaceParams(alpha=alpha, dR=dR, box=((2 * n + 1) * dR, dR), sideways=False, line_map=line_map)
+        p2 = SurfaceParams(
+            alpha=alpha, dR=dR, box=((2 * n + 1) * dR, dR), sideways=False, rule_options=ProjectionOptions(line_map)
+        )
         grid = Grid.of(p2)
         h2 = initial_surface(p2, grid)
-        state = sweeping.SweepState.of(p2, grid)
+        state = projection.SweepState.of(p2, grid)
         t0 = time.perf_counter()
-        sweeping.advance(h2, p2, grid, phases[:1], alphas[:1], state=state)
-        sweeping.advance(h2, p2, grid, phases[:-spr], alphas[:-spr], state=state)
-        stats = sweeping.advance(h2, p2, grid, phases[-spr:], alphas[-spr:], state=state)
+        projection.advance(h2, p2, grid, phases[:1], alphas[:1], state=state)
+        projection.advance(h2, p2, grid, phases[:-spr], alphas[:-spr], state=state)
+        stats = projection.advance(h2, p2, grid, phases[-spr:], alphas[-spr:], state=state)
         out[line_map] = border(R, stats.h_min[1, 1:-1], stats.h_max[1, 1:-1])
         out[f"{line_map}_wall_s"] = time.perf_counter() - t0
     out["exact_minus_1d_cells"] = [(e - d) / dR for e, d in zip(out["exact"], out["1d"], strict=True)]

@@ -15,7 +15,8 @@ from hypothesis import strategies as st
 
 from reference import automaton1d as ref
 from sandspin import run, theory
-from sandspin.models import _kernel1d, advance, bond_radii, initial_profile, site_radii
+from sandspin.models.diameter import _kernel as _kernel1d
+from sandspin.models.diameter import advance, bond_radii, initial_profile, site_radii
 from sandspin.params import ExperimentParams, RunParams
 from sandspin.protocols import omega_squared_over_g
 
@@ -247,7 +248,8 @@ def test_kernels_cache_in_a_directory_of_this_version_and_of_the_kernel_sources(
     ``<root>/sandspin/numba-<version>-<hash of the kernel files>``: an edit to any of them is a new directory."""
     from sandspin import _numba_cache
     from sandspin._version import __version__
-    from sandspin.models import _kernel2d, _kernel_dual, _kernel_sweep
+    from sandspin.models.surface.bondclip import _kernel as _kernel2d
+    from sandspin.models.surface.projection import _kernel_dual, _kernel_sweep
 
     if _numba_cache.CACHE_DIR is None:
         pytest.skip("no writable cache directory here: Numba's default is in use")

@@ -10,7 +10,8 @@ from sandspin import protocols
 from sandspin.drive import drive
 from sandspin.models import SurfaceModel, model_for
 from sandspin.models.diameter import DiameterModel
-from sandspin.models.raster import RasterModel
+from sandspin.models.surface.model import RasterModel
+from sandspin.models.surface.projection.options import ProjectionOptions
 from sandspin.params import ExperimentParams, RunParams, SurfaceExperimentParams, SurfaceParams
 from sandspin.simulate import run, summary
 
@@ -75,7 +76,13 @@ def test_a_one_row_strip_without_sideways_motion_is_the_1d_model_through_the_sam
     n, dR = 40, 0.025
     line = RunParams(alpha=45, dR=dR, R_max=n * dR, fill=2.0, dphi_deg=3.0)
     strip = SurfaceParams(
-        alpha=45, dR=dR, box=((2 * n + 1) * dR, dR), fill=2.0, dphi_deg=3.0, sideways=False, line_map="paper"
+        alpha=45,
+        dR=dR,
+        box=((2 * n + 1) * dR, dR),
+        fill=2.0,
+        dphi_deg=3.0,
+        sideways=False,
+        rule_options=ProjectionOptions("paper"),
     )
     schedule = protocols.Schedule([protocols.Segment(5)], alpha=45.0)
     one = drive(line, schedule)

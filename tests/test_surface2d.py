@@ -9,7 +9,12 @@ import xarray as xr
 from reference import automaton2d as ref
 from reference.kinks import equivalent_radius
 from sandspin import theory
-from sandspin.models import _kernel1d, _kernel2d, automaton1d, automaton2d
+from sandspin.models import diameter
+from sandspin.models.diameter import _kernel as _kernel1d
+from sandspin.models.surface.bondclip import _kernel as _kernel2d
+from sandspin.models.surface.bondclip import rule as bondclip
+from sandspin.models.surface.bondclip.options import BondClipOptions
+from sandspin.models.surface.grid import Grid, initial_surface
 from sandspin.params import Container, RunParams
 from sandspin.params import SurfaceParams as _SurfaceParams
 
@@ -75,23 +80,23 @@ def test_one_row_without_sideways_motion_is_the_1d_model():
     """A one-cell-wide strip along a diameter with ``sideways=False`` gives the 1D profiles at every step."""
     n, dR = 60, 0.02
     p1 = RunParams(alpha=45, dR=dR, R_max=n * dR, fill=2.0)
-    p2 = SurfaceParams(alpha=45, dR=dR, box=((2 * n + 1) * dR, dR), sideways=False, stop_margin_deg=0.0)
-    grid = automaton2d.Grid.of(p2)
-    h1, h2 = automaton1d.initial_profile(p1), automaton2d.initial_surface(p2, grid)
+    p2 = SurfaceParams(alpha=45, dR=dR, box=((2 * n + 1) * dR, dR), sideways=False, rule_options=BondClipOptions(0.0))
+    grid = Grid.of(p2)
+    h1, h2 = diameter.initial_profile(p1), initial_surface(p2, grid)
     np.testing.assert_array_equal(h2[1, 1:-1], h1)
     steps = 900
     phases = np.radians(90 + 0.6 * np.arange(1, steps + 1))
     alphas = np.full(steps, np.radians(45))
-    record = automaton1d.advance(h1, p1, phases, alphas)
-    stats = automaton2d.advance(h2, p2, grid, phases, alphas, frame_steps=np.arange(steps))
+    record = diameter.advance(h1, p1, phases, alphas)
+    stats = bondclip.advance(h2, p2, grid, phases, alphas, frame_steps=np.arange(steps))
     assert np.abs(stats.frames[:, 1, 1:-1] - record).max() <= 1e-9
     assert np.ptp(record[-300:], axis=0).max() > 0.05  # the strip really avalanched
 
 
 def _small_case(alpha=45.0, radius=0.3, dR=0.05):
     p = SurfaceParams(alpha=alpha, dR=dR, R_max=radius)
-    grid = automaton2d.Grid.of(p)
-    return p, grid, automaton2d.initial_surface(p, grid)
+    grid = Grid.of(p)
+    return p, grid, initial_surface(p, grid)
 
 
 @pytest.mark.parametrize("neighbours", [4, 8])
@@ -100,7 +105,7 @@ def test_kernel_matches_the_plain_reference_on_a_small_disk(neighbours):
     p = p.replace(dphi_deg=6.0, neighbours=neighbours)
     steps = 60
     phases = np.radians(90 + 6.0 * np.arange(1, steps + 1))
-    stats = automaton2d.advance(h.copy(), p, grid, phases, np.full(steps, np.radians(45)), frame_steps=np.arange(steps))
+    stats = bondclip.advance(h.copy(), p, grid, phases, np.full(steps, np.radians(45)), frame_steps=np.arange(steps))
     assert stats.rounds.max() > 1  # it avalanched
     assert np.abs(stats.frames - _reference_frames(p, grid, h, phases)).max() <= 1e-12
 
@@ -121,7 +126,7 @@ def _reference_frames(p, grid, h, phases, **options):
             phases,
             math.radians(p.alpha),
             math.radians(p.theta_f),
-            theta_stop=math.radians(p.theta_f - p.stop_margin_deg),
+            theta_stop=math.radians(p.theta_f - p.rule_options.stop_margin_deg),
             neighbours=p.neighbours,
             tol=p.slope_tol * grid.dR,
             **options,
@@ -145,8 +150,8 @@ def test_kernel_matches_the_plain_reference_on_a_larger_disk_at_1_and_2_threads(
     try:
         for threads in (1, 2):
             numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
-            state = automaton2d.KernelState.of(p, grid)
-            stats = automaton2d.advance(h.copy(), p, grid, phases, alphas, frame_steps=np.arange(steps), state=state)
+            state = bondclip.KernelState.of(p, grid)
+            stats = bondclip.advance(h.copy(), p, grid, phases, alphas, frame_steps=np.arange(steps), state=state)
             runs[threads] = stats, state
     finally:
         numba.set_num_threads(before)
@@ -169,13 +174,13 @@ def test_physical_run_is_the_dimensionless_one_at_the_same_positions_times_w2g(w
     p, grid, _ = _small_case(radius=0.6)
     exact = math.frexp(w2g)[0] == 0.5
     d = 0.05 / w2g
-    physical = automaton2d.Grid(grid.mask, grid.x_off, grid.y_off, d)
-    dimensionless = automaton2d.Grid(grid.mask, grid.x_off, grid.y_off, d * w2g)
-    h_phys = automaton2d.initial_surface(p, dimensionless) / w2g
+    physical = Grid(grid.mask, grid.x_off, grid.y_off, d)
+    dimensionless = Grid(grid.mask, grid.x_off, grid.y_off, d * w2g)
+    h_phys = initial_surface(p, dimensionless) / w2g
     h_dim = h_phys * w2g
     phases, alphas = _steps(p, 300 if exact else 1, 6.0)
-    phys = automaton2d.advance(h_phys, p, physical, phases, alphas, w2g=w2g)
-    dim = automaton2d.advance(h_dim, p, dimensionless, phases, alphas)
+    phys = bondclip.advance(h_phys, p, physical, phases, alphas, w2g=w2g)
+    dim = bondclip.advance(h_dim, p, dimensionless, phases, alphas)
     assert dim.rounds.max() > 5 and np.ptp(dim.h_max - dim.h_min) > 0.01  # it avalanched
     assert np.abs(h_phys * w2g - h_dim).max() <= 1e-12 * np.abs(h_dim).max()
     if exact:
@@ -190,10 +195,10 @@ def test_w2g_changing_at_every_step_matches_the_plain_reference():
     steps = half = 60
     phases, alphas = _steps(p, 2 * steps, 6.0)
     w2gs = np.linspace(0.6, 1.4, 2 * steps)
-    state = automaton2d.KernelState.of(p, grid)
+    state = bondclip.KernelState.of(p, grid)
     fast, frames, rounds = h.copy(), [], []
     for part in (slice(0, half), slice(half, 2 * half)):
-        stats = automaton2d.advance(
+        stats = bondclip.advance(
             fast, p, grid, phases[part], alphas[part], w2g=w2gs[part], frame_steps=np.arange(half), state=state
         )
         frames.append(stats.frames)
@@ -211,9 +216,9 @@ def _in_two_calls(p, grid, h, phases, alphas, state_of, between=lambda h: None, 
     call's stats (every surface kept)."""
     half = phases.size // 2
     w2gs = np.broadcast_to(w2gs, phases.shape)
-    automaton2d.advance(h, p, grid, phases[:half], alphas[:half], w2gs[:half], state=state_of())
+    bondclip.advance(h, p, grid, phases[:half], alphas[:half], w2gs[:half], state=state_of())
     between(h)
-    return automaton2d.advance(
+    return bondclip.advance(
         h, p, grid, phases[half:], alphas[half:], w2gs[half:], frame_steps=np.arange(half), state=state_of()
     )
 
@@ -243,13 +248,13 @@ def test_one_call_equals_two_calls_sharing_a_state_and_two_with_fresh_states(rad
     alphas = np.radians(np.repeat(tilts, steps))
     w2gs = np.repeat(w2gs, steps)
     whole_h, shared_h, fresh_h = h.copy(), h.copy(), h.copy()
-    whole = automaton2d.advance(whole_h, p, grid, phases, alphas, w2gs, frame_steps=np.arange(half, 2 * half))
-    state = automaton2d.KernelState.of(p, grid)
+    whole = bondclip.advance(whole_h, p, grid, phases, alphas, w2gs, frame_steps=np.arange(half, 2 * half))
+    state = bondclip.KernelState.of(p, grid)
     carried = []
     shared = _in_two_calls(
         p, grid, shared_h, phases, alphas, lambda: state, lambda h: carried.append(_n_safe(state)), w2gs
     )
-    fresh = _in_two_calls(p, grid, fresh_h, phases, alphas, lambda: automaton2d.KernelState.of(p, grid), w2gs=w2gs)
+    fresh = _in_two_calls(p, grid, fresh_h, phases, alphas, lambda: bondclip.KernelState.of(p, grid), w2gs=w2gs)
     assert whole.rounds.max() > 1 and np.ptp(whole.frames, axis=0).max() > 0.05  # it avalanched
     assert carried[0] >= marked
     assert np.array_equal(shared_h, whole_h) and np.array_equal(fresh_h, whole_h)
@@ -282,7 +287,7 @@ def test_a_surface_changed_between_calls_is_looked_at_anew():
     every phase: they are looked at again, and the result is that of a fresh state, to the bit."""
     p, grid, h = _small_case(radius=2.0, dR=0.1)
     phases, alphas = _steps(p, 90, 8.0)
-    state = automaton2d.KernelState.of(p, grid)
+    state = bondclip.KernelState.of(p, grid)
     dropped = []
 
     def drop(h):
@@ -292,7 +297,7 @@ def test_a_surface_changed_between_calls_is_looked_at_anew():
 
     shared_h, fresh_h = h.copy(), h.copy()
     shared = _in_two_calls(p, grid, shared_h, phases, alphas, lambda: state, drop)
-    fresh = _in_two_calls(p, grid, fresh_h, phases, alphas, lambda: automaton2d.KernelState.of(p, grid), drop)
+    fresh = _in_two_calls(p, grid, fresh_h, phases, alphas, lambda: bondclip.KernelState.of(p, grid), drop)
     assert shared.h_max[dropped[0]] - shared.h_min[dropped[0]] > 0.1  # the heap slid
     assert _same_stats(shared, fresh) and np.array_equal(shared_h, fresh_h)
 
@@ -300,30 +305,30 @@ def test_a_surface_changed_between_calls_is_looked_at_anew():
 def test_advance_refuses_a_state_of_another_grid_or_rule_a_wrong_surface_and_step_indices_for_w2g():
     p, grid, h = _small_case()
     phases, alphas = _steps(p, 10)
-    state = automaton2d.KernelState.of(p, grid)
-    other = automaton2d.Grid.of(p.replace(dR=0.06))
+    state = bondclip.KernelState.of(p, grid)
+    other = Grid.of(p.replace(dR=0.06))
     with pytest.raises(ValueError, match="another grid"):
-        automaton2d.advance(automaton2d.initial_surface(p, other), p, other, phases, alphas, state=state)
+        bondclip.advance(initial_surface(p, other), p, other, phases, alphas, state=state)
     for other in (p.replace(neighbours=4), p.replace(theta_f=30.0), p.replace(slope_tol=1e-9)):
         with pytest.raises(ValueError, match="other parameters"):
-            automaton2d.advance(h.copy(), other, grid, phases, alphas, state=state)
+            bondclip.advance(h.copy(), other, grid, phases, alphas, state=state)
     with pytest.raises(ValueError, match="C-contiguous float64 array of shape"):
-        automaton2d.advance(h[:-1].copy(), p, grid, phases, alphas)
-    automaton2d.advance(h.copy(), p, automaton2d.Grid.of(p), phases, alphas, state=state)  # an equal grid is fine
+        bondclip.advance(h[:-1].copy(), p, grid, phases, alphas)
+    bondclip.advance(h.copy(), p, Grid.of(p), phases, alphas, state=state)  # an equal grid is fine
     with pytest.raises(TypeError, match="pass frame_steps=... by name"):
-        automaton2d.advance(h.copy(), p, grid, phases, alphas, np.arange(10))  # the former sixth argument
+        bondclip.advance(h.copy(), p, grid, phases, alphas, np.arange(10))  # the former sixth argument
 
 
 def test_the_kernel_has_one_signature_whatever_arrays_advance_is_given():
     """Scalar, per-step or read-only ω²/g, read-only or strided phases, frame steps as a tuple, a read-only
-    mask: ``automaton2d.advance`` hands the kernel writable C-contiguous copies of fixed dtypes, so it is
+    mask: ``bondclip.advance`` hands the kernel writable C-contiguous copies of fixed dtypes, so it is
     compiled for one signature. (A second one, compiled in a process that loaded the parallel callees from
     Numba's cache, makes a cache entry that crashes the next process that loads it: Numba 0.68.)"""
     p, grid, h = _small_case()
     phases, alphas = _steps(p, 8)
     mask = grid.mask.copy()
     mask.flags.writeable = False
-    read_only_grid = automaton2d.Grid(mask, grid.x_off, grid.y_off, grid.dR)
+    read_only_grid = Grid(mask, grid.x_off, grid.y_off, grid.dR)
     calls = [
         (grid, phases, {}),
         (grid, phases, {"w2g": np.full(8, 1.0), "frame_steps": (1, 3)}),
@@ -331,7 +336,7 @@ def test_the_kernel_has_one_signature_whatever_arrays_advance_is_given():
         (read_only_grid, np.repeat(phases, 2)[::2], {"w2g": [1.0] * 8, "frame_steps": np.arange(8)[::2]}),
     ]
     for g, ph, options in calls:
-        automaton2d.advance(h.copy(), p, g, ph, alphas, **options)
+        bondclip.advance(h.copy(), p, g, ph, alphas, **options)
     assert len(_kernel2d.advance.signatures) == 1, _kernel2d.advance.signatures
     for callee in (_kernel2d.relax, _kernel2d._relax_group, _kernel2d._relax_segment):
         assert len(callee.signatures) <= 1, callee.signatures  # none where advance came from the cache
@@ -343,7 +348,7 @@ def test_mass_is_conserved_and_nothing_leaves_the_container():
     steps = 20 * 60  # 20 rotations at 6° per step
     p = p.replace(dphi_deg=6.0)
     phases = np.radians(90 + 6.0 * np.arange(1, steps + 1))
-    stats = automaton2d.advance(h, p, grid, phases, np.full(steps, np.radians(45)))
+    stats = bondclip.advance(h, p, grid, phases, np.full(steps, np.radians(45)))
     assert abs(h[grid.mask].sum() - m0) / m0 <= 1e-12
     assert np.all(h[~grid.mask] == 0.0)
     assert np.ptp(stats.h_max - stats.h_min) > 0.01
@@ -357,8 +362,8 @@ def test_surface_comes_to_rest_below_theta_f(alpha):
     p, grid, h = _small_case(alpha=alpha, radius=1.0)
     n = p.steps_per_rotation
     phases = np.radians(90 + 0.6 * np.arange(1, 4 * n + 1))
-    automaton2d.advance(h, p, grid, phases[: 3 * n], np.full(3 * n, np.radians(alpha)))
-    stats = automaton2d.advance(h, p, grid, phases[3 * n :], np.full(n, np.radians(alpha)))
+    bondclip.advance(h, p, grid, phases[: 3 * n], np.full(3 * n, np.radians(alpha)))
+    stats = bondclip.advance(h, p, grid, phases[3 * n :], np.full(n, np.radians(alpha)))
     assert np.max(stats.h_max - stats.h_min) == 0.0
     assert find_kink(stats.h_max - stats.h_min, grid.mask, grid.x, grid.y) is None
 

@@ -11,8 +11,13 @@ import pytest
 
 from reference import sweeping2d as ref
 from reference.kinks import equivalent_radius
-from sandspin.models import _kernel1d, _kernel_sweep, automaton1d, sweeping
-from sandspin.models.automaton2d import Grid, initial_surface
+from sandspin.models import diameter
+from sandspin.models.diameter import _kernel as _kernel1d
+from sandspin.models.surface.bondclip.options import BondClipOptions
+from sandspin.models.surface.grid import Grid, initial_surface
+from sandspin.models.surface.projection import _kernel_sweep
+from sandspin.models.surface.projection import rule as projection
+from sandspin.models.surface.projection.options import ProjectionOptions
 from sandspin.params import RunParams, SurfaceParams
 
 
@@ -68,8 +73,8 @@ def test_each_step_is_the_projection_a_qp_solver_finds(alpha):
     """From the surfaces of a run, one step of the kernel and Clarabel's QP agree to its accuracy."""
     p, grid, h = _disk(alpha)
     phases, alphas = _steps(alpha, 40)
-    state = sweeping.SweepState.of(p, grid)
-    stats = sweeping.advance(h, p, grid, phases, alphas, frame_steps=np.arange(40), state=state)
+    state = projection.SweepState.of(p, grid)
+    stats = projection.advance(h, p, grid, phases, alphas, frame_steps=np.arange(40), state=state)
     for k in (0, 1, 20, 39):
         before = initial_surface(p, grid) if k == 0 else stats.frames[k - 1]
         want = ref.project_by_qp(before, grid.mask, ref.bands(grid, 8, phases[k], alphas[k], math.radians(34)))
@@ -82,11 +87,11 @@ def test_a_step_meets_the_karush_kuhn_tucker_conditions():
     """The multipliers the kernel keeps certify its surface: h - h0 is the divergence of grains moved across
     bonds at their bounds, each of its bound's sign, and every bond is within its band."""
     p, grid, h = _disk(60.0, dR=0.1, radius=2.0)
-    state = sweeping.SweepState.of(p, grid)
+    state = projection.SweepState.of(p, grid)
     phases, alphas = _steps(60.0, 301)
-    sweeping.advance(h, p, grid, phases[:300], alphas[:300], state=state)
+    projection.advance(h, p, grid, phases[:300], alphas[:300], state=state)
     h0 = h.copy()
-    sweeping.advance(h, p, grid, phases[300:], alphas[300:], state=state)
+    projection.advance(h, p, grid, phases[300:], alphas[300:], state=state)
     lam, side, g = state.forest.lam, state.forest.side, state.graph
     change = np.zeros(h.size)
     np.add.at(change, g.near[g.bonds], lam[g.bonds])
@@ -96,7 +101,7 @@ def test_a_step_meets_the_karush_kuhn_tucker_conditions():
     assert held.sum() > 50  # a real avalanche
     assert (lam[g.bonds][~held] == 0).all()
     assert (lam[g.bonds] * side[g.bonds] >= -1e-12).all()
-    assert sweeping.violation(h, p, grid, phases[300], alphas[300]) <= p.slope_tol * p.dR
+    assert projection.violation(h, p, grid, phases[300], alphas[300]) <= p.slope_tol * p.dR
     lo, hi = np.empty(side.size), np.empty(side.size)
     _kernel_sweep.all_bands(state.lines, 1.0, phases[300], alphas[300], state.rule, lo, hi)
     step = h.reshape(-1)[g.far[g.bonds]] - h.reshape(-1)[g.near[g.bonds]]
@@ -109,8 +114,8 @@ def test_a_restored_forest_is_indexed_as_the_steps_left_it():
     list of held bonds up to order), and the run goes on to the same surface to the bit."""
     p, grid, h = _disk(60.0, dR=0.1, radius=2.0)
     phases, alphas = _steps(60.0, 400)
-    state = sweeping.SweepState.of(p, grid)
-    sweeping.advance(h, p, grid, phases[:300], alphas[:300], state=state)
+    state = projection.SweepState.of(p, grid)
+    projection.advance(h, p, grid, phases[:300], alphas[:300], state=state)
     f, g = state.forest, state.graph
     n = f.count[0]
     assert n > 50 and set(f.members[:n]) == set(np.flatnonzero(f.side))
@@ -118,14 +123,14 @@ def test_a_restored_forest_is_indexed_as_the_steps_left_it():
     for c in np.flatnonzero(f.deg):
         for q in range(f.deg[c]):
             assert {c, f.nbr[c, q]} == {g.near[f.adj[c, q]], g.far[f.adj[c, q]]}
-    fresh = sweeping.SweepState.of(p, grid)
+    fresh = projection.SweepState.of(p, grid)
     fresh.restore({k: v.copy() for k, v in state.arrays().items()})
     assert fresh.forest.count[0] == n and set(fresh.forest.members[:n]) == set(f.members[:n])
     listed = np.arange(f.nbr.shape[1]) < f.deg[:, None]  # beyond deg[c]: what earlier bonds left
     np.testing.assert_array_equal(fresh.forest.nbr[listed], f.nbr[listed])
     h_restored = h.copy()
-    sweeping.advance(h, p, grid, phases[300:], alphas[300:], state=state)
-    sweeping.advance(h_restored, p, grid, phases[300:], alphas[300:], state=fresh)
+    projection.advance(h, p, grid, phases[300:], alphas[300:], state=state)
+    projection.advance(h_restored, p, grid, phases[300:], alphas[300:], state=fresh)
     assert np.array_equal(h_restored, h)
 
 
@@ -133,11 +138,11 @@ def test_every_step_ends_stable_with_theta_f_alone_and_mass_is_kept():
     """No stopping margin: after every step of 20 rotations every bond lies in its band, and Σh stays."""
     p, grid, h = _disk(45.0, dR=0.2, radius=2.0)
     mass = h[grid.mask].sum()
-    state = sweeping.SweepState.of(p, grid)
+    state = projection.SweepState.of(p, grid)
     steps = 20 * 600
     phases, alphas = _steps(45.0, steps)
     for start in range(0, steps, 600):
-        stats = sweeping.advance(
+        stats = projection.advance(
             h,
             p,
             grid,
@@ -147,7 +152,7 @@ def test_every_step_ends_stable_with_theta_f_alone_and_mass_is_kept():
             state=state,
         )
         for f, k in enumerate(range(0, 600, 50)):
-            assert sweeping.violation(stats.frames[f], p, grid, phases[start + k], alphas[start + k]) <= 1e-12
+            assert projection.violation(stats.frames[f], p, grid, phases[start + k], alphas[start + k]) <= 1e-12
     assert abs(h[grid.mask].sum() - mass) / mass <= 1e-12
     assert stats.rounds.max() <= 3
 
@@ -160,7 +165,7 @@ def test_below_the_threshold_the_surface_settles_and_its_creep_dies_out():
     moves = []
     for r in range(6):
         before = h.copy()
-        sweeping.advance(h, p, grid, *_steps(30.0, 600, start=1 + 600 * r))
+        projection.advance(h, p, grid, *_steps(30.0, 600, start=1 + 600 * r))
         moves.append(np.abs(h - before).max())
     assert moves[0] > 0.5
     assert all(b < a for a, b in zip(moves[1:], moves[2:], strict=False))
@@ -175,19 +180,21 @@ def test_below_the_threshold_the_surface_settles_and_its_creep_dies_out():
 
 def _strip(line_map, n=60, dR=0.02, alpha=45.0):
     p1 = RunParams(alpha=alpha, dR=dR, R_max=n * dR, fill=2.0)
-    p2 = SurfaceParams(alpha=alpha, dR=dR, box=((2 * n + 1) * dR, dR), sideways=False, line_map=line_map)
+    p2 = SurfaceParams(
+        alpha=alpha, dR=dR, box=((2 * n + 1) * dR, dR), sideways=False, rule_options=ProjectionOptions(line_map)
+    )
     grid = Grid.of(p2)
     return p1, p2, grid
 
 
 def test_one_row_with_the_papers_line_map_is_the_1d_model():
     p1, p2, grid = _strip("paper")
-    h1, h2 = automaton1d.initial_profile(p1), initial_surface(p2, grid)
+    h1, h2 = diameter.initial_profile(p1), initial_surface(p2, grid)
     np.testing.assert_array_equal(h2[1, 1:-1], h1)
     steps = 900
     phases, alphas = _steps(45.0, steps)
-    record = automaton1d.advance(h1, p1, phases, alphas)
-    stats = sweeping.advance(h2, p2, grid, phases, alphas, frame_steps=np.arange(steps))
+    record = diameter.advance(h1, p1, phases, alphas)
+    stats = projection.advance(h2, p2, grid, phases, alphas, frame_steps=np.arange(steps))
     assert np.abs(stats.frames[:, 1, 1:-1] - record).max() <= 1e-12
     assert np.ptp(record[-300:], axis=0).max() > 0.05  # the strip really avalanched
 
@@ -198,33 +205,53 @@ def test_the_exact_line_map_conserves_mass_and_differs_from_the_papers_rule():
     _, q, _ = _strip("paper")
     phases, alphas = _steps(45.0, 300)
     h, k = initial_surface(p, grid), initial_surface(q, grid)
-    sweeping.advance(h, p, grid, phases, alphas)
-    sweeping.advance(k, q, grid, phases, alphas)
+    projection.advance(h, p, grid, phases, alphas)
+    projection.advance(k, q, grid, phases, alphas)
     assert abs(h.sum() - k.sum()) <= 1e-12 * abs(k.sum())
     assert np.abs(h - k).max() > 1e-3
 
 
 def test_a_state_is_for_one_grid_and_rule():
     p, grid, h = _disk()
-    state = sweeping.SweepState.of(p, grid)
+    state = projection.SweepState.of(p, grid)
     with pytest.raises(ValueError, match="other parameters"):
-        sweeping.advance(h, p.replace(theta_f=30.0), grid, *_steps(45.0, 2), state=state)
+        projection.advance(h, p.replace(theta_f=30.0), grid, *_steps(45.0, 2), state=state)
     with pytest.raises(ValueError, match="another grid"):
         q = p.replace(R_max=1.0)
-        sweeping.advance(initial_surface(q, Grid.of(q)), q, Grid.of(q), *_steps(45.0, 2), state=state)
+        projection.advance(initial_surface(q, Grid.of(q)), q, Grid.of(q), *_steps(45.0, 2), state=state)
 
 
 def test_rule_options_are_checked():
     from sandspin._validate import ParameterError
 
-    assert SurfaceParams().rule == "projection" and SurfaceParams().stop_margin_deg == 0.0
-    assert SurfaceParams(rule="bond-clip").stop_margin_deg == 2.0
+    assert SurfaceParams().rule_options == ProjectionOptions(line_map="exact")
+    assert SurfaceParams(rule="bond-clip").rule_options == BondClipOptions(stop_margin_deg=2.0)
     with pytest.raises(ParameterError, match="rule = 'clip' is not allowed"):
         SurfaceParams(rule="clip")
     with pytest.raises(ParameterError, match="line_map"):
-        SurfaceParams(line_map="nearest")
-    with pytest.raises(ValueError, match="stop_margin_deg = 2 is out of range: allowed 0 with rule = 'projection'"):
+        SurfaceParams(rule_options=ProjectionOptions(line_map="nearest"))
+    with pytest.raises(ParameterError, match="rule_options = .* is not allowed: give ProjectionOptions"):
+        SurfaceParams(rule_options=BondClipOptions())
+    with pytest.raises(
+        ParameterError, match=r"stop_margin_deg = 40.0 is out of range: allowed 0 <= stop_margin_deg < 34"
+    ):
+        SurfaceParams(rule="bond-clip", rule_options=BondClipOptions(40.0))
+
+
+def test_the_rule_options_of_earlier_versions_still_work_with_a_warning():
+    """``line_map=`` and ``stop_margin_deg=`` (and reading them) warn for one release, and mean what they meant."""
+    from sandspin._validate import ParameterError
+
+    with pytest.warns(DeprecationWarning, match="line_map= is deprecated"):
+        p = SurfaceParams(line_map="paper")
+    assert p.rule_options == ProjectionOptions("paper")
+    with pytest.warns(DeprecationWarning, match="params.line_map is deprecated"):
+        assert p.line_map == "paper"
+    with pytest.warns(DeprecationWarning):
+        assert SurfaceParams(rule="bond-clip", stop_margin_deg=1.0).rule_options == BondClipOptions(1.0)
+    with pytest.warns(DeprecationWarning), pytest.raises(ParameterError, match="stop_margin_deg = 2 is out of range"):
         SurfaceParams(stop_margin_deg=2.0)
+    assert p.replace(alpha=50).rule_options == p.rule_options
 
 
 @pytest.mark.slow

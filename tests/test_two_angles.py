@@ -10,7 +10,7 @@ import pytest
 from sandspin import protocols, run, theory
 from sandspin._validate import ParameterError
 from sandspin.materials import Material, material
-from sandspin.models import advance, bond_radii, initial_profile
+from sandspin.models.diameter import advance, bond_radii, initial_profile
 from sandspin.params import ExperimentParams, RunParams, SurfaceParams
 
 
@@ -95,7 +95,7 @@ def test_the_angles_in_force_are_in_the_dataset_and_read_back():
 
 
 def _surface(alpha, **kw):
-    from sandspin.models.automaton2d import Grid, initial_surface
+    from sandspin.models.surface.grid import Grid, initial_surface
 
     p = SurfaceParams(alpha=alpha, dR=0.25, R_max=1.5, **kw)
     grid = Grid.of(p)
@@ -110,13 +110,13 @@ def _phases(alpha, n):
 def test_each_two_angle_step_of_the_whole_surface_is_the_one_a_qp_solver_finds(alpha):
     """The kernel's step against the plain rule with Clarabel's QP (to its accuracy), from the surfaces of a run."""
     from reference import sweeping2d as ref2d
-    from sandspin.models import sweeping
+    from sandspin.models.surface.projection import rule as projection
 
     p, grid, h = _surface(alpha, theta_start=40.0, theta_stop=32.0)
     phases, alphas = _phases(alpha, 30)
-    state = sweeping.SweepState.of(p, grid)
+    state = projection.SweepState.of(p, grid)
     first = h.copy()
-    stats = sweeping.advance(h, p, grid, phases, alphas, frame_steps=np.arange(30), state=state)
+    stats = projection.advance(h, p, grid, phases, alphas, frame_steps=np.arange(30), state=state)
     checked = 0
     for k in (0, 1, 15, 29):
         before = first if k == 0 else stats.frames[k - 1]
@@ -126,31 +126,31 @@ def test_each_two_angle_step_of_the_whole_surface_is_the_one_a_qp_solver_finds(a
         assert np.abs(stats.frames[k] - want)[grid.mask].max() <= 1e-6
         checked += np.abs(before - want)[grid.mask].max() > 1e-4
     assert checked >= 1  # some of these steps avalanche
-    assert sweeping.stable(h, p, grid, phases[-1], alphas[-1])  # within θ_start's band
+    assert projection.stable(h, p, grid, phases[-1], alphas[-1])  # within θ_start's band
 
 
 def test_the_whole_surface_with_equal_angles_is_the_one_angle_rule_to_the_bit():
-    from sandspin.models import sweeping
+    from sandspin.models.surface.projection import rule as projection
 
     phases, alphas = _phases(60.0, 200)
     surfaces = []
     for kw in ({}, {"theta_start": 34.0, "theta_stop": 34.0}):
         p, grid, h = _surface(60.0, **kw)
-        sweeping.advance(h, p, grid, phases, alphas)
+        projection.advance(h, p, grid, phases, alphas)
         surfaces.append(h)
     np.testing.assert_array_equal(*surfaces)
 
 
 def test_two_angles_on_the_whole_surface_keep_mass_and_leave_slack():
     """Mass is kept; a surface that stops at θ_stop moves less often than the one-angle surface."""
-    from sandspin.models import sweeping
+    from sandspin.models.surface.projection import rule as projection
 
     phases, alphas = _phases(60.0, 600)
     moved = []
     for kw in ({}, {"theta_start": 38.0, "theta_stop": 34.0}):
         p, grid, h = _surface(60.0, **kw)
         mass = h[grid.mask].sum()
-        stats = sweeping.advance(h, p, grid, phases, alphas, frame_steps=np.arange(600))
+        stats = projection.advance(h, p, grid, phases, alphas, frame_steps=np.arange(600))
         assert abs(h[grid.mask].sum() - mass) <= 1e-12 * np.abs(h[grid.mask]).sum()
         steps = np.abs(np.diff(stats.frames, axis=0))[:, grid.mask].max(axis=1)
         moved.append(int((steps > 1e-9).sum()))

@@ -48,11 +48,14 @@ import numba
 from ._version import __version__
 
 #: The files whose compiled functions may hold one another's code (hashed into the directory's name).
-KERNEL_FILES = (
-    Path(__file__).parent / "models" / "_kernel1d.py",
-    Path(__file__).parent / "models" / "_kernel2d.py",
-    Path(__file__).parent / "models" / "_kernel_sweep.py",
-    Path(__file__).parent / "models" / "_kernel_dual.py",
+KERNEL_FILES = tuple(
+    Path(__file__).parent / "models" / path
+    for path in (
+        "diameter/_kernel.py",
+        "surface/bondclip/_kernel.py",
+        "surface/projection/_kernel_sweep.py",
+        "surface/projection/_kernel_dual.py",
+    )
 )
 
 

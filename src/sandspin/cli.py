@@ -23,12 +23,12 @@ from ._io import check_output
 from ._validate import ParameterError
 from ._version import __version__
 from .dem.params import DEMRun
+from .models.surface.projection.options import LINE_MAPS
+from .models.surface.rules import RULES, rule_named
 from .params import (
     BACKWARD_CHOICES,
     INIT_CHOICES,
-    LINE_MAPS,
     NEIGHBOURS,
-    RULES,
     ExperimentParams,
     RunParams,
     SurfaceExperimentParams,
@@ -163,7 +163,7 @@ def _surface_options(p, model_choice=True, frames=0):
     )
     p.add_argument(
         "--rule",
-        choices=RULES,
+        choices=list(RULES),
         help="2D: projection (default): each step the nearest stable surface; bond-clip: the earlier rule",
     )
     p.add_argument(
@@ -216,7 +216,17 @@ def _model_of(args, default="1d"):
 
 
 def _surface_kwargs(args):
-    kw = _given(args, "neighbours", "rule", "line_map", "kink_rotations", "stop_margin_deg")
+    kw = _given(args, "neighbours", "rule", "kink_rotations")
+    options = rule_named(kw.get("rule", next(iter(RULES)))).options
+    own = {f.name for f in fields(options)}
+    for name in ("line_map", "stop_margin_deg"):
+        if name not in own and getattr(args, name, None) is not None:
+            why = f"it is an option of another rule than {kw.get('rule', next(iter(RULES)))!r}"
+            flag = "--" + name.replace("_", "-")
+            raise ParameterError(f"{flag} is not allowed here: {why}", name, getattr(args, name), why)
+    given = _given(args, *own)
+    if given:
+        kw["rule_options"] = options(**given)
     box, axis = getattr(args, "box", None), getattr(args, "axis", None)
     if box is not None:
         kw["box"] = tuple(box)

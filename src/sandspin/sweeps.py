@@ -392,7 +392,7 @@ def _variables(spec):
 
 def _site(spec):
     """The sites of a sweep with profiles: ``("r" or "R", their radii)`` (the grid is the same at every point)."""
-    from .models import site_radii
+    from .models.diameter import site_radii
 
     params, _ = _build(spec, _point(spec, (0,) * len(spec["grid"])))
     return ("r" if spec["kind"] == "physical" else "R"), np.asarray(site_radii(params))

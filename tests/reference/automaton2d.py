@@ -9,7 +9,7 @@ Two references for ``sandspin.models._kernel2d``:
   shortcuts: every run of cells is checked in every round, direction by
   direction and colour by colour; the band uses the same arithmetic as the
   kernel, since a threshold automaton turns one-ulp differences into
-  different avalanches (see ``automaton1d.band_by_addition``).
+  different avalanches (see ``diameter.band_by_addition``).
 """
 
 import math

@@ -1,17 +1,34 @@
-"""Surface models: one interface (:mod:`.base`), two implementations, kernels beside the model they serve.
+"""Surface models: one interface (:mod:`.base`), two models, each a folder that owns its space, state and kernels.
 
-=====================  ============================================================
-module                 holds
-=====================  ============================================================
-:mod:`.base`           the :class:`~.base.SurfaceModel` protocol and :func:`~.base.model_for`
-:mod:`.diameter`       :class:`~.diameter.DiameterModel`: ``h(R)``, the paper's automaton
-:mod:`.raster`         :class:`~.raster.RasterModel`: ``h(x, y)``, the whole surface
-:mod:`.automaton1d`    the diameter's grid, initial profiles and ``advance`` (``_kernel1d``)
-:mod:`.automaton2d`    the container's grid, initial surfaces and ``advance`` (``_kernel2d``)
-=====================  ============================================================
+=======================  ==================================================================
+package                  holds
+=======================  ==================================================================
+:mod:`.base`             the :class:`~.base.SurfaceModel` and :class:`~.base.Window` protocols,
+                         :func:`~.base.model_for`, the record of a segment's end
+:mod:`.outputs`          :class:`~.outputs.Output`: how a model declares the variables it produces
+:mod:`.diameter`         :class:`~.diameter.DiameterModel`: ``h(R)``, the paper's automaton, its kernel
+:mod:`.surface`          :class:`~.surface.model.RasterModel`: ``h(x, y)``, the whole surface: its grid
+                         and its rules (:mod:`.surface.rules`: projection, bond clipping)
+=======================  ==================================================================
+
+Importing this package imports no kernel (nor Numba): each is imported when a model is made.
 """
 
-from .automaton1d import advance, bond_radii, initial_profile, site_radii
-from .base import SurfaceModel, model_for
+from .base import SurfaceModel, Window, model_for
 
-__all__ = ["SurfaceModel", "model_for", "advance", "bond_radii", "initial_profile", "site_radii"]
+__all__ = ["SurfaceModel", "Window", "model_for"]
+
+#: Names of earlier versions, kept for one release: ``sandspin.models.advance`` was the 1D advance.
+_MOVED = {name: "sandspin.models.diameter" for name in ("advance", "bond_radii", "initial_profile", "site_radii")}
+
+
+def __getattr__(name):
+    if name in _MOVED:
+        import importlib
+        import warnings
+
+        warnings.warn(
+            f"sandspin.models.{name} is deprecated: use {_MOVED[name]}.{name}", DeprecationWarning, stacklevel=2
+        )
+        return getattr(importlib.import_module(_MOVED[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

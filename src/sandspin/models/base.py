@@ -125,6 +125,15 @@ def end_kinks(end):
     ]
 
 
+#: The surface before spinning of a dimensionless run, by its ``init`` (Fig. 5): both models read it here.
+SURFACE_OF_INIT = {"tilt": "level", "spin-then-tilt": "cone"}
+
+
+def surface_of_init(init):
+    """``"level"`` (tilt, then spin) or ``"cone"`` (spin upright, then tilt) for the preparation ``init``."""
+    return SURFACE_OF_INIT[init]
+
+
 def model_for(params, frames=0):
     """The surface model of ``params``: a :class:`DiameterModel` (1D) or a :class:`RasterModel` (2D).
 
@@ -132,11 +141,11 @@ def model_for(params, frames=0):
     (for animations); the last step's is always kept.
     """
     if params.dimensions == 1:
-        from .diameter import DiameterModel
+        from .diameter.model import DiameterModel
 
         if frames:
             raise ValueError(f"frames = {frames!r} is not allowed for the 1D model: it keeps every step")
         return DiameterModel(params)
-    from .raster import RasterModel
+    from .surface.model import RasterModel
 
     return RasterModel(params, frames=frames)

@@ -11,7 +11,7 @@ module             holds
 """
 
 from .geometry import Container, Diameter
-from .options import BACKWARD_CHOICES, INIT_CHOICES, LINE_MAPS, NEIGHBOURS, RULES, ModelOptions, SurfaceOptions
+from .options import BACKWARD_CHOICES, INIT_CHOICES, NEIGHBOURS, ModelOptions, SurfaceOptions
 from .runs import ExperimentParams, RunParams, SurfaceExperimentParams, SurfaceParams
 from .units import STANDARD_GRAVITY, omega_squared_over_g
 
@@ -19,8 +19,6 @@ __all__ = [
     "BACKWARD_CHOICES",
     "INIT_CHOICES",
     "NEIGHBOURS",
-    "RULES",
-    "LINE_MAPS",
     "STANDARD_GRAVITY",
     "Container",
     "Diameter",
@@ -32,3 +30,17 @@ __all__ = [
     "SurfaceParams",
     "omega_squared_over_g",
 ]
+
+
+def __getattr__(name):
+    """``RULES`` and ``LINE_MAPS`` of earlier versions: the rules' registry now holds them."""
+    if name in ("RULES", "LINE_MAPS"):
+        import warnings
+
+        from ..models.surface import rules
+        from ..models.surface.projection.options import LINE_MAPS
+
+        where = "sandspin.models.surface.rules.RULES" if name == "RULES" else "ProjectionOptions"
+        warnings.warn(f"sandspin.params.{name} is deprecated: see {where}", DeprecationWarning, stacklevel=2)
+        return tuple(rules.RULES) if name == "RULES" else LINE_MAPS
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

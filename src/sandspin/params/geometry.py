@@ -134,7 +134,7 @@ class Container:
         return 2 * self.radius if self.shape == "disk" else min(self.width, self.height)
 
     def cells(self, dR):
-        """``(mask, x_off, y_off)`` of a grid of spacing ``dR`` (see :class:`~sandspin.models.automaton2d.Grid`).
+        """``(mask, x_off, y_off)`` of a grid of spacing ``dR`` (see :class:`~sandspin.models.surface.grid.Grid`).
 
         A disk's cells are centred on multiples of ``dR`` from the axis (the
         axis is a cell centre, as the 1D model's ``R = 0`` site). A rectangle's

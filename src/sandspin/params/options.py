@@ -9,7 +9,7 @@ axis is, the neighbours of a cell and the stopping margin.
 
 import math
 from abc import ABC, abstractmethod
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import InitVar, asdict, dataclass, fields
 from typing import ClassVar
 
 from .._validate import ParameterError, check_choice, check_int, check_number
@@ -19,10 +19,6 @@ from .geometry import Container, Diameter
 INIT_CHOICES = ("tilt", "spin-then-tilt")
 BACKWARD_CHOICES = ("front", "next-but-one")
 NEIGHBOURS = (4, 8)
-#: The 2D rules: the projection of a sweeping process (default), or the earlier bond clipping.
-RULES = ("projection", "bond-clip")
-#: The projection rule's map of one line: its exact projection, or the paper's 1D rule.
-LINE_MAPS = ("exact", "paper")
 
 
 @dataclass(frozen=True)
@@ -166,7 +162,7 @@ class ModelOptions(ABC):
 
     def replace(self, **changes):
         """A copy with ``changes`` applied (and validated)."""
-        return replace(self, **changes)
+        return _replaced(self, changes)
 
     def as_attrs(self):
         """The parameters as NetCDF-safe attributes (``None`` becomes ``"none"``).
@@ -181,17 +177,42 @@ class ModelOptions(ABC):
     @classmethod
     def from_attrs(cls, attrs):
         """Rebuild the parameters stored by :meth:`as_attrs`."""
-        kw = {}
-        for f in fields(cls):
-            if f.name in attrs:
-                v = attrs[f.name]
-                v = None if isinstance(v, str) and v == "none" else v
-                if hasattr(v, "tolist"):  # NumPy scalars and arrays read back from NetCDF
-                    v = v.tolist()
-                if isinstance(v, list):
-                    v = tuple(v)
-                kw[f.name] = v
-        return cls(**kw)
+        return cls(**{f.name: _from_attr(attrs[f.name]) for f in fields(cls) if f.name in attrs})
+
+
+def _replaced(params, changes):
+    """``params`` with ``changes``: its fields only (``dataclasses.replace`` also reads the deprecated keywords)."""
+    return type(params)(**{f.name: getattr(params, f.name) for f in fields(params) if f.init} | changes)
+
+
+class _DeprecatedOption:
+    """``params.line_map`` and ``params.stop_margin_deg`` of earlier versions: the rule's option, with a warning.
+
+    On the class it is the keyword's default, ``None`` (what the dataclass reads).
+    """
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+    def __get__(self, params, owner=None):
+        if params is None:
+            return None
+        import warnings
+
+        name = self.name
+        warnings.warn(f"params.{name} is deprecated: read params.rule_options.{name}", DeprecationWarning, stacklevel=2)
+        try:
+            return getattr(params.rule_options, name)
+        except AttributeError:
+            raise AttributeError(f"rule = {params.rule!r} has no option {name!r}") from None
+
+
+def _from_attr(v):
+    """An attribute's value as the parameter it was: ``"none"`` is ``None``, NumPy values plain, lists tuples."""
+    v = None if isinstance(v, str) and v == "none" else v
+    if hasattr(v, "tolist"):  # NumPy scalars and arrays read back from NetCDF
+        v = v.tolist()
+    return tuple(v) if isinstance(v, list) else v
 
 
 @dataclass(frozen=True)
@@ -209,22 +230,19 @@ class SurfaceOptions:
         anywhere inside or on the wall (same unit as ``box``).
     neighbours : {4, 8}
         Bonds to the 4 cells beside a cell, or to the 8 around it.
-    rule : {"projection", "bond-clip"}
+    rule : str
+        A rule of :data:`sandspin.models.surface.rules.RULES`.
         ``"projection"`` (default): each step moves the surface to the
         nearest one whose every bond lies in the band its direction allows
-        (a sweeping process, ``sandspin.models.sweeping``).
+        (a sweeping process, :mod:`sandspin.models.surface.projection`).
         ``"bond-clip"``: the earlier rule, the 1D rules along every line with
-        a cross slope (``sandspin.models.automaton2d``), kept for comparison;
-        its kink radius moves with the grid (docs/model.md).
-    line_map : {"exact", "paper"}
-        Of the projection rule: each line is projected exactly (default), or
-        relaxed by the paper's 1D rule (half-excess topples and backward
-        propagation), which along one row is the 1D model.
-    stop_margin_deg : float or None
-        Of the bond-clip rule: an avalanche stops at ``theta_stop -
-        stop_margin_deg`` (default 2°; without a gap that rule cycles,
-        docs/model.md). ``None`` takes the rule's default; the projection
-        rule has no stopping margin (0 only).
+        a cross slope (:mod:`sandspin.models.surface.bondclip`), kept for
+        comparison; its kink radius moves with the grid (docs/model.md).
+    rule_options : object or None
+        The rule's own options (:class:`~sandspin.models.surface.projection.options.ProjectionOptions`,
+        :class:`~sandspin.models.surface.bondclip.options.BondClipOptions`); ``None`` takes the rule's
+        defaults. The keywords ``line_map`` and ``stop_margin_deg`` of earlier versions still make them,
+        with a ``DeprecationWarning``.
     sideways : bool
         ``False`` lets each bond feel only the part of ``n_h`` in its own
         vertical plane, with no cross slope: along one row that is the 1D
@@ -247,15 +265,21 @@ class SurfaceOptions:
     axis: tuple = (0.0, 0.0)
     neighbours: int = 8
     rule: str = "projection"
-    line_map: str = "exact"
-    stop_margin_deg: float | None = None
+    rule_options: object = None
+    #: Deprecated keywords (one release): the rule's options of earlier versions, now in ``rule_options``.
+    line_map: InitVar[str | None] = None
+    stop_margin_deg: InitVar[float | None] = None
     sideways: bool = True
     kink_rotations: int = 10
     max_rounds: int = 10_000
 
-    def _check_surface(self, radius):
-        """Validate the options; ``radius`` is the disk's (in the unit of ``box``)."""
+    def _check_surface(self, radius, line_map=None, stop_margin_deg=None):
+        """Validate the options; ``radius`` is the disk's (in the unit of ``box``); ``line_map`` and
+        ``stop_margin_deg`` are the deprecated keywords."""
         set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
+        deprecated = {k: v for k, v in (("line_map", line_map), ("stop_margin_deg", stop_margin_deg)) if v is not None}
+        if deprecated:
+            set_("rule_options", _rule_options_of(self, deprecated))
         set_("axis", _pair("axis", self.axis))
         if self.box is not None:
             set_("box", _pair("box", self.box))
@@ -266,22 +290,7 @@ class SurfaceOptions:
         if isinstance(self.neighbours, bool) or self.neighbours not in NEIGHBOURS:
             raise ValueError(f"neighbours = {self.neighbours!r} is not allowed: choose 4 or 8")
         set_("neighbours", int(self.neighbours))
-        check_choice("rule", self.rule, RULES)
-        check_choice("line_map", self.line_map, LINE_MAPS)
-        if self.stop_margin_deg is None:
-            set_("stop_margin_deg", 2.0 if self.rule == "bond-clip" else 0.0)
-        set_(
-            "stop_margin_deg",
-            check_number("stop_margin_deg", self.stop_margin_deg, 0.0, self.angles[1], high_open=True, unit="degrees"),
-        )
-        if self.rule == "projection" and self.stop_margin_deg != 0.0:
-            raise ParameterError(
-                f"stop_margin_deg = {self.stop_margin_deg:g} is out of range: allowed 0 with rule = 'projection' "
-                "(a stopping margin belongs to rule = 'bond-clip')",
-                "stop_margin_deg",
-                self.stop_margin_deg,
-                "0 with rule = 'projection'",
-            )
+        set_("rule_options", _rule_options(self))
         if not isinstance(self.sideways, bool) and type(self.sideways).__name__ != "bool_":
             raise ValueError(f"sideways = {self.sideways!r} is not allowed: choose True or False")
         set_("sideways", bool(self.sideways))
@@ -306,7 +315,10 @@ class SurfaceOptions:
         return self._container(self.half_width / self.box_unit).scaled(self.box_unit)
 
     def as_attrs(self):
+        """As :meth:`ModelOptions.as_attrs`; the rule's options are attributes of their own names."""
         attrs = super().as_attrs()
+        del attrs["rule_options"]
+        attrs.update(asdict(self.rule_options))
         attrs["sideways"] = int(self.sideways)
         attrs["axis"] = list(self.axis)
         attrs["box"] = "none" if self.box is None else list(self.box)
@@ -314,10 +326,63 @@ class SurfaceOptions:
 
     @classmethod
     def from_attrs(cls, attrs):
+        from ..models.surface.rules import rule_named
+
         attrs = dict(attrs)
         if "sideways" in attrs:
             attrs["sideways"] = bool(attrs["sideways"])
-        return super().from_attrs(attrs)
+        options = rule_named(str(attrs.get("rule", "projection"))).options
+        kw = {f.name: _from_attr(attrs[f.name]) for f in fields(options) if f.name in attrs}
+        return super().from_attrs({**attrs, "rule_options": options(**kw)})
+
+
+def _rule_options_of(params, given):
+    """The rule's options made from the deprecated keywords ``given``, with a ``DeprecationWarning``."""
+    import warnings
+
+    from ..models.surface.rules import rule_named
+
+    kind = rule_named(params.rule).options
+    names = ", ".join(f"{k}=" for k in given)
+    warnings.warn(
+        f"{names} is deprecated: give rule_options={kind.__name__}(...) (sandspin.models.surface)",
+        DeprecationWarning,
+        stacklevel=5,
+    )
+    if params.rule_options is not None:
+        if all(getattr(params.rule_options, k, None) == v for k, v in given.items()):
+            return params.rule_options  # dataclasses.replace passes both
+        why = "give the rule's options once, in rule_options"
+        name, value = next(iter(given.items()))
+        raise ParameterError(f"{name} = {value!r} is not allowed with rule_options: {why}", name, value, why)
+    own = {f.name for f in fields(kind)}
+    for name, value in given.items():
+        if name not in own and value != 0:  # the projection's stopping margin was 0, the only value it took
+            allowed = f"0 with rule = {params.rule!r} (it is an option of another rule)"
+            raise ParameterError(f"{name} = {value:g} is out of range: allowed {allowed}", name, value, allowed)
+    return kind(**{k: v for k, v in given.items() if k in own})
+
+
+def _rule_options(params):
+    """The rule's options of ``params``: those given (checked to be the rule's), else the rule's defaults."""
+    from ..models.surface.rules import rule_named
+
+    kind = rule_named(params.rule).options
+    given = params.rule_options
+    if given is None:
+        given = kind()
+    elif type(given) is not kind:
+        allowed = f"{kind.__name__} with rule = {params.rule!r}"
+        raise ParameterError(
+            f"rule_options = {given!r} is not allowed: give {allowed}", "rule_options", repr(given), allowed
+        )
+    return given.check(params)
+
+
+# Read on an instance, the deprecated keywords give the rule's option (set after the dataclass read the defaults).
+for _name in ("line_map", "stop_margin_deg"):
+    setattr(SurfaceOptions, _name, _DeprecatedOption())
+    SurfaceOptions.__dict__[_name].__set_name__(SurfaceOptions, _name)
 
 
 def _pair(name, value):

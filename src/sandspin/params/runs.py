@@ -31,11 +31,11 @@ sandspin._validate.ParameterError: alpha = 95 is out of range: allowed 0 <= alph
 """
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, fields
 
 from .._validate import check_choice, check_int, check_number
 from ..materials import MATERIALS, Material, material
-from .options import INIT_CHOICES, ModelOptions, SurfaceOptions
+from .options import INIT_CHOICES, ModelOptions, SurfaceOptions, _replaced
 from .units import CM, MM, STANDARD_GRAVITY
 
 
@@ -151,7 +151,7 @@ class ExperimentParams(ModelOptions):
         """A copy with ``changes`` applied; a new ``material`` brings its own angles unless they are given."""
         if "material" in changes and "theta_f" not in changes and self.theta_f == self.material.theta_f:
             changes["theta_f"] = None
-        return replace(self, **changes)
+        return _replaced(self, changes)
 
     def _default_angles(self):
         """The material's two angles when its ``theta_f`` is the run's, else ``theta_f`` for both."""
@@ -223,9 +223,9 @@ class SurfaceParams(SurfaceOptions, RunParams):
     min_rotations: int = 1
     fill: float = 2.0
 
-    def __post_init__(self):
+    def __post_init__(self, line_map=None, stop_margin_deg=None):
         super().__post_init__()
-        self._check_surface(self.R_max)
+        self._check_surface(self.R_max, line_map, stop_margin_deg)
 
     @property
     def container(self):
@@ -251,6 +251,6 @@ class SurfaceExperimentParams(SurfaceOptions, ExperimentParams):
     dr_mm: float = 1.0
     min_rotations: int = 50
 
-    def __post_init__(self):
+    def __post_init__(self, line_map=None, stop_margin_deg=None):
         super().__post_init__()
-        self._check_surface(self.radius_cm)
+        self._check_surface(self.radius_cm, line_map, stop_margin_deg)

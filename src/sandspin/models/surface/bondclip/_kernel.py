@@ -38,8 +38,8 @@ import numpy as np
 from numba import njit, prange, types
 from numba.extending import overload
 
-from .. import _numba_cache  # noqa: F401  (before any cached function: where their caches live)
-from ._kernel1d import _relax_range, band_one, line_band
+from .... import _numba_cache  # noqa: F401  (before any cached function: where their caches live)
+from ...diameter._kernel import _relax_range, band_one, line_band
 
 
 class Lattice(NamedTuple):

@@ -20,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from .. import _numba_cache  # noqa: F401  (before any cached function: where their caches live)
+from .... import _numba_cache  # noqa: F401  (before any cached function: where their caches live)
 
 #: Most neighbours a cell has.
 _DEGREE = 8

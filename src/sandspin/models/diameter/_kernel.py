@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit, types
 from numba.extending import overload
 
-from .. import _numba_cache  # noqa: F401  (before any cached function: where their caches live)
+from ... import _numba_cache  # noqa: F401  (before any cached function: where their caches live)
 
 #: Codes of the model choices, as the kernels see them.
 BETA_CODES = {"radial": 0, "eq6": 1}

@@ -15,9 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import kinks
-from . import automaton1d
-from .base import end_record
+from ... import kinks
+from ..base import end_record
+from . import automaton as automaton1d
 
 _WINDOW_FIELDS = ("h", "phase", "alpha", "rpm")
 

@@ -1,0 +1,287 @@
+"""The whole surface: ``h(x, y)`` on a square grid of a container, relaxed by the 2D automaton.
+
+The kink is the border of the sand that was fluid-like in each of the last
+``kink_rotations`` rotations of the segment, fitted with a circle
+(:mod:`sandspin.kinks2d`, docs/model.md).
+
+Examples
+--------
+>>> import numpy as np
+>>> from sandspin.params import SurfaceParams
+>>> model = RasterModel(SurfaceParams(alpha=45, dR=0.25, R_max=1.0))
+>>> h = model.initial("level", 45.0, 2.0)
+>>> int(model.grid.mask.sum()), h.shape
+(49, (11, 11))
+>>> stats, kept = model.advance(h, np.radians(90 + 0.6 * np.arange(1, 11)), np.full(10, np.radians(45)), 1.0)
+>>> stats.frames.shape, kept.tolist()   # the last step's surface is always kept
+((1, 11, 11), [9])
+"""
+
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ... import kinks, kinks2d
+from ..base import end_record
+from .grid import Grid, initial_surface
+from .rules import rule_named
+
+
+@dataclass
+class SurfaceWindow:
+    """What the 2D model keeps: extremes over the last rotation, its frames, and this segment's fluid regions.
+
+    ``h_min``/``h_max`` span the last full rotation (and any shorter batch
+    after it); ``frames`` are the surfaces kept from the last rotation, at
+    ``phase``, ``alpha`` and ``rpm``, the last of them the current surface;
+    ``regions`` the fluid-like region around the axis of each of the last
+    ``depth`` full rotations of the current segment; ``rounds`` the most
+    relaxation rounds one step of the last rotation took.
+    """
+
+    size: int
+    depth: int
+    h_min: np.ndarray = None
+    h_max: np.ndarray = None
+    frames: np.ndarray = None
+    phase: np.ndarray = None
+    alpha: np.ndarray = None
+    rpm: np.ndarray = None
+    rounds: int = 0
+    regions: deque = field(default_factory=deque)
+
+    def __post_init__(self):
+        self.regions = deque(self.regions, maxlen=self.depth)
+
+    def push(self, observed, phase, alpha, rpm):
+        """Take the newest steps (:class:`~sandspin.models.automaton2d.StepStats` and where its frames were)."""
+        stats, kept = observed
+        if self.h_min is None or phase.shape[0] >= self.size:
+            self.h_min, self.h_max = stats.h_min, stats.h_max
+            self.frames = stats.frames
+            self.phase, self.alpha, self.rpm = phase[kept], alpha[kept], rpm[kept]
+        else:  # a shorter batch: the extremes grow, the newest surface replaces the last frame
+            self.h_min = np.minimum(self.h_min, stats.h_min)
+            self.h_max = np.maximum(self.h_max, stats.h_max)
+            self.frames = np.concatenate([self.frames[:-1], stats.frames[-1:]])
+            for name, new in (("phase", phase), ("alpha", alpha), ("rpm", rpm)):
+                setattr(self, name, np.concatenate([getattr(self, name)[:-1], new[-1:]]))
+        self.rounds = int(stats.rounds.max(initial=0))
+
+    def new_segment(self):
+        """The kink's window starts again: the fluid region of another tilt or rate is another region."""
+        self.regions.clear()
+
+    def arrays(self):
+        out = {k: getattr(self, k) for k in ("h_min", "h_max", "frames", "phase", "alpha", "rpm")}
+        out["rounds"] = np.array(self.rounds)
+        out["regions"] = np.array(list(self.regions), dtype=bool).reshape(-1, *self.h_min.shape)
+        return out
+
+    @property
+    def h_last(self):
+        """The surface after the last step."""
+        return self.frames[-1]
+
+
+class RasterModel:
+    """The 2D automaton on the container of ``params`` (:class:`~sandspin.models.base.SurfaceModel`).
+
+    ``params.rule`` picks the step: the projection of a sweeping process (:mod:`~sandspin.models.sweeping`,
+    default) or the earlier bond clipping (:mod:`~sandspin.models.automaton2d`).
+
+    ``frames`` surfaces of each rotation are kept, evenly spaced, and always
+    the last step's. The kernel's record of which bonds are safe lives in
+    the model and survives from one call of :meth:`advance` to the next.
+    """
+
+    dimensions = 2
+
+    def __init__(self, params, frames=0):
+        if isinstance(frames, bool) or not isinstance(frames, int | np.integer) or frames < 0:
+            raise ValueError(f"frames = {frames!r} is out of range: allowed integer frames >= 0")
+        self.params = params
+        self.geometry = params.geometry
+        # The kink is that of a window of rotations: it cannot be steady before the window is full.
+        self.min_rotations = max(params.min_rotations, params.kink_rotations)
+        self.grid = Grid.of(params)
+        self.frames = int(frames)
+        self._stepper = rule_named(params.rule).load()
+        self._state = self._stepper.State.of(params, self.grid)
+
+    def initial(self, surface, alpha, fill):
+        return initial_surface(self.params, self.grid, surface, alpha, fill)
+
+    def _kept(self, steps):
+        """Which of ``steps`` steps to keep: ``frames`` spread over a full rotation, and the last."""
+        spread = np.linspace(0, steps - 1, self.frames).round() if steps >= self.params.steps_per_rotation else ()
+        return np.unique(np.concatenate([np.asarray(spread, dtype=np.int64), [steps - 1]]))
+
+    def advance(self, h, phases, alphas, w2g, record=True):
+        """Relax ``h`` through the steps; returns ``(StepStats, kept step indices)``."""
+        kept = self._kept(len(phases)) if record else np.empty(0, dtype=np.int64)
+        stats = self._stepper.advance(
+            h, self.params, self.grid, phases, alphas, w2g=w2g, frame_steps=kept, state=self._state
+        )
+        return stats, kept
+
+    def new_window(self):
+        return SurfaceWindow(self.params.steps_per_rotation, self.params.kink_rotations)
+
+    def window_from_arrays(self, arrays):
+        names = ("h_min", "h_max", "frames", "phase", "alpha", "rpm")
+        return SurfaceWindow(
+            self.params.steps_per_rotation,
+            self.params.kink_rotations,
+            *(arrays[k] for k in names),
+            rounds=int(arrays["rounds"]),
+            regions=deque(arrays["regions"], maxlen=self.params.kink_rotations),
+        )
+
+    def kernel_arrays(self):
+        return self._state.arrays()
+
+    def restore_kernel(self, arrays):
+        self._state.restore(arrays)
+
+    def region(self, window):
+        """The fluid-like region around the axis in the window's last rotation."""
+        g = self.grid
+        # A cell that moved by less than the threshold's share of a cell in a rotation only creeps (the
+        # projection rule leaves bonds at their bounds, which the turning band nudges: docs/model.md).
+        threshold = self.params.fluid_threshold
+        fluid = kinks.fluid_between(window.h_min, window.h_max, threshold, g.mask, floor=threshold * g.dR)
+        return kinks2d.axis_region(fluid, g.x, g.y, g.mask)
+
+    def push(self, window, observed, phase, alpha, rpm):
+        """Push a batch into ``window``; after a full rotation, record its fluid-like region too."""
+        window.push(observed, phase, alpha, rpm)
+        if phase.shape[0] >= window.size:
+            window.regions.append(self.region(window))
+
+    def persistent(self, window):
+        """The sand fluid-like in each rotation of the window (the kink's region), around the axis."""
+        g = self.grid
+        if not window.regions:
+            return np.zeros_like(g.mask)
+        return kinks2d.persistent_region(window.regions, g.x, g.y, g.mask)
+
+    def circle(self, region):
+        """``(radius, circle)``: 0 when ``region`` is empty (no kink), nan when it fills the container (no border)."""
+        if not region.any():
+            return 0.0, None
+        circle = kinks2d.region_kink(region, self.grid.mask, self.grid.x, self.grid.y)
+        return (np.nan, None) if circle is None else (circle.radius, circle)
+
+    def rotation_kink(self, window):
+        """The kink's circle after a full rotation; also the circle of that rotation's region alone."""
+        radius, circle = self.circle(self.persistent(window))
+        single, one = self.circle(window.regions[-1])
+        return {
+            "radius": float(radius),
+            "residual": float("nan") if circle is None else circle.residual,
+            "radius_single": float(single),
+            "residual_single": float("nan") if one is None else one.residual,
+            "rounds_max": window.rounds,
+        }
+
+    def kinks_at_end(self, window):
+        radius, _ = self.circle(self.persistent(window))
+        return [kinks.Kink(float(radius), 0, "border", float("nan"))] if radius > 0 else []
+
+    def segment_end(self, window):
+        """The end of a segment: its kink, surface and the kink's fluid-like region."""
+        return end_record(
+            window,
+            self.kinks_at_end(window),
+            h_last=window.h_last.copy(),
+            persistent=self.persistent(window).astype(np.int8),
+        )
+
+    def dataset_variables(self, trace, schedule, to_R):
+        """The surface's variables: the last rotation's frames, the fluid-like region, the kink's circle."""
+        import xarray as xr
+
+        g, last = self.grid, trace.window
+        outside = ~g.mask
+        length = {"units": "m" if schedule.physical else "g/omega^2"}
+        fluid = self.persistent(last)
+        radius, circle = self.circle(fluid)
+        nan = float("nan")
+        x0, y0, residual, points = (
+            (circle.x0, circle.y0, circle.residual, circle.n_points) if circle else (nan, nan, nan, 0)
+        )
+        masked = lambda a: np.where(outside, np.nan, a)  # noqa: E731
+        scalar = lambda value, **attrs: xr.DataArray(value, attrs=attrs)  # noqa: E731
+        window = len(last.regions)
+        extra = trace.history_extra
+        data = {
+            "h": (("step", "y", "x"), masked(last.frames), {"long_name": "surface height (kept steps)", **length}),
+            "h_initial": (("y", "x"), masked(trace.h_initial), {"long_name": "surface before spinning", **length}),
+            "height_range": (
+                ("y", "x"),
+                masked(last.h_max - last.h_min),
+                {"long_name": "height range over the last rotation", **length},
+            ),
+            "fluid": (
+                ("y", "x"),
+                fluid.astype(np.int8),
+                {"long_name": f"fluid-like in each of the last {window} rotations, around the axis"},
+            ),
+            "fluid_rotations": (
+                ("y", "x"),
+                np.sum(list(last.regions), axis=0, dtype=np.int16) if window else np.zeros(g.mask.shape, np.int16),
+                {"long_name": f"rotations of the last {window} in which the cell was fluid-like"},
+            ),
+            "mask": (("y", "x"), g.mask.astype(np.int8), {"long_name": "inside the container"}),
+            "R_k": scalar(
+                radius * to_R, long_name="kink radius r_k omega^2/g: the circle fitted to its border", units="1"
+            ),
+            "kink_x0": scalar(x0, long_name="centre of the kink's circle, from the axis", **length),
+            "kink_y0": scalar(y0, long_name="centre of the kink's circle, from the axis", **length),
+            "kink_residual": scalar(residual, long_name="relative rms residual of the kink's circle", units="1"),
+            "kink_points": scalar(points, long_name="border points the circle was fitted to"),
+            "residual_history": (
+                "rotation",
+                np.array([e["residual"] for e in extra]),
+                {"long_name": "relative rms residual of the kink's circle after each rotation", "units": "1"},
+            ),
+            "R_k_single": (
+                "rotation",
+                np.array([e["radius_single"] for e in extra]) * np.asarray(trace.history_to_R),
+                {
+                    "long_name": "radius r omega^2/g of the circle of each rotation's fluid-like region alone",
+                    "units": "1",
+                },
+            ),
+            "rounds_max": (
+                "rotation",
+                np.array([e["rounds_max"] for e in extra], dtype=np.int64),
+                {"long_name": "most relaxation rounds of one step"},
+            ),
+            "h_end": (
+                ("segment", "y", "x"),
+                np.stack([masked(e["h_last"]) for e in trace.ends]),
+                {"long_name": "surface at the end of each segment", **length},
+            ),
+            "fluid_end": (
+                ("segment", "y", "x"),
+                np.stack([e["persistent"] for e in trace.ends]),
+                {"long_name": "the kink's fluid-like region at the end of each segment"},
+            ),
+        }
+        if schedule.physical:
+            data["r_k"] = scalar(radius, long_name="r k (kink radius)", units="m")
+        coords = {
+            "x": ("x", g.x, {"long_name": "x in the bucket's frame, from the axis", **length}),
+            "y": ("y", g.y, {"long_name": "y in the bucket's frame, from the axis", **length}),
+        }
+        mass0 = trace.h_initial[g.mask].sum()
+        attrs = {
+            "mass_drift": float((last.h_last[g.mask].sum() - mass0) / mass0) if mass0 else 0.0,
+            "kink_window": window,
+            "kink": "none" if circle is None else "circle",
+            "conventions": "phase 90 deg puts +x highest; the bucket turns anticlockwise seen from above",
+        }
+        return data, coords, attrs
