@@ -105,18 +105,8 @@ def _cells(params):
     physical = hasattr(params, "radius_cm")
     spacing_name = "dr_mm" if physical else "dR"
     default = type(params)()
-    across = params.geometry.size / params.spacing
-    if params.dimensions == 1:
-        cells = across + 1.0
-        size_name = "radius_cm" if physical else "R_max"
-    else:
-        geometry = params.geometry
-        if geometry.shape == "disk":
-            cells = (across + 3.0) * (across + 3.0)  # not **, which raises on overflow
-            size_name = "radius_cm" if physical else "R_max"
-        else:
-            cells = (geometry.width / params.spacing + 2.0) * (geometry.height / params.spacing + 2.0)
-            size_name = "box"
+    cells = params.geometry.cell_estimate(params.spacing)
+    size_name = "box" if getattr(params, "box", None) is not None else ("radius_cm" if physical else "R_max")
     finer = default.spacing / params.spacing
     larger = params.geometry.size / default.geometry.size
     return cells, size_name, spacing_name, larger, finer
@@ -125,7 +115,6 @@ def _cells(params):
 def estimate(params, schedule=None, frames=0):
     """The :class:`Need` of a run of ``params`` through ``schedule`` (default: ``params``' own rotations)."""
     cells, size_name, spacing_name, larger, finer = _cells(params)
-    spr = params.steps_per_rotation
     if schedule is None:
         rotations = float(getattr(params, "max_rotations", 0)) + float(getattr(params, "tilt_rotations", 0))
         segments = 2
@@ -135,14 +124,9 @@ def estimate(params, schedule=None, frames=0):
         segments = len(schedule.segments)
         longest = max(schedule.segments, key=lambda s: s.rotations)
         rotations_name, rotations_value = "rotations", longest.rotations
-    if params.dimensions == 1:
-        grid = DIAMETER_CELL_STEP * cells * spr
-        detail = f"{cells:.0f} cells × {spr} steps a rotation"
-        steps_ratio = spr / type(params)().steps_per_rotation
-    else:
-        grid = (SURFACE_CELL + 8.0 * (frames + 1)) * cells
-        detail = f"{cells:.0f} cells" + (f" and {frames} frames" if frames else "")
-        steps_ratio = 0.0  # the whole surface keeps frames, not every step
+    from .models.base import model_class
+
+    grid, detail, steps_ratio = model_class(params).grid_memory(params, cells, frames)
     parts = {
         "grid": grid,
         "rotations": ROTATION * rotations,

@@ -513,27 +513,12 @@ def _run2d(args):
 
 def _run_text(out):
     """The summary of a run, 1D or 2D, as a few lines of text."""
-    cm = "r_k_cm" in out
-    if cm and out["kink_outside_container"]:
+    from .models.base import model_class
+
+    if out.get("kink_outside_container"):
         head = f"outside the container, R_k = {_fmt(out['R_k'])} at {out['rpm']:g} rpm"
-    elif out["model"] == "2d":
-        if out["kink"] == "none":
-            head = "no kink: the axis is solid-like"
-        else:
-            x0, y0 = out["kink_centre"]
-            size = (
-                f"r_k = {_fmt(out['r_k_cm'])} cm, R_k = {_fmt(out['R_k'])} at {out['rpm']:g} rpm"
-                if cm
-                else (f"R_k = {_fmt(out['R_k'])}")
-            )
-            head = (
-                f"kink circle {size} centred at ({x0:.3g}, {y0:.3g}), residual {100 * out['kink_residual']:.1f} % "
-                f"(sand fluid-like in each of the last {out['kink_window']} rotations)"
-            )
-    elif cm:
-        head = f"r_k = {_fmt(out['r_k_cm'])} cm, R_k = {_fmt(out['R_k'])} at {out['rpm']:g} rpm"
     else:
-        head = f"R_k = {_fmt(out['R_k'])} (left {_fmt(out['R_k_left'])}, right {_fmt(out['R_k_right'])})"
+        head = model_class(out["model"]).describe(out)
     lines = [
         f"{head}, R_c = {out['R_c']:.4f}, R_c_phi = {out['R_c_phi']:.4f}, "
         f"{out['rotations']} rotations, steady: {out['steady']}"

@@ -21,11 +21,6 @@ from ._version import __version__
 from .models.base import end_kinks
 from .params.units import omega_squared_over_g
 
-#: The model's description, by its dimensions.
-MODELS = {
-    1: "1D cellular automaton of Yoon, Eom, Lee and Yu, PRL 82, 4639 (1999)",
-    2: "2D surface automaton (Coulomb's cone per bond) after Yoon, Eom, Lee and Yu, PRL 82, 4639 (1999)",
-}
 CONVENTIONS = "phase 90 deg puts the R > 0 end highest; R < 0 is azimuth phase + 180 deg"
 
 
@@ -103,7 +98,7 @@ def build_dataset(model, schedule, trace):
         "spacing": params.spacing,
         "dimensions": params.dimensions,
         "sandspin_version": __version__,
-        "model": MODELS[params.dimensions],
+        "model": model.description,
         "dphi_rad": 2.0 * math.pi / params.steps_per_rotation,
         "conventions": CONVENTIONS,
         **model_attrs,

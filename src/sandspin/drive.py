@@ -39,7 +39,7 @@ from . import protocols
 from ._io import atomic_path
 from ._validate import ParameterError
 from ._version import __version__
-from .models.base import model_for
+from .models.base import model_class, model_for
 from .params.units import CM, omega_squared_over_g
 
 
@@ -93,7 +93,7 @@ def schedule_for(params):
     when the kink is steady, docs/model.md).
     """
     schedule = protocols.for_params(params)
-    if params.dimensions == 1:
+    if model_class(params).until_steady:
         return schedule
     *prep, last = schedule.segments
     return protocols.Schedule(

@@ -35,7 +35,8 @@ from ._io import atomic_path, check_output, free_space, remove_after, remove_sta
 from ._validate import ParameterError
 from .dataset import build_dataset
 from .drive import drive, is_steady, schedule_for
-from .models.base import model_for
+from .models.base import model_class, model_for
+from .models.outputs import json_number
 from .params import ExperimentParams, RunParams
 from .params.units import omega_squared_over_g
 
@@ -194,33 +195,20 @@ def summary(ds):
 
     Every run gives ``R_k``, ``R_c``, ``R_c_phi``, the rotations, whether the
     kink was steady, and ``kinks``: one entry per circle or one-sided kink
-    at the end of the run, outermost first. 1D runs add each side's kink and
-    slope break; 2D runs the kink circle's centre and residual, the kink's
+    at the end of the run, outermost first. Each model adds what its
+    ``OUTPUTS`` mark for the summary and its own ``summary(ds)``
+    (:mod:`sandspin.models.outputs`): the 1D model each side's kink and slope
+    break, the 2D model the kink circle's centre and residual, the kink's
     window and the mass drift. Physical runs add ``r_k_cm``, ``rpm``, the
     bucket and material, and ``kink_outside_container`` (the fluid region
     reaches the wall, so no kink radius can be given there).
     """
-    two_d = int(ds.attrs.get("dimensions", 1)) == 2
-    out = {"model": "2d" if two_d else "1d"}
+    model = model_class(ds)
+    outputs = [o for o in model.OUTPUTS if o.summary and o.in_run(is_physical(ds))]
+    out = {"model": model.key}
     out.update({k: json_number(ds[k]) for k in ("R_k", "R_c", "R_c_phi")})
-    if two_d:
-        out.update(
-            kink=str(ds.attrs["kink"]),
-            kink_centre=[json_number(ds.kink_x0), json_number(ds.kink_y0)] if ds.attrs["kink"] != "none" else None,
-            kink_residual=json_number(ds.kink_residual),
-            kink_window=int(ds.attrs["kink_window"]),
-            container="disk" if ds.attrs["box"] == "none" else "rectangle",
-            mass_drift=json_number(ds.attrs["mass_drift"]),
-            fluid_fraction=json_number(ds.fluid.sum() / ds["mask"].sum()),
-            R_k_history=[json_number(v) for v in ds.R_k_history.values],
-        )
-    else:
-        out.update(
-            R_k_left=json_number(ds.R_k_left),
-            R_k_right=json_number(ds.R_k_right),
-            break_R_left=json_number(ds.break_R_left),
-            break_R_right=json_number(ds.break_R_right),
-        )
+    out.update({o.name: json_number(ds[o.name]) for o in outputs if o.units != "m"})
+    out.update(model.summary(ds))
     out.update(
         rotations=int(ds.attrs["rotations"]),
         total_rotations=int(ds.attrs["total_rotations"]),
@@ -235,21 +223,22 @@ def summary(ds):
         out["init"] = str(ds.attrs["init"])
     if is_physical(ds):
         cm = lambda x: None if x is None else 100.0 * x  # noqa: E731
-        if two_d:
-            outside = bool(np.isnan(float(ds.R_k)))
-        else:
-            outside = bool(np.isnan(float(ds.R_k_left)) or np.isnan(float(ds.R_k_right)))
-            out.update(r_k_left_cm=cm(json_number(ds.r_k_left)), r_k_right_cm=cm(json_number(ds.r_k_right)))
+        out.update({f"{o.name}_cm": cm(json_number(ds[o.name])) for o in outputs if o.units == "m"})
         out.update(
             r_k_cm=cm(json_number(ds.r_k)),
             rpm=float(ds.rpm.values[-1]),
             radius_cm=float(ds.attrs["radius_cm"]),
             dr_mm=float(ds.attrs["dr_mm"]),
             material=str(ds.attrs["material"]),
-            kink_outside_container=outside,
+            kink_outside_container=kink_outside_container(ds),
         )
     out["kinks"] = kink_list(ds)
     return out
+
+
+def kink_outside_container(ds):
+    """Whether the fluid-like region of run ``ds`` reaches the wall: a kink radius its model declares is missing."""
+    return any(bool(np.isnan(float(ds[o.name]))) for o in model_class(ds).OUTPUTS if o.kink)
 
 
 def kink_list(ds, segment=None):
@@ -281,14 +270,6 @@ def _scaled(x, scale):
     return None if x is None else x * scale
 
 
-def json_number(x):
-    """``x`` as a float for JSON, ``None`` where it is missing (``None``, nan or ±inf)."""
-    if x is None:
-        return None
-    x = float(x)
-    return x if math.isfinite(x) else None
-
-
 def save(ds, path):
     """Write ``ds`` to NetCDF atomically and flushed to disk: a failed write leaves no file behind.
 
@@ -303,4 +284,15 @@ def save(ds, path):
         raise OSError(f"cannot write {os.fspath(path)!r}: {err} ({free_space(path)} free on its disk)") from err
 
 
-__all__ = ["run", "save", "summary", "concentric", "kink_list", "is_steady", "is_physical", "schedule_for"]
+__all__ = [
+    "run",
+    "save",
+    "summary",
+    "concentric",
+    "kink_list",
+    "kink_outside_container",
+    "is_steady",
+    "is_physical",
+    "json_number",
+    "schedule_for",
+]

@@ -70,17 +70,6 @@ RESULTS = {
     "rotations": ("i4", -1, {"long_name": "rotations of the last segment"}),
     "steady": ("i1", -1, {"long_name": "kink steady at the end (1) or not (0)"}),
 }
-#: What each point of a 1D sweep adds: both sides' kinks.
-LINE_RESULTS = {
-    "R_k_left": ("f8", np.nan, {"long_name": "kink radius on the R < 0 side", "units": "1"}),
-    "R_k_right": ("f8", np.nan, {"long_name": "kink radius on the R > 0 side", "units": "1"}),
-}
-#: What each point of a 2D sweep adds: the kink circle's centre and residual.
-SURFACE_RESULTS = {
-    "kink_x0": ("f8", np.nan, {"long_name": "centre of the kink's circle, from the axis (run's length unit)"}),
-    "kink_y0": ("f8", np.nan, {"long_name": "centre of the kink's circle, from the axis (run's length unit)"}),
-    "kink_residual": ("f8", np.nan, {"long_name": "relative rms residual of the kink's circle", "units": "1"}),
-}
 PHYSICAL_RESULTS = {
     "r_k": ("f8", np.nan, {"long_name": "kink radius (1D: mean of both sides)", "units": "m"}),
     "kink_outside_container": ("i1", -1, {"long_name": "the fluid region reaches the wall (1)"}),
@@ -364,27 +353,35 @@ def _one_line(err):
 
 def run_point(spec, point):
     """Run one point of ``spec`` and return ``(index, results)``."""
-    from .simulate import run
+    from .simulate import kink_outside_container, run
 
     params, schedule = _build(spec, point)
     ds = run(params, schedule)
-    line = spec.get("dimensions", 1) == 1
-    names = ("R_k", "R_c", "R_c_phi", *(LINE_RESULTS if line else SURFACE_RESULTS))
+    names = ("R_k", "R_c", "R_c_phi", *_model_results(spec))
     out = {name: float(ds[name]) for name in names}
     out["rotations"] = int(ds.attrs["rotations"])
     out["steady"] = int(ds.attrs["steady"])
     if spec["kind"] == "physical":
         out["r_k"] = float(ds.r_k)
-        outside = (ds.r_k_left.isnull() or ds.r_k_right.isnull()) if line else ds.r_k.isnull()
-        out["kink_outside_container"] = int(bool(outside))
+        out["kink_outside_container"] = int(kink_outside_container(ds))
     if spec["profiles"]:
         out["h_final"] = ds.h.values[-1].copy()
     return point[0], out
 
 
+def _model_results(spec):
+    """What each point of ``spec`` adds for its model: the outputs the model marks for a sweep
+    (:mod:`sandspin.models.outputs`; 1D: both sides' kinks, 2D: the kink circle's centre and residual)."""
+    from .models.base import model_class
+
+    physical = spec["kind"] == "physical"
+    outputs = model_class(spec.get("dimensions", 1)).OUTPUTS
+    return {o.name: ("f8", np.nan, o.attrs(physical)) for o in outputs if o.sweep and o.in_run(physical)}
+
+
 def _variables(spec):
     out = dict(RESULTS)
-    out.update(LINE_RESULTS if spec.get("dimensions", 1) == 1 else SURFACE_RESULTS)
+    out.update(_model_results(spec))
     if spec["kind"] == "physical":
         out.update(PHYSICAL_RESULTS)
     return out

@@ -79,13 +79,9 @@ def plot_hysteresis(ds):
 
 def _profiles(ds):
     """``(x, h_end, fluid_end)`` along the diameter, or along the row y = 0 of the whole surface (inside only)."""
-    if int(ds.attrs.get("dimensions", 1)) == 1:
-        x = (ds.r if is_physical(ds) else ds.R).values
-        return x, ds.h_end.values, ds.fluid_end.values.astype(bool)
-    row = int(np.argmin(np.abs(ds.y.values)))
-    inside = ds["mask"].values[row].astype(bool)
-    h = ds.h_end.values[:, row, inside]
-    return ds.x.values[inside], h, ds.fluid_end.values[:, row, inside].astype(bool)
+    from ..models.base import model_class
+
+    return model_class(ds).end_profiles(ds)
 
 
 def _segment_title(ds, index):

@@ -32,8 +32,21 @@ class Window(Protocol):
     (radians), tilts (degrees) and rates; ``new_segment`` is called when a
     segment starts; ``arrays`` and the model's ``window_from_arrays`` carry
     it through a checkpoint. What a result keeps of a segment's end is the
-    model's ``segment_end``, not the window.
+    model's ``segment_end``, not the window. The driver and the dataset read
+    the attributes below; anything else a window holds is its model's own.
     """
+
+    #: Steps of a full rotation.
+    size: int
+    #: Phase (radians), tilt (degrees) and rate (rpm, nan in a dimensionless run) of each step kept, oldest
+    #: first: every step of the last rotation (1D) or the kept frames (2D), the last one the newest step.
+    phase: np.ndarray
+    alpha: np.ndarray
+    rpm: np.ndarray
+
+    @property
+    def h_last(self) -> np.ndarray:
+        """The surface after the newest step."""
 
     def push(self, observed, phase, alpha, rpm): ...
 
@@ -53,6 +66,18 @@ class SurfaceModel(Protocol):
     params: object
     geometry: object
     min_rotations: int  # fewest rotations of a segment before its kink may be called steady
+    #: 1 (a diameter) or 2 (the whole surface): the ``dimensions`` of its parameters and its datasets.
+    dimensions: int
+    #: What a summary calls the model (``"1d"``, ``"2d"``).
+    key: str
+    #: The ``model`` attribute of a run's dataset.
+    description: str
+    #: Whether a segment of the schedule may end once the kink is steady (else it turns all its rotations).
+    until_steady: bool
+    #: Whether a sweep may store each point's final surface.
+    sweep_profiles: bool
+    #: The variables of the model's part of a dataset, and who reads them (:mod:`sandspin.models.outputs`).
+    OUTPUTS: tuple
 
     def initial(self, surface: str, alpha: float, fill: float) -> np.ndarray:
         """The surface before spinning: ``"level"`` (tilted at rest by ``alpha``) or ``"cone"``."""
@@ -134,18 +159,36 @@ def surface_of_init(init):
     return SURFACE_OF_INIT[init]
 
 
+#: Where each model's class lives, by its dimensions (the ``dimensions`` of its parameters and its datasets).
+_MODELS = {1: "sandspin.models.diameter.model:DiameterModel", 2: "sandspin.models.surface.model:RasterModel"}
+
+
+def model_class(which):
+    """The class of a model: ``which`` is its parameters, a run's Dataset (its ``dimensions`` attribute), the
+    ``model`` a summary gives (``"1d"``, ``"2d"``) or the dimensions themselves.
+
+    Examples
+    --------
+    >>> from sandspin.params import SurfaceParams
+    >>> model_class(SurfaceParams()).__name__, model_class("1d").__name__
+    ('RasterModel', 'DiameterModel')
+    """
+    import importlib
+
+    if isinstance(which, str):
+        dimensions = int(which.removesuffix("d"))
+    elif hasattr(which, "attrs") and not hasattr(which, "dimensions"):  # a Dataset (datasets before 0.2: 1D)
+        dimensions = int(which.attrs.get("dimensions", 1))
+    else:
+        dimensions = getattr(which, "dimensions", which)
+    module, name = _MODELS[dimensions].split(":")
+    return getattr(importlib.import_module(module), name)
+
+
 def model_for(params, frames=0):
     """The surface model of ``params``: a :class:`DiameterModel` (1D) or a :class:`RasterModel` (2D).
 
-    ``frames`` (2D only): surfaces to keep from each rotation, evenly spaced
-    (for animations); the last step's is always kept.
+    ``frames``: surfaces to keep from each rotation, evenly spaced (for animations); the last step's is always
+    kept. The 1D model keeps every step, so it takes none.
     """
-    if params.dimensions == 1:
-        from .diameter.model import DiameterModel
-
-        if frames:
-            raise ValueError(f"frames = {frames!r} is not allowed for the 1D model: it keeps every step")
-        return DiameterModel(params)
-    from .surface.model import RasterModel
-
-    return RasterModel(params, frames=frames)
+    return model_class(params)(params, frames=frames)

@@ -56,6 +56,10 @@ class Diameter:
         """The same geometry with lengths multiplied by ``factor`` (e.g. cm to m)."""
         return Diameter(self.half_width * factor)
 
+    def cell_estimate(self, spacing):
+        """About how many sites a grid of ``spacing`` has, as a float (an absurd grid gives no overflow)."""
+        return self.size / spacing + 1.0
+
 
 SHAPES = ("disk", "rectangle")
 
@@ -132,6 +136,14 @@ class Container:
     def size(self):
         """The smallest distance across: the disk's diameter or the rectangle's shorter side."""
         return 2 * self.radius if self.shape == "disk" else min(self.width, self.height)
+
+    def cell_estimate(self, dR):
+        """About how many cells (the frame included) a grid of spacing ``dR`` has, as a float: an absurd grid
+        is an estimate too, not an overflow."""
+        if self.shape == "disk":
+            across = self.size / dR
+            return (across + 3.0) * (across + 3.0)  # not **, which raises on overflow
+        return (self.width / dR + 2.0) * (self.height / dR + 2.0)
 
     def cells(self, dR):
         """``(mask, x_off, y_off)`` of a grid of spacing ``dR`` (see :class:`~sandspin.models.surface.grid.Grid`).

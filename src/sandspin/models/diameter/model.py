@@ -16,7 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ... import kinks
+from ...budget import DIAMETER_CELL_STEP
 from ..base import end_record
+from ..outputs import LENGTH, SPACE, Output, text_number, variables
 from . import automaton as automaton1d
 
 _WINDOW_FIELDS = ("h", "phase", "alpha", "rpm")
@@ -51,6 +53,27 @@ class LineWindow:
         return self.h[-1]
 
 
+#: The variables of the diameter's part of a run's dataset (:mod:`sandspin.models.outputs`).
+OUTPUTS = (
+    Output("h", ("step", SPACE), "surface height during the last rotation", LENGTH),
+    Output("h_initial", (SPACE,), "surface before spinning", LENGTH),
+    Output("height_range", (SPACE,), "height range over the rotation", LENGTH),
+    Output("fluid", (SPACE,), "fluid-like site (height keeps changing)"),
+    Output("R_k", (), "kink radius r_k omega^2/g, mean of both sides", "1"),
+    Output("R_k_left", (), "kink radius on the R < 0 side", "1", summary=True, sweep=True, kink=True),
+    Output("R_k_right", (), "kink radius on the R > 0 side", "1", summary=True, sweep=True, kink=True),
+    Output("break_R_left", (), "slope break radius, R < 0 side", "1", summary=True),
+    Output("break_R_right", (), "slope break radius, R > 0 side", "1", summary=True),
+    Output("break_jump_left", (), "change of surface angle at the break", "degree"),
+    Output("break_jump_right", (), "change of surface angle at the break", "degree"),
+    Output("h_end", ("segment", SPACE), "rotation-averaged profile at the end of each segment", LENGTH),
+    Output("fluid_end", ("segment", SPACE), "fluid-like sites during the last rotation of each segment"),
+    Output("r_k", (), "r k (kink radius)", "m", physical=True),
+    Output("r_k_left", (), "r k left (kink radius)", "m", summary=True, physical=True),
+    Output("r_k_right", (), "r k right (kink radius)", "m", summary=True, physical=True),
+)
+
+
 class DiameterModel:
     """The 1D automaton along the diameter of ``params`` (:class:`~sandspin.models.base.SurfaceModel`).
 
@@ -60,8 +83,20 @@ class DiameterModel:
     """
 
     dimensions = 1
+    #: The variables of its part of a dataset (the module's :data:`OUTPUTS`).
+    OUTPUTS = OUTPUTS
+    #: What a summary calls it (``"model"``).
+    key = "1d"
+    #: The ``model`` attribute of a run's dataset.
+    description = "1D cellular automaton of Yoon, Eom, Lee and Yu, PRL 82, 4639 (1999)"
+    #: A segment of the schedule may end once the kink is steady.
+    until_steady = True
+    #: A sweep may store each point's final surface.
+    sweep_profiles = True
 
-    def __init__(self, params):
+    def __init__(self, params, frames=0):
+        if frames:
+            raise ValueError(f"frames = {frames!r} is not allowed for the 1D model: it keeps every step")
         self.params = params
         self.geometry = params.geometry
         #: Fewest rotations of a segment before its kink may be called steady.
@@ -108,63 +143,69 @@ class DiameterModel:
         fluid = kinks.fluid_map(window.h, self.params.fluid_threshold)
         return end_record(window, self.kinks_at_end(window), h_mean=window.h.mean(axis=0), fluid=fluid)
 
+    @staticmethod
+    def grid_memory(params, cells, frames):
+        """``(bytes, what, steps ratio)`` of the grid (:func:`sandspin.budget.estimate`): the last rotation is
+        kept step by step, so the steps a rotation count as much as the cells."""
+        spr = params.steps_per_rotation
+        detail = f"{cells:.0f} cells × {spr} steps a rotation"
+        return DIAMETER_CELL_STEP * cells * spr, detail, spr / type(params)().steps_per_rotation
+
+    @staticmethod
+    def summary(ds):
+        """Nothing beyond :data:`OUTPUTS` in :func:`sandspin.simulate.summary`."""
+        return {}
+
     def dataset_variables(self, trace, schedule, to_R):
-        """The profile's variables: the last rotation, its fluid map, both sides' kink and slope break."""
+        """The profile's variables (:data:`OUTPUTS`): the last rotation, its fluid map, both sides' kink and
+        slope break."""
         params, last, r = self.params, trace.window, self.radii
-        space = "r" if schedule.physical else "R"
-        length = {"units": "m" if schedule.physical else "g/omega^2"}
+        physical = schedule.physical
         fluid = kinks.fluid_map(last.h, params.fluid_threshold)
         left, right = kinks.border_radii(r, fluid)
         brk_left, brk_right = kinks.slope_breaks(r, last.h.mean(axis=0))
-        scalar = _scalar
-        data = {
-            "h": (("step", space), last.h, {"long_name": "surface height during the last rotation", **length}),
-            "h_initial": (space, trace.h_initial, {"long_name": "surface before spinning", **length}),
-            "height_range": (
-                space,
-                kinks.height_range(last.h),
-                {"long_name": "height range over the rotation", **length},
-            ),
-            "fluid": (space, fluid, {"long_name": "fluid-like site (height keeps changing)"}),
-            "R_k": scalar(
-                0.5 * (left + right) * to_R, long_name="kink radius r_k omega^2/g, mean of both sides", units="1"
-            ),
-            "R_k_left": scalar(left * to_R, long_name="kink radius on the R < 0 side", units="1"),
-            "R_k_right": scalar(right * to_R, long_name="kink radius on the R > 0 side", units="1"),
-            "break_R_left": scalar(brk_left.radius * to_R, long_name="slope break radius, R < 0 side", units="1"),
-            "break_R_right": scalar(brk_right.radius * to_R, long_name="slope break radius, R > 0 side", units="1"),
-            "break_jump_left": scalar(
-                brk_left.jump_deg, long_name="change of surface angle at the break", units="degree"
-            ),
-            "break_jump_right": scalar(
-                brk_right.jump_deg, long_name="change of surface angle at the break", units="degree"
-            ),
-            "h_end": (
-                ("segment", space),
-                np.stack([e["h_mean"] for e in trace.ends]),
-                {"long_name": "rotation-averaged profile at the end of each segment", **length},
-            ),
-            "fluid_end": (
-                ("segment", space),
-                np.stack([e["fluid"] for e in trace.ends]),
-                {"long_name": "fluid-like sites during the last rotation of each segment"},
-            ),
+        values = {
+            "h": last.h,
+            "h_initial": trace.h_initial,
+            "height_range": kinks.height_range(last.h),
+            "fluid": fluid,
+            "R_k": 0.5 * (left + right) * to_R,
+            "R_k_left": left * to_R,
+            "R_k_right": right * to_R,
+            "break_R_left": brk_left.radius * to_R,
+            "break_R_right": brk_right.radius * to_R,
+            "break_jump_left": brk_left.jump_deg,
+            "break_jump_right": brk_right.jump_deg,
+            "h_end": np.stack([e["h_mean"] for e in trace.ends]),
+            "fluid_end": np.stack([e["fluid"] for e in trace.ends]),
         }
-        if schedule.physical:
+        if physical:
+            values.update(r_k=0.5 * (left + right), r_k_left=left, r_k_right=right)
             coords = {
                 "r": ("r", r, {"long_name": "signed distance from the axis along the diameter", "units": "m"}),
                 "R": ("r", r * to_R, {"long_name": "r omega^2/g at the final omega", "units": "1"}),
             }
-            for name, value in (("r_k", 0.5 * (left + right)), ("r_k_left", left), ("r_k_right", right)):
-                data[name] = scalar(value, long_name=name.replace("_", " ") + " (kink radius)", units="m")
         else:
             coords = {
-                "R": ("R", r, {"long_name": "signed dimensionless radius r omega^2/g along the diameter", **length})
+                "R": (
+                    "R",
+                    r,
+                    {"long_name": "signed dimensionless radius r omega^2/g along the diameter", "units": "g/omega^2"},
+                )
             }
-        return data, coords, {}
+        return variables(OUTPUTS, values, physical, space=("r",) if physical else ("R",)), coords, {}
 
+    @staticmethod
+    def describe(summary):
+        """The first line of ``sandspin run``'s text: the kink on both sides (its :func:`simulate.summary`)."""
+        R_k = text_number(summary["R_k"])
+        if "r_k_cm" in summary:
+            return f"r_k = {text_number(summary['r_k_cm'])} cm, R_k = {R_k} at {summary['rpm']:g} rpm"
+        left, right = text_number(summary["R_k_left"]), text_number(summary["R_k_right"])
+        return f"R_k = {R_k} (left {left}, right {right})"
 
-def _scalar(value, **attrs):
-    import xarray as xr
-
-    return xr.DataArray(value, attrs=attrs)
+    @staticmethod
+    def end_profiles(ds):
+        """``(x, h_end, fluid_end)`` along the diameter at the end of each segment."""
+        x = ds.r if "r" in ds.coords else ds.R
+        return x.values, ds.h_end.values, ds.fluid_end.values.astype(bool)

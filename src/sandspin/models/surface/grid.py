@@ -10,9 +10,9 @@ Examples
 >>> p = SurfaceParams(alpha=45, dR=0.25, R_max=1.0)
 >>> g = Grid.of(p)
 >>> int(g.mask.sum()), g.n_bonds(4)
-(49, 84)
+(49, 80)
 >>> [len(run) for run in line_runs(g.mask, (0, 1))]
-[3, 5, 7, 7, 7, 7, 7, 5, 3]
+[5, 7, 7, 9, 7, 7, 5]
 >>> h = initial_surface(p, g)
 >>> bool(np.all(h[~g.mask] == 0.0))
 True

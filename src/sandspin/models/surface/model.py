@@ -23,7 +23,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ... import kinks, kinks2d
+from ...budget import SURFACE_CELL
 from ..base import end_record
+from ..outputs import LENGTH, Output, json_number, text_number, variables
 from .grid import Grid, initial_surface
 from .rules import rule_named
 
@@ -85,6 +87,30 @@ class SurfaceWindow:
         return self.frames[-1]
 
 
+#: The variables of the whole surface's part of a run's dataset (:mod:`sandspin.models.outputs`).
+OUTPUTS = (
+    Output("h", ("step", "y", "x"), "surface height (kept steps)", LENGTH),
+    Output("h_initial", ("y", "x"), "surface before spinning", LENGTH),
+    Output("height_range", ("y", "x"), "height range over the last rotation", LENGTH),
+    Output("fluid", ("y", "x"), "fluid-like in each of the last {window} rotations, around the axis"),
+    Output("fluid_rotations", ("y", "x"), "rotations of the last {window} in which the cell was fluid-like"),
+    Output("mask", ("y", "x"), "inside the container"),
+    Output("R_k", (), "kink radius r_k omega^2/g: the circle fitted to its border", "1", kink=True),
+    Output("kink_x0", (), "centre of the kink's circle, from the axis", LENGTH, sweep=True),
+    Output("kink_y0", (), "centre of the kink's circle, from the axis", LENGTH, sweep=True),
+    Output("kink_residual", (), "relative rms residual of the kink's circle", "1", summary=True, sweep=True),
+    Output("kink_points", (), "border points the circle was fitted to"),
+    Output("residual_history", ("rotation",), "relative rms residual of the kink's circle after each rotation", "1"),
+    Output(
+        "R_k_single", ("rotation",), "radius r omega^2/g of the circle of each rotation's fluid-like region alone", "1"
+    ),
+    Output("rounds_max", ("rotation",), "most relaxation rounds of one step"),
+    Output("h_end", ("segment", "y", "x"), "surface at the end of each segment", LENGTH),
+    Output("fluid_end", ("segment", "y", "x"), "the kink's fluid-like region at the end of each segment"),
+    Output("r_k", (), "r k (kink radius)", "m", physical=True),
+)
+
+
 class RasterModel:
     """The 2D automaton on the container of ``params`` (:class:`~sandspin.models.base.SurfaceModel`).
 
@@ -97,6 +123,15 @@ class RasterModel:
     """
 
     dimensions = 2
+    #: The variables of its part of a dataset (the module's :data:`OUTPUTS`).
+    OUTPUTS = OUTPUTS
+    #: What a summary calls it (``"model"``).
+    key = "2d"
+    #: One rotation's fluid-like region is too ragged to tell when the kink is steady: a segment turns all
+    #: its rotations (docs/model.md).
+    until_steady = False
+    #: A sweep stores no surfaces (``sandspin run`` keeps them).
+    sweep_profiles = False
 
     def __init__(self, params, frames=0):
         if isinstance(frames, bool) or not isinstance(frames, int | np.integer) or frames < 0:
@@ -199,80 +234,53 @@ class RasterModel:
             persistent=self.persistent(window).astype(np.int8),
         )
 
-    def dataset_variables(self, trace, schedule, to_R):
-        """The surface's variables: the last rotation's frames, the fluid-like region, the kink's circle."""
-        import xarray as xr
+    @property
+    def description(self):
+        """The ``model`` attribute of a run's dataset: the rule that stepped it."""
+        return rule_named(self.params.rule).description
 
+    def dataset_variables(self, trace, schedule, to_R):
+        """The surface's variables (:data:`OUTPUTS`): the last rotation's frames, the fluid-like region, the
+        kink's circle."""
         g, last = self.grid, trace.window
-        outside = ~g.mask
-        length = {"units": "m" if schedule.physical else "g/omega^2"}
+        physical = schedule.physical
+        length = {"units": "m" if physical else "g/omega^2"}
         fluid = self.persistent(last)
         radius, circle = self.circle(fluid)
         nan = float("nan")
         x0, y0, residual, points = (
             (circle.x0, circle.y0, circle.residual, circle.n_points) if circle else (nan, nan, nan, 0)
         )
+        outside = ~g.mask
         masked = lambda a: np.where(outside, np.nan, a)  # noqa: E731
-        scalar = lambda value, **attrs: xr.DataArray(value, attrs=attrs)  # noqa: E731
         window = len(last.regions)
         extra = trace.history_extra
-        data = {
-            "h": (("step", "y", "x"), masked(last.frames), {"long_name": "surface height (kept steps)", **length}),
-            "h_initial": (("y", "x"), masked(trace.h_initial), {"long_name": "surface before spinning", **length}),
-            "height_range": (
-                ("y", "x"),
-                masked(last.h_max - last.h_min),
-                {"long_name": "height range over the last rotation", **length},
-            ),
-            "fluid": (
-                ("y", "x"),
-                fluid.astype(np.int8),
-                {"long_name": f"fluid-like in each of the last {window} rotations, around the axis"},
-            ),
+        values = {
+            "h": masked(last.frames),
+            "h_initial": masked(trace.h_initial),
+            "height_range": masked(last.h_max - last.h_min),
+            "fluid": fluid.astype(np.int8),
             "fluid_rotations": (
-                ("y", "x"),
-                np.sum(list(last.regions), axis=0, dtype=np.int16) if window else np.zeros(g.mask.shape, np.int16),
-                {"long_name": f"rotations of the last {window} in which the cell was fluid-like"},
+                np.sum(list(last.regions), axis=0, dtype=np.int16) if window else np.zeros(g.mask.shape, np.int16)
             ),
-            "mask": (("y", "x"), g.mask.astype(np.int8), {"long_name": "inside the container"}),
-            "R_k": scalar(
-                radius * to_R, long_name="kink radius r_k omega^2/g: the circle fitted to its border", units="1"
-            ),
-            "kink_x0": scalar(x0, long_name="centre of the kink's circle, from the axis", **length),
-            "kink_y0": scalar(y0, long_name="centre of the kink's circle, from the axis", **length),
-            "kink_residual": scalar(residual, long_name="relative rms residual of the kink's circle", units="1"),
-            "kink_points": scalar(points, long_name="border points the circle was fitted to"),
-            "residual_history": (
-                "rotation",
-                np.array([e["residual"] for e in extra]),
-                {"long_name": "relative rms residual of the kink's circle after each rotation", "units": "1"},
-            ),
-            "R_k_single": (
-                "rotation",
-                np.array([e["radius_single"] for e in extra]) * np.asarray(trace.history_to_R),
-                {
-                    "long_name": "radius r omega^2/g of the circle of each rotation's fluid-like region alone",
-                    "units": "1",
-                },
-            ),
-            "rounds_max": (
-                "rotation",
-                np.array([e["rounds_max"] for e in extra], dtype=np.int64),
-                {"long_name": "most relaxation rounds of one step"},
-            ),
-            "h_end": (
-                ("segment", "y", "x"),
-                np.stack([masked(e["h_last"]) for e in trace.ends]),
-                {"long_name": "surface at the end of each segment", **length},
-            ),
-            "fluid_end": (
-                ("segment", "y", "x"),
-                np.stack([e["persistent"] for e in trace.ends]),
-                {"long_name": "the kink's fluid-like region at the end of each segment"},
-            ),
+            "mask": g.mask.astype(np.int8),
+            "R_k": radius * to_R,
+            "kink_x0": x0,
+            "kink_y0": y0,
+            "kink_residual": residual,
+            "kink_points": points,
+            "residual_history": np.array([e["residual"] for e in extra]),
+            "R_k_single": np.array([e["radius_single"] for e in extra]) * np.asarray(trace.history_to_R),
+            "rounds_max": np.array([e["rounds_max"] for e in extra], dtype=np.int64),
+            "h_end": np.stack([masked(e["h_last"]) for e in trace.ends]),
+            "fluid_end": np.stack([e["persistent"] for e in trace.ends]),
         }
-        if schedule.physical:
-            data["r_k"] = scalar(radius, long_name="r k (kink radius)", units="m")
+        if physical:
+            values["r_k"] = radius
+        data = variables(OUTPUTS, values, physical)
+        for name in ("fluid", "fluid_rotations"):  # the window's length is the run's
+            dims, value, attrs = data[name]
+            data[name] = (dims, value, {**attrs, "long_name": attrs["long_name"].format(window=window)})
         coords = {
             "x": ("x", g.x, {"long_name": "x in the bucket's frame, from the axis", **length}),
             "y": ("y", g.y, {"long_name": "y in the bucket's frame, from the axis", **length}),
@@ -285,3 +293,49 @@ class RasterModel:
             "conventions": "phase 90 deg puts +x highest; the bucket turns anticlockwise seen from above",
         }
         return data, coords, attrs
+
+    @staticmethod
+    def grid_memory(params, cells, frames):
+        """``(bytes, what, steps ratio)`` of the grid (:func:`sandspin.budget.estimate`): cells and kept frames,
+        not every step (ratio 0)."""
+        detail = f"{cells:.0f} cells" + (f" and {frames} frames" if frames else "")
+        return (SURFACE_CELL + 8.0 * (frames + 1)) * cells, detail, 0.0
+
+    @staticmethod
+    def summary(ds):
+        """The whole surface's part of :func:`sandspin.simulate.summary` beyond :data:`OUTPUTS`: the circle, its
+        window, the container, the mass drift, the fluid-like share and the history."""
+        circle = ds.attrs["kink"] != "none"
+        return {
+            "kink": str(ds.attrs["kink"]),
+            "kink_centre": [json_number(ds.kink_x0), json_number(ds.kink_y0)] if circle else None,
+            "kink_window": int(ds.attrs["kink_window"]),
+            "container": "disk" if ds.attrs["box"] == "none" else "rectangle",
+            "mass_drift": json_number(ds.attrs["mass_drift"]),
+            "fluid_fraction": json_number(ds.fluid.sum() / ds["mask"].sum()),
+            "R_k_history": [json_number(v) for v in ds.R_k_history.values],
+        }
+
+    @staticmethod
+    def describe(summary):
+        """The first line of ``sandspin run``'s text: the kink's circle, or that there is none."""
+        if summary["kink"] == "none":
+            return "no kink: the axis is solid-like"
+        x0, y0 = summary["kink_centre"]
+        R_k = text_number(summary["R_k"])
+        size = (
+            f"r_k = {text_number(summary['r_k_cm'])} cm, R_k = {R_k} at {summary['rpm']:g} rpm"
+            if "r_k_cm" in summary
+            else f"R_k = {R_k}"
+        )
+        return (
+            f"kink circle {size} centred at ({x0:.3g}, {y0:.3g}), residual {100 * summary['kink_residual']:.1f} % "
+            f"(sand fluid-like in each of the last {summary['kink_window']} rotations)"
+        )
+
+    @staticmethod
+    def end_profiles(ds):
+        """``(x, h_end, fluid_end)`` along the row y = 0 at the end of each segment, inside the container only."""
+        row = int(np.argmin(np.abs(ds.y.values)))
+        inside = ds["mask"].values[row].astype(bool)
+        return ds.x.values[inside], ds.h_end.values[:, row, inside], ds.fluid_end.values[:, row, inside].astype(bool)
