@@ -454,11 +454,29 @@ PROTOCOLS = {
 }
 
 
+def preparation(alpha=None, rpm=None, init="tilt", tilt_rotations=None, rotations=None):
+    """The schedule of a preparation of Fig. 5 (``init``: ``"tilt"`` or ``"spin-then-tilt"``) at ``rpm``
+    (``None``: dimensionless); the tilt and the rotations left out take :class:`~sandspin.params.RunParams`'
+    defaults.
+
+    >>> [seg.change for seg in preparation(50, 230, "spin-then-tilt").segments]
+    ['hold', 'ramp', 'hold']
+    """
+    from .params import INIT_CHOICES, RunParams
+
+    check_choice("init", init, INIT_CHOICES)
+    defaults = RunParams()
+    alpha = defaults.alpha if alpha is None else alpha
+    rotations = defaults.max_rotations if rotations is None else rotations
+    if init == "tilt":
+        return tilt_then_spin(alpha, rpm, rotations)
+    tilt_rotations = defaults.tilt_rotations if tilt_rotations is None else tilt_rotations
+    return spin_then_tilt(alpha, rpm, tilt_rotations, rotations)
+
+
 def for_params(params):
     """The dimensionless schedule of a :class:`~sandspin.params.RunParams` run."""
-    if params.init == "tilt":
-        return tilt_then_spin(params.alpha, None, params.max_rotations)
-    return spin_then_tilt(params.alpha, None, params.tilt_rotations, params.max_rotations)
+    return preparation(params.alpha, None, params.init, params.tilt_rotations, params.max_rotations)
 
 
 def ready_made(name, **options):

@@ -47,17 +47,13 @@ import numpy as np
 import xarray as xr
 
 from . import protocols
-from ._validate import ParameterError, check_bool, check_choice, check_int, check_string
+from ._validate import ParameterError, check_bool, check_int, check_string
 from ._version import __version__
-from .params import INIT_CHOICES, ExperimentParams, RunParams, SurfaceExperimentParams, SurfaceParams
+from .params import ExperimentParams, RunParams, params_class
 
-#: The parameter class of a point, by (physical units?, dimensions of the model).
-PARAMS = {
-    (False, 1): RunParams,
-    (True, 1): ExperimentParams,
-    (False, 2): SurfaceParams,
-    (True, 2): SurfaceExperimentParams,
-}
+#: The parameter class of a point, by (physical units?, dimensions of the model): an alias of
+#: :func:`sandspin.params.params_class`'s table, kept for earlier callers.
+PARAMS = {key: params_class(*key) for key in ((False, 1), (True, 1), (False, 2), (True, 2))}
 
 #: Parameters of a physical sweep that belong to the schedule, not to the bucket.
 SCHEDULE_KEYS = ("alpha", "rpm", "init", "max_rotations", "tilt_rotations")
@@ -261,7 +257,7 @@ def _spec(grid, base, fixed, profiles, max_points=MAX_POINTS):
             "rpm is missing: a sweep in physical units needs rpm, swept or fixed", "rpm", None, "swept or fixed"
         )
     dimensions = base.dimensions
-    allowed = {f.name for f in fields(PARAMS[physical, dimensions])} | (set(SCHEDULE_KEYS) if physical else set())
+    allowed = {f.name for f in fields(params_class(physical, dimensions))} | (set(SCHEDULE_KEYS) if physical else set())
     for name in [*grid, *fixed]:
         if name not in allowed:
             hint = "it belongs to runs in physical units: give rpm" if not physical else "give dr_mm and radius_cm"
@@ -316,20 +312,16 @@ def _build(spec, point):
     values = {**spec["fixed"], **point[1]}
     dimensions = spec.get("dimensions", 1)
     if spec["kind"] == "dimensionless":
-        return PARAMS[False, dimensions].from_attrs({**spec["base"], **values}), None
+        return params_class(False, dimensions).from_attrs({**spec["base"], **values}), None
     bucket = {k: v for k, v in values.items() if k not in SCHEDULE_KEYS}
     if "material" in bucket:  # each material brings its own angles, unless the grid gives them
         for angle in ("theta_f", "theta_start", "theta_stop"):
             bucket.setdefault(angle, None)
-    params = PARAMS[True, dimensions].from_attrs({**spec["base"], **bucket})
-    check_choice("init", values.get("init", "tilt"), INIT_CHOICES)
-    alpha = float(values.get("alpha", RunParams().alpha))
-    rotations = int(values.get("max_rotations", RunParams().max_rotations))
-    if values.get("init", "tilt") == "spin-then-tilt":
-        tilt = int(values.get("tilt_rotations", RunParams().tilt_rotations))
-        schedule = protocols.spin_then_tilt(alpha, values["rpm"], tilt, rotations)
-    else:
-        schedule = protocols.tilt_then_spin(alpha, values["rpm"], rotations)
+    params = params_class(True, dimensions).from_attrs({**spec["base"], **bucket})
+    preparation = {k: values.get(k) for k in ("alpha", "tilt_rotations")}
+    schedule = protocols.preparation(
+        rpm=values["rpm"], init=values.get("init", "tilt"), rotations=values.get("max_rotations"), **preparation
+    )
     return params, schedule
 
 

@@ -4,7 +4,8 @@
 module             holds
 =================  ==========================================================
 :mod:`.options`    :class:`ModelOptions` (every model), :class:`SurfaceOptions` (2D)
-:mod:`.runs`       the four run classes: 1D or 2D, dimensionless or physical
+:mod:`.runs`       the four run classes: 1D or 2D, dimensionless or physical (:func:`params_class`)
+:mod:`.metadata`   what each parameter says of itself (help, unit, flag, ...), for the command line
 :mod:`.geometry`   :class:`Diameter` and :class:`Container` (disk, rectangle, axis)
 :mod:`.units`      g, cm, mm, ``ω²/g`` of a rate in rpm
 =================  ==========================================================
@@ -12,13 +13,22 @@ module             holds
 
 from .geometry import Container, Diameter
 from .options import BACKWARD_CHOICES, INIT_CHOICES, NEIGHBOURS, ModelOptions, SurfaceOptions
-from .runs import ExperimentParams, RunParams, SurfaceExperimentParams, SurfaceParams
+from .runs import (
+    RUN_CLASSES,
+    ExperimentParams,
+    RunParams,
+    SurfaceExperimentParams,
+    SurfaceParams,
+    material_angles,
+    params_class,
+)
 from .units import STANDARD_GRAVITY, omega_squared_over_g
 
 __all__ = [
     "BACKWARD_CHOICES",
     "INIT_CHOICES",
     "NEIGHBOURS",
+    "RUN_CLASSES",
     "STANDARD_GRAVITY",
     "Container",
     "Diameter",
@@ -28,7 +38,9 @@ __all__ = [
     "SurfaceExperimentParams",
     "SurfaceOptions",
     "SurfaceParams",
+    "material_angles",
     "omega_squared_over_g",
+    "params_class",
 ]
 
 

@@ -9,7 +9,7 @@ axis is, the neighbours of a cell and the stopping margin.
 
 import math
 from abc import ABC, abstractmethod
-from dataclasses import InitVar, asdict, dataclass, fields
+from dataclasses import InitVar, asdict, dataclass, field, fields
 from typing import ClassVar
 
 from .._validate import ParameterError, check_choice, check_int, check_number
@@ -66,18 +66,60 @@ class ModelOptions(ABC):
     #: 1 for the diameter (the paper's automaton), 2 for the whole surface.
     dimensions: ClassVar[int] = 1
 
-    dphi_deg: float = 0.6
-    beta: str = "radial"
-    backward: str = "front"
-    min_rotations: int = 3
-    steady_rotations: int = 3
-    steady_tol: float | None = None
-    phase0_deg: float = 90.0
-    fluid_threshold: float = 0.01
-    slope_tol: float = 1e-10
-    max_sweeps: int = 100_000
-    theta_start: float | None = None
-    theta_stop: float | None = None
+    # The metadata of each field (help, unit, flag, choices, ...) is what the command line shows and takes:
+    # sandspin.params.metadata.
+    dphi_deg: float = field(default=0.6, metadata={"help": "rotation per step", "unit": "degrees"})
+    beta: str = field(default="radial", metadata={"help": "which beta centres the band", "choices": BETA_CHOICES})
+    backward: str = field(default="front", metadata={"help": "backward propagation", "choices": BACKWARD_CHOICES})
+    min_rotations: int = field(
+        default=3, metadata={"help": "fewest rotations of a segment that runs until steady", "sweep_only": True}
+    )
+    steady_rotations: int = field(
+        default=3,
+        metadata={"help": "rotations over which the kink radius must stay within steady_tol", "sweep_only": True},
+    )
+    steady_tol: float | None = field(
+        default=None,
+        metadata={
+            "help": "allowed drift of the kink radius, in the run's length unit (physical runs: m)",
+            "default_help": "default: one grid spacing",
+            "sweep_only": True,
+        },
+    )
+    phase0_deg: float = field(
+        default=90.0,
+        metadata={"help": "phase at which the recorded diameter starts", "unit": "degrees", "sweep_only": True},
+    )
+    fluid_threshold: float = field(
+        default=0.01,
+        metadata={
+            "help": "a site is fluid-like when its height range over a rotation exceeds this share of the largest",
+            "sweep_only": True,
+        },
+    )
+    slope_tol: float = field(
+        default=1e-10, metadata={"help": "slack on the band when checking stability, slope units", "sweep_only": True}
+    )
+    max_sweeps: int = field(
+        default=100_000,
+        metadata={"help": "most relaxation sweeps of one step before the run fails", "sweep_only": True},
+    )
+    theta_start: float | None = field(
+        default=None,
+        metadata={
+            "help": "two angles: a slope topples past this angle",
+            "unit": "degrees",
+            "default_help": "default theta_f",
+        },
+    )
+    theta_stop: float | None = field(
+        default=None,
+        metadata={
+            "help": "two angles: an avalanche stops at this angle",
+            "unit": "degrees",
+            "default_help": "default theta_f",
+        },
+    )
 
     def __post_init__(self):
         self._set("dphi_deg", check_number("dphi_deg", self.dphi_deg, 0.0, 90.0, low_open=True, unit="degrees"))
@@ -261,17 +303,36 @@ class SurfaceOptions:
     #: The length of ``box`` and ``axis`` in the run's unit (physical runs give them in cm).
     box_unit: ClassVar[float] = 1.0
 
-    box: tuple | None = None
-    axis: tuple = (0.0, 0.0)
-    neighbours: int = 8
-    rule: str = "projection"
-    rule_options: object = None
+    box: tuple | None = field(
+        default=None, metadata={"help": "2D: a rectangle instead of the disk", "metavar": ("WIDTH", "HEIGHT")}
+    )
+    axis: tuple = field(
+        default=(0.0, 0.0), metadata={"help": "2D: the axis from the container's centre", "metavar": ("X", "Y")}
+    )
+    neighbours: int = field(default=8, metadata={"help": "2D: bonds per cell, 4 or 8", "choices": NEIGHBOURS})
+    rule: str = field(
+        default="projection",
+        metadata={
+            "help": "2D: projection (default): each step the nearest stable surface; bond-clip: the earlier rule",
+            "choices": lambda: tuple(_rules()),
+        },
+    )
+    rule_options: object = None  # no help: the command line gives the rule's options one by one (their metadata)
     #: Deprecated keywords (one release): the rule's options of earlier versions, now in ``rule_options``.
     line_map: InitVar[str | None] = None
     stop_margin_deg: InitVar[float | None] = None
-    sideways: bool = True
-    kink_rotations: int = 10
-    max_rounds: int = 10_000
+    sideways: bool = field(
+        default=True,
+        metadata={"help": "2D: False: each bond feels only the slope in its own vertical plane", "sweep_only": True},
+    )
+    kink_rotations: int = field(
+        default=10,
+        metadata={"help": "2D: kink: border of sand fluid-like in each of the last N rotations", "min": 1},
+    )
+    max_rounds: int = field(
+        default=10_000,
+        metadata={"help": "2D: most rounds of row and column relaxation in one step", "sweep_only": True},
+    )
 
     def _check_surface(self, radius, line_map=None, stop_margin_deg=None):
         """Validate the options; ``radius`` is the disk's (in the unit of ``box``); ``line_map`` and
@@ -334,6 +395,13 @@ class SurfaceOptions:
         options = rule_named(str(attrs.get("rule", "projection"))).options
         kw = {f.name: _from_attr(attrs[f.name]) for f in fields(options) if f.name in attrs}
         return super().from_attrs({**attrs, "rule_options": options(**kw)})
+
+
+def _rules():
+    """The registered rules (:data:`sandspin.models.surface.rules.RULES`), imported when asked."""
+    from ..models.surface.rules import RULES
+
+    return RULES
 
 
 def _rule_options_of(params, given):

@@ -31,12 +31,19 @@ sandspin._validate.ParameterError: alpha = 95 is out of range: allowed 0 <= alph
 """
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 
-from .._validate import check_choice, check_int, check_number
+from .._validate import ParameterError, check_choice, check_int, check_number
 from ..materials import MATERIALS, Material, material
 from .options import INIT_CHOICES, ModelOptions, SurfaceOptions, _replaced
 from .units import CM, MM, STANDARD_GRAVITY
+
+#: The metadata of ``theta_f``, which both the dimensionless and the physical classes declare.
+_THETA_F = {
+    "help": "angle of internal friction",
+    "unit": "degrees",
+    "default_help": "default: {default}, or the material's",
+}
 
 
 @dataclass(frozen=True)
@@ -68,14 +75,34 @@ class RunParams(ModelOptions):
         The :class:`ModelOptions`.
     """
 
-    alpha: float = 45.0
-    theta_f: float = 34.0
-    init: str = "tilt"
-    dR: float = 0.01
-    R_max: float = 4.0
-    max_rotations: int = 60
-    tilt_rotations: int = 10
-    fill: float = 4.0
+    alpha: float = field(default=45.0, metadata={"help": "tilt", "unit": "degrees", "schedule": True})
+    theta_f: float = field(default=34.0, metadata=_THETA_F)
+    init: str = field(
+        default="tilt", metadata={"help": "preparation of Fig. 5", "choices": INIT_CHOICES, "schedule": True}
+    )
+    dR: float = field(default=0.01, metadata={"help": "dimensionless runs: grid spacing of R = r omega^2/g"})
+    R_max: float = field(default=4.0, metadata={"help": "dimensionless runs: container radius"})
+    max_rotations: int = field(
+        default=60,
+        metadata={
+            "help": "most rotations until steady",
+            "default_help": "default {default}; a dimensionless 2D run turns them all",
+            "flag": ("--rotations", "--max-rotations"),  # --max-rotations: the parameter's name, as a sweep gives it
+            "min": 1,
+            "schedule": True,
+        },
+    )
+    tilt_rotations: int = field(
+        default=10,
+        metadata={
+            "help": "rotations spent tilting from 0 to alpha in preparation spin-then-tilt",
+            "schedule": True,
+            "sweep_only": True,
+        },
+    )
+    fill: float = field(
+        default=4.0, metadata={"help": "mean height of the surface above the bucket's bottom", "sweep_only": True}
+    )
 
     def __post_init__(self):
         self._set("alpha", check_number("alpha", self.alpha, 0.0, 90.0, high_open=True, unit="degrees"))
@@ -124,12 +151,28 @@ class ExperimentParams(ModelOptions):
     After validation ``material`` is a :class:`Material` and ``theta_f`` a number.
     """
 
-    radius_cm: float = 5.25
-    dr_mm: float = 0.3
-    material: str | Material = "sand"
-    theta_f: float | None = None
-    fill_cm: float = 6.0
-    g: float = STANDARD_GRAVITY
+    radius_cm: float = field(default=5.25, metadata={"help": "physical runs: container radius", "unit": "cm"})
+    dr_mm: float = field(default=0.3, metadata={"help": "physical runs: grid spacing", "unit": "mm"})
+    material: str | Material = field(
+        default="sand",
+        metadata={
+            "help": "sand, silica-gel or sugar (see: sandspin materials; default {default}; "
+            "a dimensionless run takes its angles)"
+        },
+    )
+    theta_f: float | None = field(default=None, metadata=_THETA_F)
+    fill_cm: float = field(
+        default=6.0,
+        metadata={
+            "help": "physical runs: mean height of the surface above the bottom",
+            "unit": "cm",
+            "sweep_only": True,
+        },
+    )
+    g: float = field(
+        default=STANDARD_GRAVITY,
+        metadata={"help": "physical runs: gravitational acceleration", "unit": "m/s^2", "sweep_only": True},
+    )
 
     def __post_init__(self):
         self._set("radius_cm", check_number("radius_cm", self.radius_cm, 0.0, math.inf, low_open=True, unit="cm"))
@@ -254,3 +297,49 @@ class SurfaceExperimentParams(SurfaceOptions, ExperimentParams):
     def __post_init__(self, line_map=None, stop_margin_deg=None):
         super().__post_init__()
         self._check_surface(self.radius_cm, line_map, stop_margin_deg)
+
+
+#: The four run classes, in the order the command line lists their parameters.
+RUN_CLASSES = (RunParams, ExperimentParams, SurfaceParams, SurfaceExperimentParams)
+_CLASSES = {
+    (False, 1): RunParams,
+    (True, 1): ExperimentParams,
+    (False, 2): SurfaceParams,
+    (True, 2): SurfaceExperimentParams,
+}
+
+
+def params_class(physical, model):
+    """The class of a run's parameters: in physical units or not, ``model`` ``"1d"``/``"2d"`` (or 1, 2).
+
+    >>> params_class(True, "2d").__name__, params_class(False, 1).__name__
+    ('SurfaceExperimentParams', 'RunParams')
+    """
+    dimensions = {"1d": 1, "2d": 2}.get(model, model)
+    try:
+        return _CLASSES[bool(physical), dimensions]
+    except (KeyError, TypeError):
+        raise ParameterError(
+            f"model = {model!r} is not allowed: choose 1d or 2d", "model", model, ["1d", "2d"]
+        ) from None
+
+
+def material_angles(name):
+    """The angles a material lends a dimensionless run: ``{"theta_f", "theta_start", "theta_stop"}``, degrees.
+
+    A material with one measured angle lends it as all three. One without (sugar) is refused: the run needs
+    ``--theta-f``.
+
+    >>> material_angles("dem-spheres")
+    {'theta_f': 34.5, 'theta_start': 42.6, 'theta_stop': 34.5}
+    """
+    mat = material(name)
+    if mat.theta_f is None:
+        raise ParameterError(
+            f"theta_f is required for material {mat.name!r}, which has none: give --theta-f",
+            "theta_f",
+            None,
+            "0 < theta_f < 90 (degrees)",
+        )
+    start, stop = mat.angles
+    return {"theta_f": mat.theta_f, "theta_start": start, "theta_stop": stop}
