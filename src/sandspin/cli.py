@@ -4,8 +4,11 @@ Bad input ends with a one-line message naming the parameter, exit code 2, no
 traceback and no file written; with ``--json`` the error is also one JSON
 object on standard output (``{"error", "parameter", "value", "allowed"}``).
 Options left out keep the defaults of :mod:`sandspin.params`; those that do
-not fit the run asked for are refused. Only light modules are imported here:
-each command imports what it needs, so ``sandspin --help`` starts fast.
+not fit the run asked for are refused. The run parameters' flags are made
+from their fields' metadata (:mod:`sandspin.params.metadata`): help, unit,
+flag, choices and which runs take them are declared there, once. Only light
+modules are imported here: each command imports what it needs, so
+``sandspin --help`` starts fast.
 """
 
 import argparse
@@ -23,45 +26,24 @@ from ._io import check_output
 from ._validate import ParameterError
 from ._version import __version__
 from .dem.params import DEMRun
-from .models.surface.projection.options import LINE_MAPS
 from .models.surface.rules import RULES, rule_named
 from .params import (
-    BACKWARD_CHOICES,
-    INIT_CHOICES,
-    NEIGHBOURS,
+    RUN_CLASSES,
     ExperimentParams,
+    ModelOptions,
     RunParams,
     SurfaceExperimentParams,
     SurfaceParams,
+    material_angles,
+    params_class,
 )
-from .theory import BETA_CHOICES
+from .params.metadata import parameters
 
 _DEFAULTS = RunParams()
-_BUCKET = ExperimentParams()
-_SURFACE = SurfaceParams()
-#: The parameter class of a run, by (physical units?, model).
-_PARAMS = {
-    (False, "1d"): RunParams,
-    (False, "2d"): SurfaceParams,
-    (True, "1d"): ExperimentParams,
-    (True, "2d"): SurfaceExperimentParams,
-}
 MODELS = ("1d", "2d")
 _DEM_DEFAULTS = DEMRun()
-#: Every parameter a sweep may vary: the run's, the bucket's and the rate.
-_SWEEP_PARAMETERS = list(
-    dict.fromkeys(
-        [
-            *(
-                f.name
-                for cls in (RunParams, ExperimentParams, SurfaceParams, SurfaceExperimentParams)
-                for f in fields(cls)
-            ),
-            "rpm",
-        ]
-    )
-)
-_SWEEP_PARAMETERS = [name for name in _SWEEP_PARAMETERS if name not in ("box", "axis")]  # pairs: not swept
+#: What a sweep's parameters take, in its help.
+_VALUES = "each takes start:stop:step (stop excluded), a,b,c, or one value (held fixed)"
 
 
 class UsageError(ValueError):
@@ -69,6 +51,12 @@ class UsageError(ValueError):
 
 
 class _Parser(argparse.ArgumentParser):
+    """Refuses abbreviated options (``--radius`` is not ``--radius-cm``) and raises :class:`UsageError`."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
+
     def error(self, message):
         raise UsageError(message)
 
@@ -88,99 +76,54 @@ def _count(name, low=1):
     return parse
 
 
-_rotation_count = _count("rotations")
+def add_params(p, classes, skip=()):
+    """Add to ``p`` the flag of every parameter that runs of ``classes`` take, but those named in ``skip``.
+
+    Help, type, choices and flags come from the fields' metadata (:mod:`sandspin.params.metadata`); the rules'
+    options are those of every rule registered now. Parameters only a sweep sets get no flag.
+    """
+    shared = {f.name for f in fields(ModelOptions)}
+    listed = sorted(parameters().values(), key=lambda param: (param.surface_only, param.name in shared))
+    for param in listed:  # the run's own first, then what every model shares, then the whole surface's
+        if param.name in skip or param.metadata.get("sweep_only"):
+            continue
+        if any(param.takes(cls) for cls in classes):
+            p.add_argument(*param.flags, dest=param.dest, help=_help(param), **_argument(param))
 
 
-def _model_options(p):
-    p.add_argument("--theta-f", type=float, help="angle of internal friction, degrees (default: 34, or the material's)")
-    p.add_argument(
-        "--theta-start", type=float, help="two angles: a slope topples past this angle, degrees (default theta_f)"
-    )
-    p.add_argument(
-        "--theta-stop", type=float, help="two angles: an avalanche stops at this angle, degrees (default theta_f)"
-    )
-    p.add_argument("--dphi-deg", type=float, help=f"rotation per step, degrees (default {_DEFAULTS.dphi_deg})")
-    p.add_argument("--beta", choices=BETA_CHOICES, help=f"which beta centres the band (default {_DEFAULTS.beta})")
-    p.add_argument("--backward", choices=BACKWARD_CHOICES, help=f"backward propagation (default {_DEFAULTS.backward})")
-    p.add_argument(
-        "--rotations",
-        "--max-rotations",  # the name a sweep gives it (the parameter's)
-        dest="rotations",
-        type=_rotation_count,
-        help=f"most rotations until steady (default {_DEFAULTS.max_rotations}; 2D: all {_SURFACE.max_rotations})",
-    )
-    p.add_argument("--json", action="store_true", help="print one JSON object with the numbers")
-    _memory_option(p)
+def _help(param):
+    return param.help_text().replace("%", "%%")
 
 
-def _memory_option(p):
-    p.add_argument(
-        "--max-memory",
-        metavar="SIZE",
-        help="refuse a run whose estimated memory is over SIZE, e.g. 8G (default: half the machine's memory)",
-    )
+def _argument(param):
+    """``add_argument``'s type, choices, nargs and metavar of ``param``."""
+    meta, kw = param.metadata, {}
+    if "metavar" in meta:
+        kw.update(type=float, nargs=len(meta["metavar"]), metavar=meta["metavar"])
+    elif "min" in meta:
+        kw["type"] = _count(param.dest, meta["min"])
+    elif param.type is int:
+        kw["type"] = int
+    elif "float" in str(param.type):
+        kw["type"] = float
+    if param.choices is not None:
+        kw["choices"] = list(param.choices)
+    return kw
 
 
-def _grid_options(p):
+def _common_options(p, json_help="print one JSON object with the numbers"):
+    p.add_argument("--json", action="store_true", help=json_help)
+    memory = "refuse a run whose estimated memory is over SIZE, e.g. 8G (default: half the machine's memory)"
+    p.add_argument("--max-memory", metavar="SIZE", help=memory)
+
+
+def _model_option(p):
     p.add_argument(
-        "--dR",
-        type=float,
-        help=f"dimensionless runs: grid spacing of R = r omega^2/g (default {_DEFAULTS.dR}; 2D {_SURFACE.dR})",
-    )
-    p.add_argument(
-        "--R-max",
-        type=float,
-        help=f"dimensionless runs: container radius (default {_DEFAULTS.R_max}; 2D {_SURFACE.R_max})",
+        "--model", choices=MODELS, default="1d", help="1d: the paper's diameter (default); 2d: the whole surface"
     )
 
 
-def _bucket_options(p):
-    p.add_argument("--radius-cm", type=float, help=f"physical runs: container radius, cm (default {_BUCKET.radius_cm})")
-    p.add_argument(
-        "--dr-mm",
-        type=float,
-        help=f"physical runs: grid spacing, mm (default {_BUCKET.dr_mm}; 2D {SurfaceExperimentParams().dr_mm})",
-    )
-    p.add_argument("--material", help="sand, silica-gel or sugar (see: sandspin materials; default sand)")
-
-
-#: The options only the whole surface (2D) takes, as parameter names.
-_SURFACE_ONLY = ("box", "axis", "neighbours", "rule", "line_map", "kink_rotations", "stop_margin_deg", "frames")
-
-
-def _surface_options(p, model_choice=True, frames=0):
-    """The whole surface's options; ``model_choice`` adds ``--model 1d|2d`` (else the command is 2D)."""
-    if model_choice:
-        p.add_argument(
-            "--model", choices=MODELS, default="1d", help="1d: the paper's diameter (default); 2d: the whole surface"
-        )
-    p.add_argument(
-        "--box", type=float, nargs=2, metavar=("WIDTH", "HEIGHT"), help="2D: a rectangle instead of the disk"
-    )
-    p.add_argument("--axis", type=float, nargs=2, metavar=("X", "Y"), help="2D: the axis from the container's centre")
-    p.add_argument(
-        "--neighbours", type=int, choices=NEIGHBOURS, help=f"2D: bonds per cell, 4 or 8 (default {_SURFACE.neighbours})"
-    )
-    p.add_argument(
-        "--rule",
-        choices=list(RULES),
-        help="2D: projection (default): each step the nearest stable surface; bond-clip: the earlier rule",
-    )
-    p.add_argument(
-        "--line-map",
-        choices=LINE_MAPS,
-        help="2D projection rule: exact (default) or the paper's 1D rule along each line",
-    )
-    p.add_argument(
-        "--kink-rotations",
-        type=_count("kink_rotations"),
-        help=f"2D: kink: border of sand fluid-like in each of the last N rotations (default {_SURFACE.kink_rotations})",
-    )
-    p.add_argument(
-        "--stop-margin-deg",
-        type=float,
-        help="2D bond-clip rule: avalanches stop this far below theta_f (default 2)",
-    )
+def _frames_option(p, frames):
     p.add_argument(
         "--frames",
         type=_count("frames", low=0),
@@ -189,15 +132,24 @@ def _surface_options(p, model_choice=True, frames=0):
     )
 
 
+def _surface_only():
+    """The options only the whole surface (2D) takes, as their names in ``args``: those of SurfaceOptions and of
+    every rule's options, and ``frames``."""
+    return [p.dest for p in parameters().values() if p.surface_only] + ["frames"]
+
+
+def _sweep_parameters():
+    """Every parameter a sweep may vary, as ``(name, flags, help)``: the runs' and the rate (not the pairs)."""
+    out = [
+        (p.name, p.flags, _help(p))
+        for p in parameters().values()
+        if p.rule is None and "metavar" not in p.metadata  # box and axis: pairs, not swept
+    ]
+    return [*out, ("rpm", ("--rpm",), "rotation rate, rev/min: the runs are in physical units")]
+
+
 def _given(args, *names):
     return {name: getattr(args, name) for name in names if getattr(args, name, None) is not None}
-
-
-def _model_kwargs(args):
-    kw = _given(args, "dphi_deg", "beta", "backward", "theta_start", "theta_stop")
-    if args.rotations is not None:
-        kw["max_rotations"] = args.rotations
-    return kw
 
 
 def _refuse(args, names, why):
@@ -208,75 +160,74 @@ def _refuse(args, names, why):
             raise ParameterError(f"{flag} is not allowed here: {why}", name, value, why)
 
 
-def _model_of(args, default="1d"):
-    model = getattr(args, "model", default)
+def _kwargs(args, cls):
+    """The fields of ``cls`` that ``args`` gives, as keywords (pairs as tuples)."""
+    names = {f.name for f in fields(cls)}
+    out = {}
+    for param in parameters().values():
+        value = getattr(args, param.dest, None)
+        if param.name in names and value is not None:
+            out[param.name] = tuple(value) if isinstance(value, list) else value
+    return out
+
+
+def _params(args, physical, model, strict=True):
+    """The class of the run ``args`` describe and its keywords; refuses the options such a run would ignore.
+
+    The whole surface's options are refused in a 1D run; with ``strict``, so are those of runs in the other
+    units (a dimensionless run still takes ``--material``: it lends its angles).
+    """
+    cls = params_class(physical, model)
     if model == "1d":
-        _refuse(args, _SURFACE_ONLY, "it belongs to the whole surface: give --model 2d")
-    return model
+        _refuse(args, _surface_only(), "it belongs to the whole surface: give --model 2d")
+    if strict:
+        why = (
+            "a run in physical units takes --dr-mm and --radius-cm"
+            if physical
+            else "give --rpm or --protocol for a run in physical units"
+        )
+        _refuse(args, [p.dest for p in parameters().values() if not p.takes(cls) and p.name != "material"], why)
+    kw = _kwargs(args, cls)
+    if model == "2d":
+        kw.update(_surface_kwargs(args, kw))
+    return cls, kw
 
 
-def _surface_kwargs(args):
-    kw = _given(args, "neighbours", "rule", "kink_rotations")
-    options = rule_named(kw.get("rule", next(iter(RULES)))).options
+def _surface_kwargs(args, kw):
+    """The rule's options ``args`` give (refusing another rule's), and the check of ``--box``."""
+    rule = kw.get("rule", next(iter(RULES)))
+    options = rule_named(rule).options
     own = {f.name for f in fields(options)}
-    for name in ("line_map", "stop_margin_deg"):
-        if name not in own and getattr(args, name, None) is not None:
-            why = f"it is an option of another rule than {kw.get('rule', next(iter(RULES)))!r}"
-            flag = "--" + name.replace("_", "-")
-            raise ParameterError(f"{flag} is not allowed here: {why}", name, getattr(args, name), why)
-    given = _given(args, *own)
-    if given:
-        kw["rule_options"] = options(**given)
-    box, axis = getattr(args, "box", None), getattr(args, "axis", None)
-    if box is not None:
-        kw["box"] = tuple(box)
+    given = {}
+    for param in parameters().values():
+        value = getattr(args, param.dest, None)
+        if param.rule is None or value is None:
+            continue
+        if param.name not in own:
+            why = f"it is an option of another rule than {rule!r}"
+            raise ParameterError(f"{param.flag} is not allowed here: {why}", param.name, value, why)
+        given[param.name] = value
+    if kw.get("box") is not None:
         for name in ("R_max", "radius_cm"):
             if getattr(args, name, None) is not None:
                 why = "give one container: --box or the disk's radius"
                 flag = "--" + name.replace("_", "-")
                 raise ParameterError(f"{flag} is not allowed with --box: {why}", name, getattr(args, name), why)
-    if axis is not None:
-        kw["axis"] = tuple(axis)
-    return kw
+    return {"rule_options": options(**given)} if given else {}
 
 
-def _run_params(args, strict=True, model=None, **extra):
-    """A dimensionless run (1D or 2D); ``--material`` only lends its angle of friction."""
-    model = model or _model_of(args)
-    if strict:
-        _refuse(args, ("radius_cm", "dr_mm"), "give --rpm or --protocol for a run in physical units")
-    kw = {**_model_kwargs(args), **_given(args, "dR", "R_max"), **extra}
-    if model == "2d":
-        kw.update(_surface_kwargs(args))
-    if args.theta_f is not None:
-        kw["theta_f"] = args.theta_f
-    elif getattr(args, "material", None) is not None:
-        from .materials import material
-
-        mat = material(args.material)
-        if mat.theta_f is None:
-            raise ParameterError(
-                f"theta_f is required for material {mat.name!r}, which has none: give --theta-f",
-                "theta_f",
-                None,
-                "0 < theta_f < 90 (degrees)",
-            )
-        kw["theta_f"] = mat.theta_f
-        for name, angle in zip(("theta_start", "theta_stop"), mat.angles, strict=True):
-            kw.setdefault(name, angle)
-    return _PARAMS[False, model](**kw)
+def _run_params(args, strict=True, model=None):
+    """A dimensionless run (1D or 2D); ``--material`` only lends its angles (unless ``--theta-f`` is given)."""
+    cls, kw = _params(args, False, model or getattr(args, "model", "1d"), strict)
+    if "theta_f" not in kw and getattr(args, "material", None) is not None:
+        kw = material_angles(args.material) | kw
+    return cls(**kw)
 
 
 def _experiment(args, strict=True, model=None):
-    """A bucket in physical units (1D or 2D); the rotations belong to the schedule."""
-    model = model or _model_of(args)
-    if strict:
-        _refuse(args, ("dR", "R_max"), "a run in physical units takes --dr-mm and --radius-cm")
-    kw = {k: v for k, v in _model_kwargs(args).items() if k != "max_rotations"}
-    kw.update(_given(args, "radius_cm", "dr_mm", "material", "theta_f"))
-    if model == "2d":
-        kw.update(_surface_kwargs(args))
-    return _PARAMS[True, model](**kw)
+    """A bucket in physical units (1D or 2D); the tilt and the rotations belong to the schedule."""
+    cls, kw = _params(args, True, model or getattr(args, "model", "1d"), strict)
+    return cls(**kw)
 
 
 def build_parser():
@@ -296,8 +247,6 @@ def build_parser():
         ("run2d", "the whole surface: run --model 2d into a folder with Figure 1 and its animation"),
     ):
         p = sub.add_parser(name, help=text)
-        p.add_argument("--alpha", type=float, help=f"tilt, degrees (default {_DEFAULTS.alpha})")
-        p.add_argument("--init", choices=INIT_CHOICES, help="preparation of Fig. 5 (default tilt)")
         p.add_argument("--rpm", type=float, help="rotation rate, rev/min: a run in physical units")
         p.add_argument("--protocol", help="a schedule in a TOML file (docs/protocols.md): a run in physical units")
         if name == "run":
@@ -315,10 +264,11 @@ def build_parser():
             default=10,
             help="rotations between checkpoints (default 10)",
         )
-        _bucket_options(p)
-        _grid_options(p)
-        _model_options(p)
-        _surface_options(p, model_choice=name == "run", frames=0 if name == "run" else 24)
+        if name == "run":
+            _model_option(p)
+        add_params(p, RUN_CLASSES)
+        _frames_option(p, 0 if name == "run" else 24)
+        _common_options(p)
 
     p = sub.add_parser("figure", help="make one of the paper's figures (1: the whole surface, run2d's defaults)")
     p.add_argument("number", type=int, choices=(1, 2, 3, 5), help="figure number")
@@ -335,9 +285,8 @@ def build_parser():
         metavar=("THETA_START", "THETA_STOP"),
         help="figure 3: the two-angle series beside the one-angle one (default theta_f + 4 and theta_f)",
     )
-    _bucket_options(p)
-    _grid_options(p)
-    _model_options(p)
+    add_params(p, (RunParams, ExperimentParams), skip=("alpha", "init"))
+    _common_options(p)
 
     p = sub.add_parser("hysteresis", help="a protocol of changing omega or alpha, with every kink after each change")
     p.add_argument("--protocol", required=True, help="alpha-jump, omega-up, omega-down, omega-random, or a TOML file")
@@ -350,29 +299,26 @@ def build_parser():
     p.add_argument("--rpm-to", type=float, help="omega protocols: final rate")
     p.add_argument("--seed", type=int, help="omega-random: seed of the random rates")
     p.add_argument("--changes", type=int, help="omega-random: how many random rates before the final one")
-    _bucket_options(p)
-    _model_options(p)
-    _surface_options(p)
+    _model_option(p)
+    add_params(p, (ExperimentParams, SurfaceExperimentParams), skip=("alpha", "init"))
+    _frames_option(p, 0)
+    _common_options(p)
 
     p = sub.add_parser(
         "sweep",
         help="a grid of runs on Dask (local cores, or --scheduler) into a resumable Zarr store",
-        description="Each parameter takes start:stop:step (stop excluded), a,b,c, or one value (held fixed). "
-        "With --rpm the runs are in physical units.",
+        description=f"A grid of runs: {_VALUES}. With --rpm the runs are in physical units.",
     )
     p.add_argument("--store", required=True, help="the Zarr store (a folder); run again to finish an interrupted sweep")
     p.add_argument("--scheduler", help="address of a Dask scheduler, e.g. tcp://127.0.0.1:8786 (default: local cores)")
     p.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
     p.add_argument("--profiles", action="store_true", help="also store every point's final surface (1D)")
     p.add_argument("--retry-failed", action="store_true", help="also run again the points that failed before")
-    p.add_argument(
-        "--model", choices=MODELS, default="1d", help="1d: the paper's diameter (default); 2d: the whole surface"
-    )
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    _memory_option(p)
-    for name in _SWEEP_PARAMETERS:
-        flags = ["--" + name.replace("_", "-")] + (["--rotations"] if name == "max_rotations" else [])  # as in run
-        p.add_argument(*flags, dest=f"grid_{name}", metavar="VALUES", help=argparse.SUPPRESS)
+    _model_option(p)
+    _common_options(p, json_help="print one JSON object")
+    grid = p.add_argument_group("the parameters of the runs", _VALUES)
+    for name, flags, text in _sweep_parameters():
+        grid.add_argument(*flags, dest=f"grid_{name}", metavar="VALUES", help=text)
 
     p = sub.add_parser("dem", help="a particle simulation of the bucket on LAMMPS (needs sandspin[dem])")
     dem = p.add_subparsers(dest="dem_command", required=True, parser_class=_Parser)
@@ -414,9 +360,8 @@ def build_parser():
 
     p = sub.add_parser("reproduce", help="every figure and claim this package reproduces, into one folder")
     p.add_argument("--out", required=True, help="folder")
-    _bucket_options(p)
-    _grid_options(p)
-    _model_options(p)
+    add_params(p, (RunParams, ExperimentParams), skip=("alpha", "init"))
+    _common_options(p)
 
     p = sub.add_parser("report", help="(re)build index.html and reproduction.md of a reproduce folder, running nothing")
     p.add_argument("folder", help="a folder written by sandspin reproduce")
@@ -452,11 +397,7 @@ def _schedule(args):
             args, ("rpm", "alpha", "init", "rotations"), "the protocol file sets the tilt, the rate and the rotations"
         )
         return protocols.read_toml(args.protocol)
-    alpha = _DEFAULTS.alpha if args.alpha is None else args.alpha
-    rotations = _DEFAULTS.max_rotations if args.rotations is None else args.rotations
-    if args.init == "spin-then-tilt":
-        return protocols.spin_then_tilt(alpha, args.rpm, _DEFAULTS.tilt_rotations, rotations)
-    return protocols.tilt_then_spin(alpha, args.rpm, rotations)
+    return protocols.preparation(args.alpha, args.rpm, args.init or "tilt", rotations=args.rotations)
 
 
 def _run_dataset(args, model, out=None):
@@ -465,7 +406,7 @@ def _run_dataset(args, model, out=None):
     if args.rpm is not None or args.protocol is not None:
         params, schedule = _experiment(args, model=model), _schedule(args)
     else:
-        params, schedule = _run_params(args, model=model, **_given(args, "alpha", "init")), None
+        params, schedule = _run_params(args, model=model), None
     from .simulate import run  # once the input is known to be good: it brings Numba and xarray
 
     if out is not None:
@@ -487,7 +428,7 @@ def _run(args):
             f"out = {args.out!r} is not allowed: give a file name ending in .nc", "out", args.out, "NAME.nc"
         )
     check_output("out", args.out)
-    ds = _run_dataset(args, _model_of(args), out=args.out)
+    ds = _run_dataset(args, args.model, out=args.out)
     from .simulate import summary
 
     out = summary(ds)
@@ -548,12 +489,8 @@ def _figure(args):
     from .reproduce import make_figure
 
     check_output("out", args.out, kind="folder")
-    for name in ("surface_dR", "pair"):
-        if getattr(args, name) is not None and args.number != 3:
-            why = "it belongs to figure 3"
-            raise ParameterError(
-                f"--{name.replace('_', '-')} is not allowed here: {why}", name, getattr(args, name), why
-            )
+    if args.number != 3:
+        _refuse(args, ("surface_dR", "pair"), "it belongs to figure 3")
     if args.number == 1:
         result = make_figure(1, args.out, progress=_tty(args), surface=_run_params(args, model="2d"))
     elif args.number == 2:
@@ -562,7 +499,9 @@ def _figure(args):
         params = _run_params(args)
         surface = None
         if args.surface_dR is not None:
-            surface = SurfaceParams(dR=args.surface_dR, theta_f=params.theta_f, **_model_kwargs(args))
+            kw = _kwargs(args, RunParams)  # the 1D series' model options and rotations, on the surface's own grid
+            shared = {k: kw[k] for k in kw.keys() & {*(f.name for f in fields(ModelOptions)), "max_rotations"}}
+            surface = SurfaceParams(dR=args.surface_dR, theta_f=params.theta_f, **shared)
         pair = None
         if args.pair is not None:
             start, stop = args.pair
@@ -601,7 +540,7 @@ def _sweep(args):
     from .sweeps import parse_values, sweep
 
     grid, fixed = {}, {}
-    for name in _SWEEP_PARAMETERS:
+    for name, _, _ in _sweep_parameters():
         text = getattr(args, f"grid_{name}")
         if text is not None:
             values = parse_values(name, text)
@@ -613,7 +552,7 @@ def _sweep(args):
     ds = sweep(
         args.store,
         grid,
-        base=_PARAMS[physical, args.model](),
+        base=params_class(physical, args.model)(),
         fixed=fixed,
         scheduler=args.scheduler,
         workers=args.workers,
@@ -872,6 +811,9 @@ def _usage_error(message):
     from ._validate import ParameterError
 
     found = re.match(r"argument (-[-\w]+)(?:/[-\w]+)?: (.*)", message)
+    unknown = re.match(r"unrecognized arguments: (--?[A-Za-z][-\w]*)", message)
+    if unknown:  # abbreviations are not taken: --radius is not --radius-cm
+        return ParameterError(message, unknown.group(1).lstrip("-").replace("-", "_"), None, None)
     if not found:
         return ParameterError(message, None, None, None)
     flag, detail = found.groups()
