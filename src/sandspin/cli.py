@@ -14,7 +14,6 @@ modules are imported here: each command imports what it needs, so
 import argparse
 import contextlib
 import json
-import math
 import os
 import re
 import sys
@@ -26,6 +25,7 @@ from ._io import check_output
 from ._validate import ParameterError
 from ._version import __version__
 from .dem.params import DEMRun
+from .models.outputs import text_number as _fmt
 from .models.surface.rules import RULES, rule_named
 from .params import (
     RUN_CLASSES,
@@ -33,6 +33,7 @@ from .params import (
     ModelOptions,
     RunParams,
     SurfaceExperimentParams,
+    SurfaceOptions,
     SurfaceParams,
     material_angles,
     params_class,
@@ -178,7 +179,8 @@ def _params(args, physical, model, strict=True):
     units (a dimensionless run still takes ``--material``: it lends its angles).
     """
     cls = params_class(physical, model)
-    if model == "1d":
+    missing = [p for p in parameters().values() if not p.takes(cls)]
+    if not issubclass(cls, SurfaceOptions):
         _refuse(args, _surface_only(), "it belongs to the whole surface: give --model 2d")
     if strict:
         why = (
@@ -186,10 +188,9 @@ def _params(args, physical, model, strict=True):
             if physical
             else "give --rpm or --protocol for a run in physical units"
         )
-        _refuse(args, [p.dest for p in parameters().values() if not p.takes(cls) and p.name != "material"], why)
+        _refuse(args, [p.dest for p in missing if p.name != "material"], why)
     kw = _kwargs(args, cls)
-    if model == "2d":
-        kw.update(_surface_kwargs(args, kw))
+    kw.update(_surface_kwargs(args, kw))
     return cls, kw
 
 
@@ -417,7 +418,7 @@ def _run_dataset(args, model, out=None):
         progress=_tty(args),
         checkpoint=args.checkpoint,
         checkpoint_every=args.checkpoint_every,
-        frames=args.frames if model == "2d" else 0,
+        frames=args.frames,
         out=out,
     )
 
@@ -651,10 +652,6 @@ def _report(args):
 
 def _tty(args):
     return not args.json and sys.stderr.isatty()
-
-
-def _fmt(x):
-    return "nan" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.3f}"
 
 
 COMMANDS = {

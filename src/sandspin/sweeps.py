@@ -55,6 +55,9 @@ from .params import ExperimentParams, RunParams, params_class
 #: :func:`sandspin.params.params_class`'s table, kept for earlier callers.
 PARAMS = {key: params_class(*key) for key in ((False, 1), (True, 1), (False, 2), (True, 2))}
 
+#: The model of a spec without a ``dimensions`` key (every spec before the whole surface could be swept).
+SPEC_DIMENSIONS = 1
+
 #: Parameters of a physical sweep that belong to the schedule, not to the bucket.
 SCHEDULE_KEYS = ("alpha", "rpm", "init", "max_rotations", "tilt_rotations")
 
@@ -245,8 +248,7 @@ def _spec(grid, base, fixed, profiles, max_points=MAX_POINTS):
         raise ParameterError(
             "rpm is missing: a sweep in physical units needs rpm, swept or fixed", "rpm", None, "swept or fixed"
         )
-    dimensions = base.dimensions
-    allowed = {f.name for f in fields(params_class(physical, dimensions))} | (set(SCHEDULE_KEYS) if physical else set())
+    allowed = {f.name for f in fields(type(base))} | (set(SCHEDULE_KEYS) if physical else set())
     for name in [*grid, *fixed]:
         if name not in allowed:
             hint = "it belongs to runs in physical units: give rpm" if not physical else "give dr_mm and radius_cm"
@@ -263,15 +265,17 @@ def _spec(grid, base, fixed, profiles, max_points=MAX_POINTS):
         "base": base.as_attrs(),
         "profiles": bool(profiles),
     }
-    if dimensions == 2:  # 1D specs stay as they were, so their stores stay theirs
-        spec["dimensions"] = 2
-        if profiles:
-            raise ParameterError(
-                "profiles = True is not allowed for the 2D model: store each run with sandspin run instead",
-                "profiles",
-                True,
-                "False for the 2D model",
-            )
+    if base.dimensions != SPEC_DIMENSIONS:  # specs of the default model stay as they were, and so their stores
+        spec["dimensions"] = base.dimensions
+    model = _model_of(spec)
+    if profiles and not model.sweep_profiles:
+        name = model.key.upper()
+        raise ParameterError(
+            f"profiles = True is not allowed for the {name} model: store each run with sandspin run instead",
+            "profiles",
+            True,
+            f"False for the {name} model",
+        )
     if profiles and set(grid) & {"dR", "R_max", "dr_mm", "radius_cm"}:
         raise ParameterError(
             "profiles = True is not allowed when the grid changes the grid of sites (dR, R_max, dr_mm, radius_cm)",
@@ -299,7 +303,7 @@ def _point(spec, idx):
 def _build(spec, point):
     """The parameters (and schedule) of one point."""
     values = {**spec["fixed"], **point[1]}
-    dimensions = spec.get("dimensions", 1)
+    dimensions = spec.get("dimensions", SPEC_DIMENSIONS)
     if spec["kind"] == "dimensionless":
         return params_class(False, dimensions).from_attrs({**spec["base"], **values}), None
     bucket = {k: v for k, v in values.items() if k not in SCHEDULE_KEYS}
@@ -364,11 +368,16 @@ def run_point(spec, point):
 def _model_results(spec):
     """What each point of ``spec`` adds for its model: the outputs the model marks for a sweep
     (:mod:`sandspin.models.outputs`; 1D: both sides' kinks, 2D: the kink circle's centre and residual)."""
+    physical = spec["kind"] == "physical"
+    outputs = _model_of(spec).OUTPUTS
+    return {o.name: ("f8", np.nan, o.attrs(physical)) for o in outputs if o.sweep and o.in_run(physical)}
+
+
+def _model_of(spec):
+    """The model class of a sweep's points (:func:`sandspin.models.base.model_class`)."""
     from .models.base import model_class
 
-    physical = spec["kind"] == "physical"
-    outputs = model_class(spec.get("dimensions", 1)).OUTPUTS
-    return {o.name: ("f8", np.nan, o.attrs(physical)) for o in outputs if o.sweep and o.in_run(physical)}
+    return model_class(spec.get("dimensions", SPEC_DIMENSIONS))
 
 
 def _variables(spec):

@@ -46,6 +46,7 @@ Examples
 from dataclasses import dataclass, fields
 from types import MappingProxyType
 
+from .options import SurfaceOptions
 from .runs import RUN_CLASSES
 
 
@@ -88,7 +89,7 @@ class Parameter:
     @property
     def surface_only(self):
         """Whether only the whole surface (2D) takes it."""
-        return self.rule is not None or all(cls.dimensions == 2 for cls in self.classes)
+        return self.rule is not None or all(issubclass(cls, SurfaceOptions) for cls in self.classes)
 
     @property
     def physical_only(self):
@@ -103,7 +104,7 @@ class Parameter:
     def takes(self, cls):
         """Whether a run of class ``cls`` takes it: as a field, or (physical runs) in its schedule."""
         if self.rule is not None:
-            return cls.dimensions == 2
+            return issubclass(cls, SurfaceOptions)
         return cls in self.classes or bool(self.metadata.get("schedule"))
 
     def default_text(self):
