@@ -12,7 +12,7 @@ import pytest
 import xarray as xr
 
 import sandspin
-from sandspin import claims, protocols
+from sandspin import measurements, protocols
 from sandspin.figures import figure2_data
 from sandspin.params import ExperimentParams, RunParams
 
@@ -62,7 +62,7 @@ def test_omega_raised_new_kink_inside_old_one_washed_out():
     raises that bound everywhere outside the new kink, so the old surface
     avalanches (docs/reproduction.md, claim 12).
     """
-    out = claims.omega_change(BEAKER, 150.0, 250.0)
+    out = measurements.omega_change(BEAKER, 150.0, 250.0)
     old, new = out["single_rate_border_cm"]["from"], out["single_rate_border_cm"]["to"]
     assert new < old
     assert abs(out["new_border_cm"] - new) <= 2 * DR_CM
@@ -71,7 +71,7 @@ def test_omega_raised_new_kink_inside_old_one_washed_out():
 
 
 def test_omega_lowered_new_kink_outside_old_one_washed_out():
-    out = claims.omega_change(BEAKER, 250.0, 150.0)
+    out = measurements.omega_change(BEAKER, 250.0, 150.0)
     old, new = out["single_rate_border_cm"]["from"], out["single_rate_border_cm"]["to"]
     assert new > old and abs(out["new_border_cm"] - new) <= 2 * DR_CM
     assert not out["old_kink_survives"]
@@ -79,7 +79,7 @@ def test_omega_lowered_new_kink_outside_old_one_washed_out():
 
 
 def test_final_kink_depends_only_on_the_final_rate():
-    out = claims.path_independence(BEAKER, 200.0)
+    out = measurements.path_independence(BEAKER, 200.0)
     assert set(out["border_cm"]) == {"direct", "up", "down", "random"}
     assert out["spread_cm"] <= 2 * DR_CM
     assert len(out["rates"]["random"]) == 5
@@ -87,7 +87,7 @@ def test_final_kink_depends_only_on_the_final_rate():
 
 def test_alpha_jump_40_to_65():
     """Paper: a new, smaller kink, the old one stays. Model: the new kink is larger and swallows the old one."""
-    out = claims.alpha_jump(BEAKER, 40.0, 65.0, 230.0)
+    out = measurements.alpha_jump(BEAKER, 40.0, 65.0, 230.0)
     assert abs(out["border_after_cm"] - out["single_tilt_border_cm"]) <= 2 * DR_CM
     assert out["border_after_cm"] > out["border_before_cm"]
     after = [k for k in out["kinks_after"] if k["kind"] == "border"]
@@ -98,13 +98,13 @@ def test_alpha_jump_40_to_65():
 
 def test_silica_gel_against_sand():
     """Paper: silica gel's R_k about 20 % smaller. Model: θ_f = 30° < 34° gives a larger kink."""
-    out = claims.materials_ratio(BEAKER, 45.0, 230.0)
+    out = measurements.materials_ratio(BEAKER, 45.0, 230.0)
     assert out["theta_f"] == {"silica-gel": 30.0, "sand": 34.0}
     assert 1.1 < out["ratio"] < 1.3
 
 
 def test_kink_independent_of_the_container_and_flagged_when_outside():
-    out = claims.container_independence(BEAKER, (4.0, 5.25, 8.0), small_cm=1.5, rpm=200.0)
+    out = measurements.container_independence(BEAKER, (4.0, 5.25, 8.0), small_cm=1.5, rpm=200.0)
     assert out["spread_cm"] <= 2 * DR_CM
     assert not any(out["by_radius_cm"][str(r)]["kink_outside_container"] for r in (4.0, 5.25, 8.0))
     small = out["by_radius_cm"]["1.5"]

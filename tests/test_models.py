@@ -8,7 +8,7 @@ import pytest
 
 from sandspin import protocols
 from sandspin.drive import drive
-from sandspin.models import SurfaceModel, model_for
+from sandspin.models import Model, model_for
 from sandspin.models.diameter import DiameterModel
 from sandspin.models.surface.model import RasterModel
 from sandspin.models.surface.projection.options import ProjectionOptions
@@ -30,7 +30,7 @@ def _run(params, rotations=4):
 @pytest.mark.parametrize("params", [QUICK_1D, QUICK_2D], ids=["1d", "2d"])
 def test_both_models_satisfy_the_one_interface(params):
     model = model_for(params)
-    assert isinstance(model, SurfaceModel)
+    assert isinstance(model, Model)
     assert isinstance(model, DiameterModel if params.dimensions == 1 else RasterModel)
     h = model.initial("level", params.alpha, params.fill)
     mass = h.sum()

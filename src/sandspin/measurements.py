@@ -1,8 +1,9 @@
-"""The paper's experimental claims, measured on the model in physical units.
+"""What a reproduction measures for the paper's experimental claims, on the model in physical units.
 
 Each function runs the experiment a claim is about and returns plain numbers
-(JSON-ready), with the grid spacing they are to be judged against; the
-verdicts live in the tests and in docs/reproduction.md. Radii are in cm.
+(JSON-ready: ``claims.json`` of ``sandspin reproduce``), with the grid spacing
+they are to be judged against; :mod:`sandspin.verdicts` judges them, claim by
+claim, for the report page and docs/reproduction.md. Radii are in cm.
 
 Examples
 --------

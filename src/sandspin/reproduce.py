@@ -22,7 +22,7 @@ import time
 
 import numpy as np
 
-from . import claims, figures, protocols
+from . import figures, measurements, protocols
 from ._io import atomic_path, remove_stale_parts
 from ._version import __version__
 from .figures import FIGURE2_RPMS, FIGURE3_ALPHAS
@@ -150,11 +150,11 @@ def reproduce(
     """Write Figures 1, 2, 3, 5, the hysteresis figures, ``claims.json``, ``summary.json`` and ``index.html``.
 
     ``surface`` drives the 2D run of Figure 1 (default ``SurfaceParams()``) and ``shapes`` the whole
-    surface's container claims (:func:`sandspin.claims.surface_shapes`, default ``SurfaceParams(dR=0.07)``).
+    surface's container claims (:func:`sandspin.measurements.surface_shapes`, default ``SurfaceParams(dR=0.07)``).
 
     ``params`` (dimensionless) drives Figures 3 and 5, ``experiment`` (physical
     units) Figure 2, the hysteresis protocols and the claims of
-    :mod:`sandspin.claims`. ``summary.json`` records every number, the parameters, the machine and the wall
+    :mod:`sandspin.measurements`. ``summary.json`` records every number, the parameters, the machine and the wall
     time of each part; ``index.html`` (:func:`sandspin.report.build`, unless ``report`` is false) shows them.
     """
     experiment = experiment or ExperimentParams()
@@ -189,7 +189,7 @@ def reproduce(
         wall[made["name"]] = seconds
         result["figures"][made["name"]] = made | {"command": f"sandspin hysteresis --protocol {protocol} --out DIR"}
     start = time.perf_counter()
-    measured = claims.all_claims(experiment) | {"surface_shapes": claims.surface_shapes(shapes)}
+    measured = measurements.all_claims(experiment) | {"surface_shapes": measurements.surface_shapes(shapes)}
     wall["claims"] = round(time.perf_counter() - start, 2)
     result["claims_path"] = _write_json(os.path.join(folder, "claims.json"), measured)
     _write_json(os.path.join(folder, "summary.json"), result)

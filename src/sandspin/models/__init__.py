@@ -3,7 +3,7 @@
 =======================  ==================================================================
 package                  holds
 =======================  ==================================================================
-:mod:`.base`             the :class:`~.base.SurfaceModel` and :class:`~.base.Window` protocols,
+:mod:`.base`             the :class:`~.base.Model` and :class:`~.base.Window` protocols,
                          :func:`~.base.model_for`, the record of a segment's end
 :mod:`.outputs`          :class:`~.outputs.Output`: how a model declares the variables it produces
 :mod:`.diameter`         :class:`~.diameter.DiameterModel`: ``h(R)``, the paper's automaton, its kernel
@@ -14,15 +14,19 @@ package                  holds
 Importing this package imports no kernel (nor Numba): each is imported when a model is made.
 """
 
-from .base import SurfaceModel, Window, model_for
+from .base import Model, Window, model_class, model_for
 
-__all__ = ["SurfaceModel", "Window", "model_for"]
+__all__ = ["Model", "Window", "model_class", "model_for"]
 
 #: Names of earlier versions, kept for one release: ``sandspin.models.advance`` was the 1D advance.
 _MOVED = {name: "sandspin.models.diameter" for name in ("advance", "bond_radii", "initial_profile", "site_radii")}
 
 
 def __getattr__(name):
+    if name == "SurfaceModel":
+        from . import base
+
+        return base.SurfaceModel
     if name in _MOVED:
         import importlib
         import warnings

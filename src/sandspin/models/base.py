@@ -1,16 +1,18 @@
-"""The one interface of a surface model, and the factory that picks the implementation for a run's parameters.
+"""The one interface of a model (:class:`Model`), and the factory that picks the model of a run's parameters.
 
-A surface model has a geometry, an initial surface per preparation, and an
+A model has a geometry, an initial surface per preparation, and an
 ``advance`` over a batch of phases that keeps its own state between calls.
 It also says what it sees of a rotation (a :class:`Window`), the kink it
 finds there, and how its results are laid out in a Dataset. The driver
-(:mod:`sandspin.drive`) knows nothing else of it, so one driver runs both:
+(:mod:`sandspin.drive`) knows nothing else of it, so one driver runs both;
+what it produces it declares once (:mod:`sandspin.models.outputs`), and the
+summary, the sweeps, the command line and the figures read that declaration:
 
 =======================  ===========================================  ======================
 implementation           surface                                      parameters
 =======================  ===========================================  ======================
-:class:`DiameterModel`   ``h(R)`` along a diameter (the paper's)      ``params.dimensions == 1``
-:class:`RasterModel`     ``h(x, y)`` on a square grid of a container   ``params.dimensions == 2``
+:class:`DiameterModel`   ``h(R)`` along a diameter (the paper's)      ``RunParams``, ``ExperimentParams``
+:class:`RasterModel`     ``h(x, y)`` on a square grid of a container   ``SurfaceParams``, ``Surface…``
 =======================  ===========================================  ======================
 
 Examples
@@ -56,8 +58,9 @@ class Window(Protocol):
 
 
 @runtime_checkable
-class SurfaceModel(Protocol):
-    """A surface model: geometry, initial surface, ``advance``, and what it sees of a rotation.
+class Model(Protocol):
+    """A model of the bucket's surface, on a diameter or whole: geometry, initial surface, ``advance``, and what it
+    sees of a rotation. (Earlier versions called it ``SurfaceModel``, a name that now means nothing 2D-only.)
 
     Lengths are in the run's unit (``g/ω²`` or metres); ``w2g`` is ``ω²/g``
     in the inverse unit, so that the model sees ``R = r ω²/g``.
@@ -113,6 +116,15 @@ class SurfaceModel(Protocol):
 
     def dataset_variables(self, trace, schedule, to_R: float) -> tuple:
         """``(data, coords, attrs)`` of the model's own part of the result (:mod:`sandspin.dataset`)."""
+
+
+def __getattr__(name):
+    if name == "SurfaceModel":  # one release: "Surface" names the whole surface (SurfaceParams, SurfaceWindow)
+        import warnings
+
+        warnings.warn("SurfaceModel is deprecated: use sandspin.models.Model", DeprecationWarning, stacklevel=2)
+        return Model
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def end_record(window, found, **arrays):

@@ -75,7 +75,7 @@ OUTPUTS = (
 
 
 class DiameterModel:
-    """The 1D automaton along the diameter of ``params`` (:class:`~sandspin.models.base.SurfaceModel`).
+    """The 1D automaton along the diameter of ``params`` (:class:`~sandspin.models.base.Model`).
 
     Its observation of a batch of steps is the profile after each step; two
     record buffers are used in turn, since a window may still show the last

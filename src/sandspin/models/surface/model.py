@@ -112,7 +112,7 @@ OUTPUTS = (
 
 
 class RasterModel:
-    """The 2D automaton on the container of ``params`` (:class:`~sandspin.models.base.SurfaceModel`).
+    """The 2D automaton on the container of ``params`` (:class:`~sandspin.models.base.Model`).
 
     ``params.rule`` picks the step: the projection of a sweeping process (:mod:`~sandspin.models.sweeping`,
     default) or the earlier bond clipping (:mod:`~sandspin.models.automaton2d`).
