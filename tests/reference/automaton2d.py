@@ -141,12 +141,19 @@ def _runs(mask, dj, di):
     return runs
 
 
-def _colour(dj, di, j, i):
-    if (dj, di) == (0, 1):
-        return j % 2
-    if (dj, di) == (1, 0):
-        return i % 2
-    return ((i - j) // 2) % 2 if di == 1 else ((i + j) // 2) % 2
+def _line_group(direction, cell):
+    """0 or 1: the half of the lines of ``direction`` relaxed first or second in a round.
+
+    Derived from the rule, not from the kernel: a bond's cross slope reads the cells one step across its line
+    (for a row, the rows above and below; for a diagonal, the cells one step along the other diagonal). Number
+    the lines by where they cross that step, ``k``: rows by ``j``, columns by ``i``, the diagonal ``(1, 1)`` by
+    ``i - j`` and ``(1, -1)`` by ``i + j``. A step across moves ``k`` by 1 for rows and columns and by 2 for
+    diagonals, so lines ``step`` apart read each other and go to the other half: the half is ``k // step``
+    modulo 2.
+    """
+    j, i = cell
+    k, step = {(0, 1): (j, 1), (1, 0): (i, 1), (1, 1): (i - j, 2), (1, -1): (i + j, 2)}[direction]
+    return (k // step) % 2
 
 
 def _relax_runs(h, mask, runs, dj, di, x_off, y_off, dr, up, n_z, tan_f, tan_s, sideways, tol, backward, w2g):
@@ -214,7 +221,7 @@ def relax(
         for dj, di in directions:
             runs = _runs(mask, dj, di)
             for colour in (0, 1):
-                mine = [r for r in runs if _colour(dj, di, *r[0]) == colour]
+                mine = [r for r in runs if _line_group((dj, di), r[0]) == colour]
                 moved |= _relax_runs(
                     h, mask, mine, dj, di, x_off, y_off, dr, up, n_z, tan_f, tan_s, sideways, tol, backward, w2g
                 )
