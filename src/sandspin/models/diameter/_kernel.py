@@ -72,6 +72,117 @@ class DiameterLine(NamedTuple):
     beta_code: int
 
 
+class Diameter(NamedTuple):
+    """The sites and bonds of the 1D diameter, as :func:`advance` reads them.
+
+    Attributes
+    ----------
+    r_bond : ndarray of float, one per bond
+        Signed positions of the bonds (``automaton.bond_radii``), in the run's length unit.
+    dr : float
+        Site spacing: a bond's steps are slopes times ``dr``.
+    """
+
+    r_bond: np.ndarray
+    dr: float
+
+
+class Steps(NamedTuple):
+    """The steps of a call: the bucket's phase, tilt and ``ω²/g`` at each.
+
+    Attributes
+    ----------
+    phases : ndarray of float
+        The phase Φ of each step, in radians.
+    alphas : ndarray of float
+        The tilt α of each step, in radians.
+    w2gs : ndarray of float
+        ``ω²/g`` of each step, in the inverse length unit (1 for a dimensionless run).
+    """
+
+    phases: np.ndarray
+    alphas: np.ndarray
+    w2gs: np.ndarray
+
+
+class Rule(NamedTuple):
+    """The 1D rule: the two angles, the model's choices and the limits of the relaxation.
+
+    Attributes
+    ----------
+    tan_f : float
+        ``tan θ_start``: a bond outside the band of this angle topples.
+    tan_r : float
+        ``tan θ_stop``: the band a toppled bond is made marginal in (``tan_r = tan_f``: the paper's one angle).
+    beta_code : int
+        The β choice, a value of :data:`BETA_CODES`.
+    backward_code : int
+        Backward propagation, a value of :data:`BACKWARD_CODES`.
+    tol : float
+        Slack of the stability test, in height.
+    max_sweeps : int
+        Most sweeps of one step's relaxation.
+    """
+
+    tan_f: float
+    tan_r: float
+    beta_code: int
+    backward_code: int
+    tol: float
+    max_sweeps: int
+
+
+class Record(NamedTuple):
+    """What :func:`advance` writes besides ``h``.
+
+    Attributes
+    ----------
+    profiles : ndarray of float, shape (n_steps, n_sites) or (0, n_sites)
+        ``profiles[step]`` receives the profile after each step (nothing when it has no rows).
+    counts : ndarray of int64, 5 entries or none
+        Adds up the work: checks, topples, cascade moves, sweeps, and bonds whose band was computed
+        (for ``benchmarks/kernel_1d_counts.py``; empty: not counted).
+    """
+
+    profiles: np.ndarray
+    counts: np.ndarray
+
+
+class Relaxation(NamedTuple):
+    """How :func:`_relax_range` relaxes a line: the slack of its test, its backward propagation, its limit.
+
+    Attributes
+    ----------
+    tol : float
+        Slack of the stability test, in height.
+    backward_code : int
+        Backward propagation, a value of :data:`BACKWARD_CODES`.
+    max_sweeps : int
+        Most sweeps before it gives up.
+    """
+
+    tol: float
+    backward_code: int
+    max_sweeps: int
+
+
+class LineBands(NamedTuple):
+    """The bands of a line's bonds as :func:`_relax_range` reads and grows them.
+
+    Attributes
+    ----------
+    lo, hi : ndarray of float, one per bond
+        The allowed height steps of each bond, valid on the range of bonds being relaxed.
+    line : NamedTuple
+        The record whose :func:`line_band` gives the band of a bond as the range grows to it (a
+        :class:`DiameterLine`, a 2D segment's record or the projection's precomputed bands).
+    """
+
+    lo: np.ndarray
+    hi: np.ndarray
+    line: tuple
+
+
 def line_band(ctx, k):
     """``(lo, hi)`` of bond ``k`` of the line that the record ``ctx`` describes, inside compiled code only.
 
@@ -113,7 +224,7 @@ def band_steps(r_bond, w2g, dr, phase, sin_a, cos_a, tan_f, beta_code, lo, hi):
 
 
 @njit(cache=True)
-def band_all_phases(r_bond, w2g, dr, sin_a, cos_a, tan_f, beta_code, lo_all, hi_all):
+def band_all_phases(diameter, w2g, sin_a, cos_a, rule, lo_all, hi_all):
     """The steps allowed at *every* phase: ``lo_all = lo`` at the largest β, ``hi_all = hi`` at the smallest.
 
     Over a rotation ``tan β`` runs over ``[(R - sin α)/cos α, (R + sin α)/cos α]``
@@ -121,12 +232,14 @@ def band_all_phases(r_bond, w2g, dr, sin_a, cos_a, tan_f, beta_code, lo_all, hi_
     both bounds grow with ``tan β``. The extremes are computed with the same
     arithmetic as :func:`band_one` at phases 90° and 270°. Where ``|R| <= sin α``
     the eq6 angle jumps with the sign of its radial part; no bond there is
-    called safe (``lo_all = +inf``).
+    called safe (``lo_all = +inf``). The bands are those of ``rule.tan_f`` (a :class:`Rule`) on the
+    bonds of ``diameter`` (a :class:`Diameter`).
     """
+    r_bond, dr, tan_f = diameter.r_bond, diameter.dr, rule.tan_f
     for k in range(r_bond.shape[0]):
         lo_all[k], _ = band_one(r_bond[k], w2g, dr, -sin_a, 0.0, cos_a, tan_f, 0)
         _, hi_all[k] = band_one(r_bond[k], w2g, dr, sin_a, 0.0, cos_a, tan_f, 0)
-        if lo_all[k] > hi_all[k] or beta_code == 1 and abs(r_bond[k] * w2g) <= sin_a:
+        if lo_all[k] > hi_all[k] or rule.beta_code == 1 and abs(r_bond[k] * w2g) <= sin_a:
             lo_all[k], hi_all[k] = np.inf, -np.inf  # no slope is stable at every phase here
 
 
@@ -141,20 +254,7 @@ def _safe(h, k, lo_all, hi_all, tol):
 # Not cached itself: its callers' caches hold it, each compiled with the line_band of its own
 # lines (and sandspin._numba_cache gives those caches a directory per source of both kernel files).
 @njit
-def _relax_range(
-    h,
-    lo,
-    hi,
-    lo_r,
-    hi_r,
-    bounds,
-    tol,
-    backward_code,
-    max_sweeps,
-    ctx,
-    ctx_r,
-    counts,
-):
+def _relax_range(h, bounds, band, stop, how, counts):
     """The relaxation rules on the bonds ``bounds[0] … bounds[1]``, growing the range as grains move.
 
     Each sweep runs twice over the bonds, once for each way grains can flow,
@@ -167,23 +267,27 @@ def _relax_range(
 
     Bonds outside the range are stable and need no look until a site next to
     them moves; then the range grows to take them in, with their band
-    (:func:`line_band` of the record ``ctx``, a :class:`DiameterLine` or a
+    (:func:`line_band` of ``band.line``, a :class:`DiameterLine` or a
     ``_kernel2d.SegmentLine``) computed on the spot. The order of every
     topple is that of a sweep over all bonds, so the result is the same to
     the bit.
 
     Two angles: a bond topples, in a sweep or in the cascade, when it leaves
-    its band ``lo``/``hi`` (of θ_start) and is made marginal in ``lo_r``/``hi_r``
-    (the band of θ_stop, from the record ``ctx_r``); with one angle the caller
-    passes the same arrays and record twice.
-    Returns the sweeps that moved grains, or -1 after ``max_sweeps``.
+    its band ``band`` (a :class:`LineBands`, of θ_start) and is made marginal
+    in ``stop`` (the band of θ_stop); with one angle the caller passes the
+    same record twice. ``how`` (a :class:`Relaxation`) gives the slack, the
+    backward propagation and the most sweeps.
+    Returns the sweeps that moved grains, or -1 after ``how.max_sweeps``.
 
     ``counts``, when it has 5 entries, accumulates the work done (for
     ``benchmarks/kernel_1d_counts.py``): checks, topples, cascade moves, sweeps.
     """
+    lo, hi, ctx = band.lo, band.hi, band.line
+    lo_r, hi_r, ctx_r = stop.lo, stop.hi, stop.line
+    tol, backward_code = how.tol, how.backward_code
     nb = lo.shape[0]
     counting = counts.shape[0] == 5
-    for sweep in range(max_sweeps):
+    for sweep in range(how.max_sweeps):
         moved = False
         if counting:
             counts[3] += 1
@@ -276,22 +380,27 @@ def _relax_range(
 
 
 @njit(cache=True)
-def advance(
-    h, r_bond, dr, phases, alphas, w2gs, tan_f, tan_r, beta_code, backward_code, tol, max_sweeps, record, counts
-):
-    """Relax ``h`` at each ``(phase, alpha, w2g)`` in turn, writing every profile to ``record``.
+def advance(h, diameter, steps, rule, record):
+    """Relax ``h`` at each step of ``steps`` (a :class:`Steps`) in turn, writing every profile to ``record``.
 
-    A bond topples when it leaves the band of ``tan_f = tan θ_start`` and is made marginal in the band of
-    ``tan_r = tan θ_stop`` (:func:`_relax_range`; ``tan_r = tan_f``: the paper's one angle).
+    A bond of ``diameter`` (a :class:`Diameter`) topples when it leaves the band of ``rule.tan_f = tan θ_start``
+    and is made marginal in the band of ``rule.tan_r = tan θ_stop`` (:func:`_relax_range`; ``tan_r = tan_f``:
+    the paper's one angle); ``rule`` is a :class:`Rule`.
 
     Only the bonds that can move are looked at: those outside the range of
     bonds that are not stable at every phase (:func:`band_all_phases`), until
-    a neighbour moves. ``record`` has shape ``(len(phases), len(h))`` (or
-    ``(0, len(h))`` to record nothing). ``counts`` (5 entries, or none) adds
-    up the work: checks, topples, cascade moves, sweeps, and bonds whose band
-    was computed. Returns the largest number of sweeps one step needed, or -1
-    as soon as a step did not converge.
+    a neighbour moves. ``record`` (a :class:`Record`) receives the profiles,
+    ``record.profiles`` of shape ``(len(steps.phases), len(h))`` (or
+    ``(0, len(h))`` to record nothing), and adds up the work in
+    ``record.counts`` (5 entries, or none): checks, topples, cascade moves,
+    sweeps, and bonds whose band was computed. Returns the largest number of
+    sweeps one step needed, or -1 as soon as a step did not converge.
     """
+    r_bond, dr = diameter.r_bond, diameter.dr
+    phases, alphas, w2gs = steps.phases, steps.alphas, steps.w2gs
+    tan_f, tan_r, beta_code, tol = rule.tan_f, rule.tan_r, rule.beta_code, rule.tol
+    profiles, counts = record.profiles, record.counts
+    how = Relaxation(tol, rule.backward_code, rule.max_sweeps)
     counting = counts.shape[0] == 5
     nb = r_bond.shape[0]
     lo = np.empty(nb)
@@ -310,7 +419,7 @@ def advance(
         sin_a, cos_a = math.sin(a), math.cos(a)
         if a != last_alpha or w2gs[step] != last_w2g:
             last_alpha, last_w2g = a, w2gs[step]
-            band_all_phases(r_bond, last_w2g, dr, sin_a, cos_a, tan_f, beta_code, lo_all, hi_all)
+            band_all_phases(diameter, last_w2g, sin_a, cos_a, rule, lo_all, hi_all)
             bounds[0], bounds[1] = 0, nb - 1
         while bounds[0] <= bounds[1] and _safe(h, bounds[0], lo_all, hi_all, tol):
             bounds[0] += 1
@@ -328,26 +437,20 @@ def advance(
             d = h[k + 1] - h[k]
             unstable |= (d < lo[k] - tol) | (d > hi[k] + tol)
         if not unstable:  # the common case: nothing to topple, no sweep needed
-            if record.shape[0] > 0:
-                record[step, :] = h
+            if profiles.shape[0] > 0:
+                profiles[step, :] = h
             continue
         sweeps = _relax_range(
             h,
-            lo,
-            hi,
-            lo_r,
-            hi_r,
             bounds,
-            tol,
-            backward_code,
-            max_sweeps,
-            DiameterLine(r_bond, last_w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code),
-            DiameterLine(r_bond, last_w2g, dr, radial_pull, azimuthal, cos_a, tan_r, beta_code),
+            LineBands(lo, hi, DiameterLine(r_bond, last_w2g, dr, radial_pull, azimuthal, cos_a, tan_f, beta_code)),
+            LineBands(lo_r, hi_r, DiameterLine(r_bond, last_w2g, dr, radial_pull, azimuthal, cos_a, tan_r, beta_code)),
+            how,
             counts,
         )
         if sweeps < 0:
             return -1
         worst = max(worst, sweeps)
-        if record.shape[0] > 0:
-            record[step, :] = h
+        if profiles.shape[0] > 0:
+            profiles[step, :] = h
     return worst

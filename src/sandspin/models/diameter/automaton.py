@@ -101,19 +101,17 @@ def advance(h, params, phases, alphas, w2g=1.0, record=True, counts=None, out=No
         out = np.empty((phases.size if record else 0, h.size))
     worst = _kernel1d.advance(
         h,
-        bond_radii(params),
-        params.spacing,
-        phases,
-        alphas,
-        w2gs,
-        math.tan(math.radians(start)),
-        math.tan(math.radians(stop)),
-        _kernel1d.BETA_CODES[params.beta],
-        _kernel1d.BACKWARD_CODES[params.backward],
-        height_tolerance(params, h),
-        params.max_sweeps,
-        out,
-        np.empty(0, dtype=np.int64) if counts is None else counts,
+        _kernel1d.Diameter(r_bond=bond_radii(params), dr=params.spacing),
+        _kernel1d.Steps(phases=phases, alphas=alphas, w2gs=w2gs),
+        _kernel1d.Rule(
+            tan_f=math.tan(math.radians(start)),
+            tan_r=math.tan(math.radians(stop)),
+            beta_code=_kernel1d.BETA_CODES[params.beta],
+            backward_code=_kernel1d.BACKWARD_CODES[params.backward],
+            tol=height_tolerance(params, h),
+            max_sweeps=params.max_sweeps,
+        ),
+        _kernel1d.Record(profiles=out, counts=np.empty(0, dtype=np.int64) if counts is None else counts),
     )
     if worst < 0:
         raise RuntimeError(f"relaxation did not converge within max_sweeps = {params.max_sweeps}")

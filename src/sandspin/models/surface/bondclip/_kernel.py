@@ -39,7 +39,7 @@ from numba import njit, prange, types
 from numba.extending import overload
 
 from .... import _numba_cache  # noqa: F401  (before any cached function: where their caches live)
-from ...diameter._kernel import _relax_range, band_one, line_band
+from ...diameter._kernel import LineBands, Relaxation, _relax_range, band_one, line_band
 
 
 class Lattice(NamedTuple):
@@ -625,10 +625,9 @@ def _relax_segment(h, lattice, cells, slot0, chunk0, dj, di, field, rule, row, m
     # h itself changes only below, so the bands computed on the way read the neighbours as they were.
     # One band for toppling and stopping: an unstable bond's stopping band was set above, where it topples first.
     lo, hi = lo[:nb], hi[:nb]
-    if (
-        _relax_range(buf, lo, hi, lo, hi, bounds, tol, rule.backward_code, rule.max_sweeps, ctx, ctx, marks.no_counts)
-        < 0
-    ):
+    band = LineBands(lo, hi, ctx)
+    how = Relaxation(tol, rule.backward_code, rule.max_sweeps)
+    if _relax_range(buf, bounds, band, band, how, marks.no_counts) < 0:
         return -1
     moved = 0
     for k in range(n):

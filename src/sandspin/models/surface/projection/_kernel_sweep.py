@@ -20,7 +20,7 @@ from numba import njit, prange, types
 from numba.extending import overload
 
 from .... import _numba_cache  # noqa: F401  (before any cached function: where their caches live)
-from ...diameter._kernel import _relax_range, band_one, line_band
+from ...diameter._kernel import LineBands, Relaxation, _relax_range, band_one, line_band
 from ._kernel_dual import _excess, project
 
 
@@ -94,10 +94,100 @@ class Rule(NamedTuple):
 
 
 class Bands(NamedTuple):
-    """The bands of one line, as ``_kernel1d.line_band`` reads them for the paper's rule (computed beforehand)."""
+    """The bands of bonds, computed beforehand: as ``_kernel1d.line_band`` reads them for the paper's rule.
+
+    Attributes
+    ----------
+    lo, hi : ndarray of float
+        The allowed height steps of each bond (each slot, or the bonds of one line).
+    """
 
     lo: np.ndarray
     hi: np.ndarray
+
+
+class Work(NamedTuple):
+    """The scratch of :func:`advance`, kept from call to call (:func:`new_work`; ``SweepState.work``).
+
+    Attributes
+    ----------
+    lo, hi : ndarray of float, one per slot
+        Each bond's band of θ_start at the step.
+    line_buf : ndarray of float, one per slot
+        The heights of each line as the paper's rule relaxes it.
+    stamp : ndarray of int64, one per cell
+        When each cell last moved (a value of ``clock``).
+    visited : ndarray of int64, one per line
+        When each line was last relaxed.
+    moves : ndarray of float, one per line
+        How far each line moved in its direction's last pass (-1: its relaxation failed).
+    clock : ndarray of int64, one element
+        The current time; it only grows.
+    no_counts : ndarray of int64, empty
+        No work counter for ``_kernel1d._relax_range``.
+    lo_stop, hi_stop : ndarray of float, one per slot
+        Each bond's band of θ_stop at the step (two angles only).
+    h_start : ndarray of float, one per cell
+        The surface at the start of the step (two angles, the projection).
+    toppled : ndarray of bool, one per slot
+        Which bonds toppled in the step (two angles, the projection; all false between steps).
+    """
+
+    lo: np.ndarray
+    hi: np.ndarray
+    line_buf: np.ndarray
+    stamp: np.ndarray
+    visited: np.ndarray
+    moves: np.ndarray
+    clock: np.ndarray
+    no_counts: np.ndarray
+    lo_stop: np.ndarray
+    hi_stop: np.ndarray
+    h_start: np.ndarray
+    toppled: np.ndarray
+
+
+class Dual(NamedTuple):
+    """The exact projection's objects (``_kernel_dual``), as :func:`advance` hands them to ``project``.
+
+    Attributes
+    ----------
+    forest : _kernel_dual.Forest
+        The bonds held at a bound, carried on from step to step (the warm start).
+    graph : _kernel_dual.Graph
+        The lattice's bonds.
+    work : _kernel_dual.Work
+        The projection's scratch.
+    marked : ndarray of int64
+        Room for the cells a move changed.
+    """
+
+    forest: tuple
+    graph: tuple
+    work: tuple
+    marked: np.ndarray
+
+
+class StepRecord(NamedTuple):
+    """What :func:`advance` writes: per-cell extremes, saved surfaces and the rounds of each step.
+
+    Attributes
+    ----------
+    h_min, h_max : ndarray of float, one per cell
+        The lowest and highest height of each cell (updated in place, from their values on entry).
+    frames : ndarray of float, shape (len(frame_steps), n_cells)
+        ``frames[f]`` receives the surface after step ``frame_steps[f]``.
+    rounds : ndarray of int64, one per step
+        The rounds (projection) or sweeps over the directions (paper's rule) each step took.
+    frame_steps : ndarray of int64, increasing
+        The steps whose surface is kept.
+    """
+
+    h_min: np.ndarray
+    h_max: np.ndarray
+    frames: np.ndarray
+    rounds: np.ndarray
+    frame_steps: np.ndarray
 
 
 @overload(line_band)
@@ -180,33 +270,37 @@ def all_bands(lines, w2g, phase, alpha, rule, lo, hi, stop=False):
             )
 
 
-@njit(cache=True)
-def _relax_line(h, lines, line, rule, lo, hi, lo_r, hi_r, out, no_counts):
-    """Relax line ``line`` by the paper's 1D rule into ``out``; returns how far it moved, or -1 if it failed.
+@njit(cache=True, inline="always")
+def _stop_bands(rule, work):
+    """The bands an unstable bond is brought back to: those of θ_stop with two angles, else those of θ_start."""
+    if rule.tan_r != rule.tan_f:
+        return Bands(work.lo_stop, work.hi_stop)
+    return Bands(work.lo, work.hi)
 
-    Its bonds topple outside ``lo``/``hi`` and stop in ``lo_r``/``hi_r`` (``_kernel1d._relax_range``).
+
+@njit(cache=True)
+def _relax_line(h, lines, line, rule, work, stop):
+    """Relax line ``line`` by the paper's 1D rule into ``work.line_buf``; returns how far it moved, or -1 if it failed.
+
+    Its bonds topple outside ``work.lo``/``work.hi`` and stop in ``stop`` (:class:`Bands`;
+    ``_kernel1d._relax_range``).
     """
+    out = work.line_buf
     first = lines.line_ptr[line]
     last = lines.line_ptr[line + 1] - 1
     for s in range(first, last + 1):
         out[s] = h[lines.cells[s]]
     bounds = np.empty(2, dtype=np.int64)
     bounds[0], bounds[1] = 0, last - first - 1
-    band = Bands(lo[first:last], hi[first:last])
-    stop = Bands(lo_r[first:last], hi_r[first:last])
+    band = Bands(work.lo[first:last], work.hi[first:last])
+    line_stop = Bands(stop.lo[first:last], stop.hi[first:last])
     sweeps = _relax_range(
         out[first : last + 1],
-        band.lo,
-        band.hi,
-        stop.lo,
-        stop.hi,
         bounds,
-        rule.tol,
-        rule.backward_code,
-        rule.max_iter,
-        band,
-        stop,
-        no_counts,
+        LineBands(band.lo, band.hi, band),
+        LineBands(line_stop.lo, line_stop.hi, line_stop),
+        Relaxation(rule.tol, rule.backward_code, rule.max_iter),
+        work.no_counts,
     )
     if sweeps < 0:
         return -1.0
@@ -217,8 +311,12 @@ def _relax_line(h, lines, line, rule, lo, hi, lo_r, hi_r, out, no_counts):
 
 
 @njit(cache=True, parallel=True)
-def _sweep_family(h, lines, f, rule, lo, hi, lo_r, hi_r, out, stamp, visited, now, first_sweep, moves, no_counts):
-    """Relax every line of direction ``f`` that a cell moved on since its last visit (all in a step's first sweep)."""
+def _sweep_family(h, lines, f, rule, work, stop, now, first_sweep):
+    """Relax every line of direction ``f`` that a cell moved on since its last visit (all in a step's first sweep).
+
+    Each line's move lands in ``work.moves``; its bands are those of :func:`_relax_line`.
+    """
+    out, stamp, visited, moves = work.line_buf, work.stamp, work.visited, work.moves
     l0 = lines.family_ptr[f]
     for q in prange(lines.family_ptr[f + 1] - l0):
         line = l0 + q
@@ -231,7 +329,7 @@ def _sweep_family(h, lines, f, rule, lo, hi, lo_r, hi_r, out, stamp, visited, no
             if not dirty:
                 continue
         visited[line] = now
-        moved = _relax_line(h, lines, line, rule, lo, hi, lo_r, hi_r, out, no_counts)
+        moved = _relax_line(h, lines, line, rule, work, stop)
         moves[line] = moved
         if moved > 0.0:
             for s in range(first, last + 1):
@@ -242,19 +340,18 @@ def _sweep_family(h, lines, f, rule, lo, hi, lo_r, hi_r, out, stamp, visited, no
 
 
 @njit(cache=True)
-def _relax_by_lines(h, lines, rule, work, lo_r, hi_r):
+def _relax_by_lines(h, lines, rule, work):
     """The paper's rule along every line, direction after direction, until a sweep moves nothing.
 
-    Bonds topple outside the bands in ``work`` and stop in ``lo_r``/``hi_r``.
+    Bonds topple outside the bands ``work.lo``/``work.hi`` and stop in those of :func:`_stop_bands`.
     """
-    lo, hi, out, stamp, visited, moves, clock, no_counts = work[:8]
+    stop = _stop_bands(rule, work)
+    clock, moves = work.clock, work.moves
     for sweep in range(rule.max_sweeps):
         worst = 0.0
         for f in range(lines.family_ptr.shape[0] - 1):
             clock[0] += 1
-            _sweep_family(
-                h, lines, f, rule, lo, hi, lo_r, hi_r, out, stamp, visited, clock[0], sweep == 0, moves, no_counts
-            )
+            _sweep_family(h, lines, f, rule, work, stop, clock[0], sweep == 0)
             for line in range(lines.family_ptr[f], lines.family_ptr[f + 1]):
                 if moves[line] < 0.0:
                     return -1
@@ -265,16 +362,20 @@ def _relax_by_lines(h, lines, rule, work, lo_r, hi_r):
 
 
 @njit(cache=True)
-def _project_two(h, lo, hi, lo_r, hi_r, tol, forest, graph, dual_work, marked, max_rounds, work):
+def _project_two(h, rule, work, dual):
     """The projection with two angles: the bonds that topple are held to the band of θ_stop, the others to θ_start.
 
-    A bond topples when the step's surface breaks its band of θ_start (``lo``/``hi``), or when the projection
-    holds it at that band's bound with a positive multiplier: the grains moved by the others would carry it
-    past the bound, the whole surface's backward propagation. Each such bond's band becomes its band of
-    θ_stop (``lo_r``/``hi_r``) and the step's surface is projected again, until no bond is added. ``lo``/``hi``
+    A bond topples when the step's surface breaks its band of θ_start (``work.lo``/``work.hi``), or when the
+    projection holds it at that band's bound with a positive multiplier: the grains moved by the others would
+    carry it past the bound, the whole surface's backward propagation. Each such bond's band becomes its band
+    of θ_stop (``work.lo_stop``/``work.hi_stop``) and the step's surface is projected again (``dual``, a
+    :class:`Dual`; at most ``rule.max_sweeps`` rounds each), until no bond is added. ``work.lo``/``work.hi``
     are overwritten. Returns the rounds of every projection, added up, or -1.
     """
-    h_start, toppled = work[10], work[11]
+    lo, hi, lo_r, hi_r = work.lo, work.hi, work.lo_stop, work.hi_stop
+    h_start, toppled = work.h_start, work.toppled
+    tol = rule.tol
+    forest, graph = dual.forest, dual.graph
     listed = np.empty(graph.bonds.shape[0], np.int64)
     n = 0
     for s in graph.bonds:
@@ -296,7 +397,7 @@ def _project_two(h, lo, hi, lo_r, hi_r, tol, forest, graph, dual_work, marked, m
             for c in graph.cells:
                 h[c] = h_start[c]
         done = n
-        rounds = project(h, lo, hi, tol, forest, graph, dual_work, marked, max_rounds)
+        rounds = project(h, lo, hi, tol, forest, graph, dual.work, dual.marked, rule.max_sweeps)
         if rounds < 0:
             total = -1
             break
@@ -312,7 +413,7 @@ def _project_two(h, lo, hi, lo_r, hi_r, tol, forest, graph, dual_work, marked, m
 
 
 def new_work(lines):
-    """The scratch of :func:`advance` for ``lines``: bands, a line buffer, time stamps, one sweep's moves.
+    """The :class:`Work` of :func:`advance` for ``lines``: bands, a line buffer, time stamps, one sweep's moves.
 
     Then the bands of θ_stop, the surface at the start of a step and which bonds toppled in it (two angles).
     """
@@ -320,63 +421,56 @@ def new_work(lines):
     n_lines = lines.line_ptr.shape[0] - 1
     band = np.empty((2, n_slots + 256))[:, :n_slots]  # lo and hi half a page further apart than along, across
     stop = np.empty((2, n_slots + 256))[:, :n_slots]
-    return (
-        band[0],
-        band[1],
-        np.empty(n_slots),
-        np.zeros(lines.n_cells, dtype=np.int64),
-        np.zeros(n_lines, dtype=np.int64),
-        np.zeros(n_lines),
-        np.zeros(1, dtype=np.int64),
-        np.empty(0, dtype=np.int64),
-        stop[0],
-        stop[1],
-        np.empty(lines.n_cells),
-        np.zeros(n_slots, dtype=np.bool_),
+    return Work(
+        lo=band[0],
+        hi=band[1],
+        line_buf=np.empty(n_slots),
+        stamp=np.zeros(lines.n_cells, dtype=np.int64),
+        visited=np.zeros(n_lines, dtype=np.int64),
+        moves=np.zeros(n_lines),
+        clock=np.zeros(1, dtype=np.int64),
+        no_counts=np.empty(0, dtype=np.int64),
+        lo_stop=stop[0],
+        hi_stop=stop[1],
+        h_start=np.empty(lines.n_cells),
+        toppled=np.zeros(n_slots, dtype=np.bool_),
     )
 
 
 @njit(cache=True)
-def advance(
-    h,
-    lines,
-    phases,
-    alphas,
-    w2gs,
-    rule,
-    work,
-    forest,
-    graph,
-    dual_work,
-    marked,
-    h_min,
-    h_max,
-    frames,
-    rounds,
-    frame_steps,
-):
-    """Step ``h`` through every ``(phase, alpha, w2g)``, tracking each cell's extremes and keeping frames.
+def advance(h, lines, steps, rule, work, dual, record):
+    """Step ``h`` through every step of ``steps``, tracking each cell's extremes and keeping frames.
 
-    Each step computes the bands and then projects ``h`` exactly (``rule.exact``, ``_kernel_dual.project``,
-    the forest carried on from step to step) or relaxes it by the paper's rule along the lines.
-    ``h_min``/``h_max`` are updated in place, ``frames[f]`` receives the surface after step
-    ``frame_steps[f]`` and ``rounds`` the rounds (projection) or sweeps (lines) of every step. Returns 0, or
-    -1 as soon as a step did not converge.
+    ``steps`` is a ``_kernel1d.Steps`` (phase, tilt and ω²/g of each step), ``rule`` a :class:`Rule`,
+    ``work`` a :class:`Work`, ``dual`` a :class:`Dual` and ``record`` a :class:`StepRecord`. Each step
+    computes the bands and then projects ``h`` exactly (``rule.exact``, ``_kernel_dual.project``, the forest
+    carried on from step to step) or relaxes it by the paper's rule along the lines. ``record.h_min`` and
+    ``record.h_max`` are updated in place, ``record.frames[f]`` receives the surface after step
+    ``record.frame_steps[f]`` and ``record.rounds`` the rounds (projection) or sweeps (lines) of every step.
+    Returns 0, or -1 as soon as a step did not converge.
     """
-    lo, hi = work[0], work[1]
+    phases, alphas, w2gs = steps.phases, steps.alphas, steps.w2gs
+    h_min, h_max, frames, rounds, frame_steps = (
+        record.h_min,
+        record.h_max,
+        record.frames,
+        record.rounds,
+        record.frame_steps,
+    )
+    graph = dual.graph
+    lo, hi = work.lo, work.hi
     two = rule.tan_r != rule.tan_f
-    lo_r, hi_r = (work[8], work[9]) if two else (lo, hi)
     f = 0
     for k in range(phases.shape[0]):
         all_bands(lines, w2gs[k], phases[k], alphas[k], rule, lo, hi)
         if two:
-            all_bands(lines, w2gs[k], phases[k], alphas[k], rule, lo_r, hi_r, True)
+            all_bands(lines, w2gs[k], phases[k], alphas[k], rule, work.lo_stop, work.hi_stop, True)
         if rule.exact and two:
-            n = _project_two(h, lo, hi, lo_r, hi_r, rule.tol, forest, graph, dual_work, marked, rule.max_sweeps, work)
+            n = _project_two(h, rule, work, dual)
         elif rule.exact:
-            n = project(h, lo, hi, rule.tol, forest, graph, dual_work, marked, rule.max_sweeps)
+            n = project(h, lo, hi, rule.tol, dual.forest, graph, dual.work, dual.marked, rule.max_sweeps)
         else:
-            n = _relax_by_lines(h, lines, rule, work, lo_r, hi_r)
+            n = _relax_by_lines(h, lines, rule, work)
         rounds[k] = n
         if n < 0:
             return -1

@@ -126,7 +126,7 @@ class SweepState:
     rule: _kernel_sweep.Rule
     graph: _kernel_dual.Graph
     forest: _kernel_dual.Forest
-    work: tuple
+    work: _kernel_sweep.Work
     dual_work: _kernel_dual.Work
 
     @classmethod
@@ -185,20 +185,22 @@ def advance(h, params, grid, phases, alphas, w2g=1.0, frame_steps=(), state=None
     status = _kernel_sweep.advance(
         h.reshape(-1),
         state.lines,
-        phases,
-        alphas,
-        w2gs,
+        _kernel1d.Steps(phases=phases, alphas=alphas, w2gs=w2gs),
         state.rule,
         state.work,
-        state.forest,
-        state.graph,
-        state.dual_work,
-        np.empty(4 * state.lines.n_cells, dtype=np.int64),  # cells a move changed
-        stats.h_min.reshape(-1),
-        stats.h_max.reshape(-1),
-        stats.frames.reshape(frame_steps.size, h.size),
-        stats.rounds,
-        frame_steps,
+        _kernel_sweep.Dual(
+            forest=state.forest,
+            graph=state.graph,
+            work=state.dual_work,
+            marked=np.empty(4 * state.lines.n_cells, dtype=np.int64),  # cells a move changed
+        ),
+        _kernel_sweep.StepRecord(
+            h_min=stats.h_min.reshape(-1),
+            h_max=stats.h_max.reshape(-1),
+            frames=stats.frames.reshape(frame_steps.size, h.size),
+            rounds=stats.rounds,
+            frame_steps=frame_steps,
+        ),
     )
     if status < 0:
         raise RuntimeError(
