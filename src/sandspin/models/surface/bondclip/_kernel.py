@@ -325,32 +325,39 @@ def _slope_across(h, mask, c, off, length):
 
 
 @njit(cache=True, inline="always")
-def _bond_frame(h, mask, c, far, off, x_mid, y_mid, e_x, e_y, length, up_x, up_y, sideways):
-    """``(b, n_cross, q)`` of the bond from flat cell ``c`` to ``far``: ``n_h`` and the surface in its frame.
+def _bond_frame(line, k, x_mid, y_mid):
+    """``(b, n_cross, q)`` of bond ``k`` of the segment ``line`` (a :class:`SegmentLine`): ``n_h`` and the
+    surface in the bond's frame.
 
-    The bond's midpoint is ``(x_mid, y_mid)``, its direction ``e`` and its
-    cross direction ``p = ẑ × e``, one cell along which is ``off`` in the
-    flat array. ``b = -n_e`` and ``n_cross`` are the components of ``n_h``
-    (less ``n_z``) along and across the bond; the cross slope ``q`` is the
-    mean of the two ends' slopes along ``p`` (:func:`_slope_across`). Without
-    sideways motion, ``n_cross`` and ``q`` are 0.
+    The bond joins the flat cells ``line.cells[k]`` and ``line.cells[k + 1]``;
+    its midpoint is ``(x_mid, y_mid)`` (:func:`_midpoint`), its direction ``e``
+    and its cross direction ``p = ẑ × e``, one cell along which is
+    ``line.off`` in the flat array. ``b = -n_e`` and ``n_cross`` are the
+    components of ``n_h`` (less ``n_z``) along and across the bond; the cross
+    slope ``q`` is the mean of the two ends' slopes along ``p``
+    (:func:`_slope_across`). Without sideways motion, ``n_cross`` and ``q`` are 0.
     """
+    e_x, e_y, up_x, up_y = line.e_x, line.e_y, line.up_x, line.up_y
     b = (x_mid * e_x + y_mid * e_y) - (up_x * e_x + up_y * e_y)
-    if not sideways:
+    if not line.sideways:
         return b, 0.0, 0.0
     n_cross = (up_y * e_x - up_x * e_y) - (y_mid * e_x - x_mid * e_y)
+    h, mask, off, length = line.h, line.mask, line.off, line.length
+    c, far = line.cells[k], line.cells[k + 1]
     q = 0.5 * (_slope_across(h, mask, c, off, length) + _slope_across(h, mask, far, off, length))
     return b, n_cross, q
 
 
 @njit(cache=True, inline="always")
-def _bond_band(h, mask, c, far, off, x_mid, y_mid, e_x, e_y, length, up_x, up_y, n_z, tan_f, cos_f2, sideways):
-    """``(lo, hi)``: the band of the bond from ``c`` to ``far`` (:func:`_bond_frame`, :func:`cone_band`).
+def _bond_band(line, k):
+    """``(lo, hi)``: the band of bond ``k`` of the segment ``line`` (:func:`_midpoint`, :func:`_bond_frame`,
+    :func:`cone_band`).
 
     Its steps are slopes times the bond's ``length``.
     """
-    b, n_cross, q = _bond_frame(h, mask, c, far, off, x_mid, y_mid, e_x, e_y, length, up_x, up_y, sideways)
-    return cone_band(b, n_cross, n_z, q, tan_f, cos_f2, length, sideways)
+    x_mid, y_mid = _midpoint(line, k)
+    b, n_cross, q = _bond_frame(line, k, x_mid, y_mid)
+    return cone_band(b, n_cross, line.n_z, q, line.tan_f, line.cos_f2, line.length, line.sideways)
 
 
 @njit(cache=True, inline="always")
@@ -378,13 +385,15 @@ def _segment_geometry(cells, nx, dj, di, dr):
 
 
 @njit(cache=True, inline="always")
-def _midpoint(j0, i0, k, dj, di, x_off, y_off, dr, w2g):
-    """The dimensionless midpoint ``(X, Y)`` of bond ``k`` of a segment that starts at cell ``(j0, i0)``.
+def _midpoint(line, k):
+    """The dimensionless midpoint ``(X, Y)`` of bond ``k`` of the segment ``line`` (a :class:`SegmentLine`,
+    which starts at cell ``(j0, i0)``).
 
     Its position in the run's length unit times ``w2g = ω²/g`` (``w2g = 1``
     leaves it as it is, to the bit).
     """
-    return (i0 + k * di + x_off + 0.5 * di) * dr * w2g, (j0 + k * dj + y_off + 0.5 * dj) * dr * w2g
+    i0, j0, di, dj, dr, w2g = line.i0, line.j0, line.di, line.dj, line.dr, line.w2g
+    return (i0 + k * di + line.x_off + 0.5 * di) * dr * w2g, (j0 + k * dj + line.y_off + 0.5 * dj) * dr * w2g
 
 
 #: Phases at which :func:`stable_at_every_phase` samples its test, and the step between them.
@@ -446,25 +455,7 @@ def _line_band_2d(ctx, k):
     if isinstance(ctx, types.BaseNamedTuple) and ctx.instance_class is SegmentLine:
 
         def band(ctx, k):
-            x_mid, y_mid = _midpoint(ctx.j0, ctx.i0, k, ctx.dj, ctx.di, ctx.x_off, ctx.y_off, ctx.dr, ctx.w2g)
-            return _bond_band(
-                ctx.h,
-                ctx.mask,
-                ctx.cells[k],
-                ctx.cells[k + 1],
-                ctx.off,
-                x_mid,
-                y_mid,
-                ctx.e_x,
-                ctx.e_y,
-                ctx.length,
-                ctx.up_x,
-                ctx.up_y,
-                ctx.n_z,
-                ctx.tan_f,
-                ctx.cos_f2,
-                ctx.sideways,
-            )
+            return _bond_band(ctx, k)
 
         return band
     return None
@@ -536,6 +527,29 @@ def _relax_segment(h, lattice, cells, slot0, chunk0, dj, di, field, rule, row, m
     cos_f2 = 1.0 / (1.0 + tan_f * tan_f)
     cos_s2 = 1.0 / (1.0 + tan_s * tan_s)
     e_x, e_y, length, off, j0, i0 = _segment_geometry(cells, nx, dj, di, dr)
+    ctx = SegmentLine(
+        h,
+        mask,
+        cells,
+        off,
+        j0,
+        i0,
+        dj,
+        di,
+        x_off,
+        y_off,
+        dr,
+        w2g,
+        e_x,
+        e_y,
+        length,
+        up_x,
+        up_y,
+        n_z,
+        tan_f,
+        cos_f2,
+        sideways,
+    )
     first, last = nb, -1
     all_safe = True
     for start in range(0, nb, _CHUNK):
@@ -558,8 +572,8 @@ def _relax_segment(h, lattice, cells, slot0, chunk0, dj, di, field, rule, row, m
             if checked[slot] > t and checked[slot] >= step_start:
                 continue
             c, far = cells[k], cells[k + 1]
-            x_mid, y_mid = _midpoint(j0, i0, k, dj, di, x_off, y_off, dr, w2g)
-            b, n_cross, q = _bond_frame(h, mask, c, far, off, x_mid, y_mid, e_x, e_y, length, up_x, up_y, sideways)
+            x_mid, y_mid = _midpoint(ctx, k)
+            b, n_cross, q = _bond_frame(ctx, k, x_mid, y_mid)
             d = h[far] - h[c]
             if not inside_cone(d / length, q, b, n_cross, n_z, cos_f2):
                 lo_k, hi_k = cone_band(b, n_cross, n_z, q, tan_f, cos_f2, length, sideways)
@@ -591,29 +605,6 @@ def _relax_segment(h, lattice, cells, slot0, chunk0, dj, di, field, rule, row, m
             all_safe = False
     if first > last:
         return 2 if all_safe else 0
-    ctx = SegmentLine(
-        h,
-        mask,
-        cells,
-        off,
-        j0,
-        i0,
-        dj,
-        di,
-        x_off,
-        y_off,
-        dr,
-        w2g,
-        e_x,
-        e_y,
-        length,
-        up_x,
-        up_y,
-        n_z,
-        tan_f,
-        cos_f2,
-        sideways,
-    )
     for k in range(first, last + 1):
         if np.isnan(lo[k]):
             lo[k], hi[k] = line_band(ctx, k)
