@@ -1,6 +1,6 @@
 """Two angles in the rule: a bond topples past the band of θ_start and stops in the band of θ_stop.
 
-The 1D kernel against its slow twin with two angles: ``tests/test_kernel.py``."""
+The 1D kernel against its slow twin with two angles: ``tests/models/diameter/test_kernel.py``."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""One interface, two implementations: the diameter and the whole surface through one driver and one schema."""
+"""One interface (``sandspin.models.base``), two models: the diameter and the whole surface, one driver, one schema."""
 
 import json
 import math

@@ -1,7 +1,7 @@
-"""The whole surface as a sweeping process (``sandspin.models.sweeping``): bands, the exact projection, the rule.
+"""The whole surface as a sweeping process (``sandspin.models.surface.projection``): bands, projection, rule.
 
 References: ``tests/reference/sweeping2d.py`` (bands by a search over normals, the projection by a
-general QP solver) and the 1D automaton (``sandspin.models.automaton1d``).
+general QP solver) and the 1D automaton (``sandspin.models.diameter``).
 """
 
 import math
