@@ -75,10 +75,11 @@ class Rule(NamedTuple):
         Slack of the stability test, in height.
     backward_code : int
         Backward propagation of the paper's rule, a value of ``_kernel1d.BACKWARD_CODES``.
+    max_rounds : int
+        Most rounds of the projection, or sweeps over the directions of the paper's rule, in one step
+        (``params.max_rounds``).
     max_sweeps : int
-        Most rounds of the projection, or sweeps over the directions of the paper's rule, in one step.
-    max_iter : int
-        Most sweeps of the paper's rule along one line.
+        Most sweeps of the paper's rule along one line (``params.max_sweeps``).
     """
 
     tan_f: float
@@ -89,8 +90,8 @@ class Rule(NamedTuple):
     exact: bool
     tol: float
     backward_code: int
+    max_rounds: int
     max_sweeps: int
-    max_iter: int
 
 
 class Bands(NamedTuple):
@@ -299,7 +300,7 @@ def _relax_line(h, lines, line, rule, work, stop):
         bounds,
         LineBands(band.lo, band.hi, band),
         LineBands(line_stop.lo, line_stop.hi, line_stop),
-        Relaxation(rule.tol, rule.backward_code, rule.max_iter),
+        Relaxation(rule.tol, rule.backward_code, rule.max_sweeps),
         work.no_counts,
     )
     if sweeps < 0:
@@ -347,7 +348,7 @@ def _relax_by_lines(h, lines, rule, work):
     """
     stop = _stop_bands(rule, work)
     clock, moves = work.clock, work.moves
-    for sweep in range(rule.max_sweeps):
+    for sweep in range(rule.max_rounds):
         worst = 0.0
         for f in range(lines.family_ptr.shape[0] - 1):
             clock[0] += 1
@@ -369,7 +370,7 @@ def _project_two(h, rule, work, dual):
     projection holds it at that band's bound with a positive multiplier: the grains moved by the others would
     carry it past the bound, the whole surface's backward propagation. Each such bond's band becomes its band
     of θ_stop (``work.lo_stop``/``work.hi_stop``) and the step's surface is projected again (``dual``, a
-    :class:`Dual`; at most ``rule.max_sweeps`` rounds each), until no bond is added. ``work.lo``/``work.hi``
+    :class:`Dual`; at most ``rule.max_rounds`` rounds each), until no bond is added. ``work.lo``/``work.hi``
     are overwritten. Returns the rounds of every projection, added up, or -1.
     """
     lo, hi, lo_r, hi_r = work.lo, work.hi, work.lo_stop, work.hi_stop
@@ -397,7 +398,7 @@ def _project_two(h, rule, work, dual):
             for c in graph.cells:
                 h[c] = h_start[c]
         done = n
-        rounds = project(h, lo, hi, tol, forest, graph, dual.work, dual.marked, rule.max_sweeps)
+        rounds = project(h, lo, hi, tol, forest, graph, dual.work, dual.marked, rule.max_rounds)
         if rounds < 0:
             total = -1
             break
@@ -468,7 +469,7 @@ def advance(h, lines, steps, rule, work, dual, record):
         if rule.exact and two:
             n = _project_two(h, rule, work, dual)
         elif rule.exact:
-            n = project(h, lo, hi, rule.tol, dual.forest, graph, dual.work, dual.marked, rule.max_sweeps)
+            n = project(h, lo, hi, rule.tol, dual.forest, graph, dual.work, dual.marked, rule.max_rounds)
         else:
             n = _relax_by_lines(h, lines, rule, work)
         rounds[k] = n

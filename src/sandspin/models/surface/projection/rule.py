@@ -107,8 +107,8 @@ def rule_of(params, grid):
         exact=params.rule_options.line_map == "exact",
         tol=float(params.slope_tol * grid.dR),
         backward_code=int(_kernel1d.BACKWARD_CODES[params.backward]),
-        max_sweeps=int(params.max_rounds),
-        max_iter=int(params.max_sweeps),
+        max_rounds=int(params.max_rounds),
+        max_sweeps=int(params.max_sweeps),
     )
 
 
@@ -204,8 +204,8 @@ def advance(h, params, grid, phases, alphas, w2g=1.0, frame_steps=(), state=None
     )
     if status < 0:
         raise RuntimeError(
-            f"projection did not converge (max_rounds = {params.max_rounds} sweeps, "
-            f"max_sweeps = {params.max_sweeps} active-set iterations of a line)"
+            f"projection did not converge (max_rounds = {params.max_rounds} rounds of one step; with the paper's "
+            f"line map, max_sweeps = {params.max_sweeps} sweeps along one line)"
         )
     return stats
 
