@@ -95,9 +95,9 @@ class Rule(NamedTuple):
     ----------
     tan_f : float
         ``tan θ_f``: a bond outside its band of θ_f is unstable.
-    tan_s : float
-        ``tan θ_stop``: an unstable bond's avalanche stops at this band (``tan_s = tan_f``: exactly
-        marginal, the 1D rule).
+    tan_r : float
+        ``tan(θ_stop - stop_margin_deg)``: an unstable bond's avalanche stops at this band (``tan_r = tan_f``:
+        exactly marginal, the 1D rule). The same name as in the 1D and projection kernels' ``Rule``.
     sideways : bool
         Whether a bond feels the part of ``n_h`` across it and the cross slope (:func:`cone_band`).
     tol : float
@@ -109,7 +109,7 @@ class Rule(NamedTuple):
     """
 
     tan_f: float
-    tan_s: float
+    tan_r: float
     sideways: bool
     tol: float
     backward_code: int
@@ -502,7 +502,7 @@ def _relax_segment(h, lattice, cells, slot0, chunk0, dj, di, field, rule, row, m
     all its bonds were found safe, or since the segment's last look in this
     step (``since``; -1 in a new step). A bond outside the band of ``tan_f``
     is unstable, and its violated bound moves to the stopping band's
-    (``tan_s``) where that lies inside. Then the 1D relaxation
+    (``tan_r``) where that lies inside. Then the 1D relaxation
     (``_kernel1d._relax_range``, from the first to the last unstable bond,
     growing as grains move: the same topples and backward propagation, in
     the order of a sweep over the whole segment) brings every bond into its
@@ -513,7 +513,7 @@ def _relax_segment(h, lattice, cells, slot0, chunk0, dj, di, field, rule, row, m
     """
     mask, nx, x_off, y_off, dr = lattice.mask, lattice.nx, lattice.x_off, lattice.y_off, lattice.dr
     up_x, up_y, sin_a, n_z, w2g = field.up_x, field.up_y, field.sin_a, field.n_z, field.w2g
-    tan_f, tan_s, sideways, tol = rule.tan_f, rule.tan_s, rule.sideways, rule.tol
+    tan_f, tan_r, sideways, tol = rule.tan_f, rule.tan_r, rule.sideways, rule.tol
     bond_time, chunk_time, checked, safe, chunk_safe = (
         marks.bond_time,
         marks.chunk_time,
@@ -525,7 +525,7 @@ def _relax_segment(h, lattice, cells, slot0, chunk0, dj, di, field, rule, row, m
     nb = n - 1
     buf, lo, hi, before = row[:n], row[n : 2 * n], row[2 * n : 3 * n], row[3 * n : 4 * n]
     cos_f2 = 1.0 / (1.0 + tan_f * tan_f)
-    cos_s2 = 1.0 / (1.0 + tan_s * tan_s)
+    cos_r2 = 1.0 / (1.0 + tan_r * tan_r)
     e_x, e_y, length, off, j0, i0 = _segment_geometry(cells, nx, dj, di, dr)
     ctx = SegmentLine(
         h,
@@ -579,13 +579,13 @@ def _relax_segment(h, lattice, cells, slot0, chunk0, dj, di, field, rule, row, m
                 lo_k, hi_k = cone_band(b, n_cross, n_z, q, tan_f, cos_f2, length, sideways)
                 below, above = d < lo_k - tol, d > hi_k + tol
                 if below or above:
-                    if tan_s < tan_f:
+                    if tan_r < tan_f:
                         # An avalanche stops at θ_stop < θ_f: the violated bound moves to the stopping cone's.
-                        lo_s, hi_s = cone_band(b, n_cross, n_z, q, tan_s, cos_s2, length, sideways)
-                        if below and lo_k < lo_s <= hi_k:
-                            lo_k = lo_s
-                        if above and lo_k <= hi_s < hi_k:
-                            hi_k = hi_s
+                        lo_r, hi_r = cone_band(b, n_cross, n_z, q, tan_r, cos_r2, length, sideways)
+                        if below and lo_k < lo_r <= hi_k:
+                            lo_k = lo_r
+                        if above and lo_k <= hi_r < hi_k:
+                            hi_k = hi_r
                     first, last = min(first, k), k
                     lo[k], hi[k] = lo_k, hi_k
                     continue
@@ -675,7 +675,7 @@ def relax(h, lattice, phase, alpha, w2g, rule, max_rounds, marks, scratch):
     """Relax the flat ``h`` at one phase until no bond in the mask moves.
 
     A bond is unstable outside the band of ``rule.tan_f``; an unstable
-    bond's avalanche stops at the band of ``rule.tan_s``. One round relaxes,
+    bond's avalanche stops at the band of ``rule.tan_r``. One round relaxes,
     direction by direction, the two groups (colours) of segments of each
     direction of the :class:`Lattice`; a round that moves nothing ends the
     step. ``w2g`` (``ω²/g`` of the step) turns positions into the

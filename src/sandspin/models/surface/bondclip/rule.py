@@ -106,7 +106,7 @@ def _rule(params, grid):
     start, stop = params.angles
     return _kernel2d.Rule(
         tan_f=math.tan(math.radians(start)),
-        tan_s=math.tan(math.radians(stop - params.rule_options.stop_margin_deg)),
+        tan_r=math.tan(math.radians(stop - params.rule_options.stop_margin_deg)),
         sideways=bool(params.sideways),
         tol=float(params.slope_tol * grid.dR),
         backward_code=int(_kernel1d.BACKWARD_CODES[params.backward]),
