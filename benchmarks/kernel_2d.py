@@ -82,7 +82,7 @@ def main():
         sgrid.mask.tolist(),
         sgrid.x_off,
         sgrid.y_off,
-        sgrid.dR,
+        sgrid.spacing,
         phases,
         alphas[0],
         math.radians(small.theta_f),

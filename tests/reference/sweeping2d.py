@@ -73,14 +73,14 @@ def bands(grid, neighbours, phase, alpha, theta_f, sideways=True, w2g=1.0):
     directions = [(0, 1), (1, 0)] + ([(1, 1), (1, -1)] if neighbours == 8 else [])
     out = []
     for dj, di in directions:
-        length = math.hypot(di, dj) * grid.dR
-        ex, ey = di * grid.dR / length, dj * grid.dR / length
+        length = math.hypot(di, dj) * grid.spacing
+        ex, ey = di * grid.spacing / length, dj * grid.spacing / length
         for j in range(ny):
             for i in range(nx):
                 if not (mask[j, i] and 0 <= j + dj < ny and 0 <= i + di < nx and mask[j + dj, i + di]):
                     continue
-                X = (i + grid.x_off + 0.5 * di) * grid.dR * w2g
-                Y = (j + grid.y_off + 0.5 * dj) * grid.dR * w2g
+                X = (i + grid.x_off + 0.5 * di) * grid.spacing * w2g
+                Y = (j + grid.y_off + 0.5 * dj) * grid.spacing * w2g
                 nxx = math.sin(alpha) * math.sin(phase) - X
                 nyy = math.sin(alpha) * math.cos(phase) - Y
                 nz = math.cos(alpha)

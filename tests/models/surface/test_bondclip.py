@@ -122,13 +122,13 @@ def _reference_frames(p, grid, h, phases, **options):
             grid.mask.tolist(),
             grid.x_off,
             grid.y_off,
-            grid.dR,
+            grid.spacing,
             phases,
             math.radians(p.alpha),
             math.radians(p.theta_f),
             theta_stop=math.radians(p.theta_f - p.rule_options.stop_margin_deg),
             neighbours=p.neighbours,
-            tol=p.slope_tol * grid.dR,
+            tol=p.slope_tol * grid.spacing,
             **options,
         )
     )
@@ -328,7 +328,7 @@ def test_the_kernel_has_one_signature_whatever_arrays_advance_is_given():
     phases, alphas = _steps(p, 8)
     mask = grid.mask.copy()
     mask.flags.writeable = False
-    read_only_grid = Grid(mask, grid.x_off, grid.y_off, grid.dR)
+    read_only_grid = Grid(mask, grid.x_off, grid.y_off, grid.spacing)
     calls = [
         (grid, phases, {}),
         (grid, phases, {"w2g": np.full(8, 1.0), "frame_steps": (1, 3)}),

@@ -52,8 +52,8 @@ class DiameterLine(NamedTuple):
         Positions of the bonds (:func:`advance`'s ``r_bond``), in the run's length unit.
     w2g : float
         ``ω²/g`` of the step, in the inverse unit.
-    dr : float
-        Site spacing: a bond's steps are slopes times ``dr``.
+    spacing : float
+        Site spacing: a bond's steps are slopes times ``spacing``.
     radial_pull, azimuthal : float
         ``sin α sin φ`` and ``sin α cos φ`` of the step.
     cos_a, tan_f : float
@@ -64,7 +64,7 @@ class DiameterLine(NamedTuple):
 
     r_bond: np.ndarray
     w2g: float
-    dr: float
+    spacing: float
     radial_pull: float
     azimuthal: float
     cos_a: float
@@ -79,12 +79,12 @@ class Diameter(NamedTuple):
     ----------
     r_bond : ndarray of float, one per bond
         Signed positions of the bonds (``automaton.bond_radii``), in the run's length unit.
-    dr : float
-        Site spacing: a bond's steps are slopes times ``dr``.
+    spacing : float
+        Site spacing: a bond's steps are slopes times ``spacing``.
     """
 
     r_bond: np.ndarray
-    dr: float
+    spacing: float
 
 
 class Steps(NamedTuple):
@@ -201,7 +201,7 @@ def _line_band_1d(ctx, k):
 
         def band(ctx, k):
             return band_one(
-                ctx.r_bond[k], ctx.w2g, ctx.dr, ctx.radial_pull, ctx.azimuthal, ctx.cos_a, ctx.tan_f, ctx.beta_code
+                ctx.r_bond[k], ctx.w2g, ctx.spacing, ctx.radial_pull, ctx.azimuthal, ctx.cos_a, ctx.tan_f, ctx.beta_code
             )
 
         return band
@@ -235,7 +235,7 @@ def band_all_phases(diameter, w2g, sin_a, cos_a, rule, lo_all, hi_all):
     called safe (``lo_all = +inf``). The bands are those of ``rule.tan_f`` (a :class:`Rule`) on the
     bonds of ``diameter`` (a :class:`Diameter`).
     """
-    r_bond, dr, tan_f = diameter.r_bond, diameter.dr, rule.tan_f
+    r_bond, dr, tan_f = diameter.r_bond, diameter.spacing, rule.tan_f
     for k in range(r_bond.shape[0]):
         lo_all[k], _ = band_one(r_bond[k], w2g, dr, -sin_a, 0.0, cos_a, tan_f, 0)
         _, hi_all[k] = band_one(r_bond[k], w2g, dr, sin_a, 0.0, cos_a, tan_f, 0)
@@ -396,7 +396,7 @@ def advance(h, diameter, steps, rule, record):
     sweeps, and bonds whose band was computed. Returns the largest number of
     sweeps one step needed, or -1 as soon as a step did not converge.
     """
-    r_bond, dr = diameter.r_bond, diameter.dr
+    r_bond, dr = diameter.r_bond, diameter.spacing
     phases, alphas, w2gs = steps.phases, steps.alphas, steps.w2gs
     tan_f, tan_r, beta_code, tol = rule.tan_f, rule.tan_r, rule.beta_code, rule.tol
     profiles, counts = record.profiles, record.counts

@@ -101,7 +101,7 @@ def advance(h, params, phases, alphas, w2g=1.0, record=True, counts=None, out=No
         out = np.empty((phases.size if record else 0, h.size))
     worst = _kernel1d.advance(
         h,
-        _kernel1d.Diameter(r_bond=bond_radii(params), dr=params.spacing),
+        _kernel1d.Diameter(r_bond=bond_radii(params), spacing=params.spacing),
         _kernel1d.Steps(phases=phases, alphas=alphas, w2gs=w2gs),
         _kernel1d.Rule(
             tan_f=math.tan(math.radians(start)),

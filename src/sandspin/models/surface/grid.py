@@ -31,17 +31,18 @@ DIRECTIONS = {4: ((0, 1), (1, 0)), 8: ((0, 1), (1, 0), (1, 1), (1, -1))}
 
 @dataclass(frozen=True, eq=False)
 class Grid:
-    """The cells of a container on a square grid of spacing ``dR``, axis at the origin.
+    """The cells of a container on a square grid of spacing ``spacing``, axis at the origin.
 
-    ``mask[j, i]`` says whether the cell centred at ``x = (i + x_off) dR``,
-    ``y = (j + y_off) dR`` lies in the container. The outermost rows and
+    ``mask[j, i]`` says whether the cell centred at ``x = (i + x_off) spacing``,
+    ``y = (j + y_off) spacing`` lies in the container (``spacing`` in the run's length unit: the
+    parameters' ``spacing``, their ``dR`` or ``dr_mm`` in metres). The outermost rows and
     columns are never in it (a frame that spares the kernels bound checks).
     """
 
     mask: np.ndarray
     x_off: float
     y_off: float
-    dR: float
+    spacing: float
 
     @classmethod
     def of(cls, params):
@@ -52,17 +53,25 @@ class Grid:
     @property
     def x(self):
         """Cell centres along x (columns)."""
-        return (np.arange(self.mask.shape[1]) + self.x_off) * self.dR
+        return (np.arange(self.mask.shape[1]) + self.x_off) * self.spacing
 
     @property
     def y(self):
         """Cell centres along y (rows)."""
-        return (np.arange(self.mask.shape[0]) + self.y_off) * self.dR
+        return (np.arange(self.mask.shape[0]) + self.y_off) * self.spacing
+
+    @property
+    def dR(self):  # noqa: N802  (the name of earlier versions)
+        """Deprecated (one release): :attr:`spacing`."""
+        import warnings
+
+        warnings.warn("Grid.dR is deprecated: use Grid.spacing", DeprecationWarning, stacklevel=2)
+        return self.spacing
 
     def same_as(self, other):
         """Whether ``other`` is this grid or an equal one (the same cells at the same positions)."""
         return other is self or (
-            (other.x_off, other.y_off, other.dR) == (self.x_off, self.y_off, self.dR)
+            (other.x_off, other.y_off, other.spacing) == (self.x_off, self.y_off, self.spacing)
             and np.array_equal(other.mask, self.mask)
         )
 

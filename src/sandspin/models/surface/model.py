@@ -186,7 +186,7 @@ class RasterModel:
         # A cell that moved by less than the threshold's share of a cell in a rotation only creeps (the
         # projection rule leaves bonds at their bounds, which the turning band nudges: docs/model.md).
         threshold = self.params.fluid_threshold
-        fluid = kinks.fluid_between(window.h_min, window.h_max, threshold, g.mask, floor=threshold * g.dR)
+        fluid = kinks.fluid_between(window.h_min, window.h_max, threshold, g.mask, floor=threshold * g.spacing)
         return kinks2d.axis_region(fluid, g.x, g.y, g.mask)
 
     def push(self, window, observed, phase, alpha, rpm):

@@ -53,7 +53,7 @@ class Lattice(NamedTuple):
         Cells per row.
     x_off, y_off : float
         Position of cell ``(0, 0)``'s centre, in cells (``automaton2d.Grid``).
-    dr : float
+    spacing : float
         The grid spacing, in the run's length unit.
     directions : ndarray of int64, shape (n_directions, 2)
         ``(dj, di)`` of each direction.
@@ -76,7 +76,7 @@ class Lattice(NamedTuple):
     nx: int
     x_off: float
     y_off: float
-    dr: float
+    spacing: float
     directions: np.ndarray
     offs: np.ndarray
     seg_ptr: np.ndarray
@@ -207,7 +207,7 @@ class SegmentLine(NamedTuple):
     The flat surface ``h`` and ``mask``, the segment's flat ``cells`` and
     geometry (:func:`_segment_geometry`: ``off``, ``j0``, ``i0``, ``e_x``,
     ``e_y``, ``length``), its direction ``(dj, di)``, the lattice's
-    ``x_off``, ``y_off`` and ``dr``, the step's ``w2g`` and load (``up_x``,
+    ``x_off``, ``y_off`` and ``spacing``, the step's ``w2g`` and load (``up_x``,
     ``up_y``, ``n_z``) and the rule's ``tan_f``, ``cos_f2 = cos² θ_f`` and
     ``sideways``: the arguments of :func:`_midpoint` and :func:`_bond_band`.
     """
@@ -222,7 +222,7 @@ class SegmentLine(NamedTuple):
     di: int
     x_off: float
     y_off: float
-    dr: float
+    spacing: float
     w2g: float
     e_x: float
     e_y: float
@@ -392,7 +392,7 @@ def _midpoint(line, k):
     Its position in the run's length unit times ``w2g = ω²/g`` (``w2g = 1``
     leaves it as it is, to the bit).
     """
-    i0, j0, di, dj, dr, w2g = line.i0, line.j0, line.di, line.dj, line.dr, line.w2g
+    i0, j0, di, dj, dr, w2g = line.i0, line.j0, line.di, line.dj, line.spacing, line.w2g
     return (i0 + k * di + line.x_off + 0.5 * di) * dr * w2g, (j0 + k * dj + line.y_off + 0.5 * dj) * dr * w2g
 
 
@@ -511,7 +511,7 @@ def _relax_segment(h, lattice, cells, slot0, chunk0, dj, di, field, rule, row, m
     if a cell moved, 0 if none did, 2 if none did and every bond is safe, -1
     if the relaxation did not converge.
     """
-    mask, nx, x_off, y_off, dr = lattice.mask, lattice.nx, lattice.x_off, lattice.y_off, lattice.dr
+    mask, nx, x_off, y_off, dr = lattice.mask, lattice.nx, lattice.x_off, lattice.y_off, lattice.spacing
     up_x, up_y, sin_a, n_z, w2g = field.up_x, field.up_y, field.sin_a, field.n_z, field.w2g
     tan_f, tan_r, sideways, tol = rule.tan_f, rule.tan_r, rule.sideways, rule.tol
     bond_time, chunk_time, checked, safe, chunk_safe = (

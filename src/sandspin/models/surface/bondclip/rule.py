@@ -108,7 +108,7 @@ def _rule(params, grid):
         tan_f=math.tan(math.radians(start)),
         tan_r=math.tan(math.radians(stop - params.rule_options.stop_margin_deg)),
         sideways=bool(params.sideways),
-        tol=float(params.slope_tol * grid.dR),
+        tol=float(params.slope_tol * grid.spacing),
         backward_code=int(_kernel1d.BACKWARD_CODES[params.backward]),
         max_sweeps=int(params.max_sweeps),
     )
@@ -162,7 +162,7 @@ class KernelState:
             nx=int(nx),
             x_off=float(grid.x_off),
             y_off=float(grid.y_off),
-            dr=float(grid.dR),
+            spacing=float(grid.spacing),
             directions=segs.directions,
             offs=np.array([di * nx - dj for dj, di in segs.directions], dtype=np.int64),
             seg_ptr=segs.ptr,

@@ -50,8 +50,8 @@ def lines_of(grid, neighbours):
     norm = np.hypot(dirs[:, 0], dirs[:, 1])
     e = np.stack([dirs[:, 1] / norm, dirs[:, 0] / norm], axis=1)  # (e_x, e_y)
     j, i = np.divmod(cells, nx)
-    x_mid = (i + grid.x_off + 0.5 * dirs[family, 1]) * grid.dR
-    y_mid = (j + grid.y_off + 0.5 * dirs[family, 0]) * grid.dR
+    x_mid = (i + grid.x_off + 0.5 * dirs[family, 1]) * grid.spacing
+    y_mid = (j + grid.y_off + 0.5 * dirs[family, 0]) * grid.spacing
     along = x_mid * e[family, 0] + y_mid * e[family, 1]
     across = -x_mid * e[family, 1] + y_mid * e[family, 0]
     # along and across as rows of one block, as the bands are (_kernel_sweep.new_work): on the AMD EPYC of
@@ -64,7 +64,7 @@ def lines_of(grid, neighbours):
         along=along,
         across=across,
         e=e,
-        length=norm * grid.dR,
+        length=norm * grid.spacing,
         n_cells=int(grid.mask.size),
     )
 
@@ -105,7 +105,7 @@ def rule_of(params, grid):
         sin_r=math.sin(stop),
         sideways=bool(params.sideways),
         exact=params.rule_options.line_map == "exact",
-        tol=float(params.slope_tol * grid.dR),
+        tol=float(params.slope_tol * grid.spacing),
         backward_code=int(_kernel1d.BACKWARD_CODES[params.backward]),
         max_rounds=int(params.max_rounds),
         max_sweeps=int(params.max_sweeps),
@@ -228,7 +228,7 @@ def violation(h, params, grid, phase, alpha, w2g=1.0):
 
 def stable(h, params, grid, phase, alpha, w2g=1.0):
     """Whether every bond of ``h`` lies in its band at ``(phase, alpha)``, to the rule's tolerance."""
-    return violation(h, params, grid, phase, alpha, w2g) <= params.slope_tol * grid.dR
+    return violation(h, params, grid, phase, alpha, w2g) <= params.slope_tol * grid.spacing
 
 
 #: The rule's state, as :mod:`sandspin.models.surface.rules` calls it.
