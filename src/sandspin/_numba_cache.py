@@ -2,10 +2,10 @@
 
 Numba keys the on-disk cache of a function by its own file's time stamp and
 size only. The cache of a function is therefore not refreshed when a
-function it calls from *another* file changes: ``_kernel2d``'s cached
-``advance`` holds the compiled ``_kernel1d._relax_range`` and the 2D
+function it calls from *another* file changes: ``bondclip._kernel``'s cached
+``advance`` holds the compiled ``diameter._kernel._relax_range`` and the 2D
 ``line_band`` overload, and would keep running the old ones after
-``_kernel1d.py`` is edited. Importing this module, which every kernel module
+``diameter._kernel.py`` is edited. Importing this module, which every kernel module
 does before any ``@njit(cache=True)`` decoration, points
 ``numba.config.CACHE_DIR`` at ::
 

@@ -2,7 +2,7 @@
 
 The variables every run has, 1D or 2D, dimensionless or physical, are made
 here; the model adds those of its own space (:meth:`dataset_variables` of
-:mod:`sandspin.models.diameter` and :mod:`sandspin.models.raster`). The whole
+:mod:`sandspin.models.diameter` and :mod:`sandspin.models.surface.model`). The whole
 schema is one table in docs/architecture.md ("The dataset").
 
 Lengths are in ``g/ω²`` (dimensionless runs) or metres (physical runs);

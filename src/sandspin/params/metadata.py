@@ -1,7 +1,7 @@
 """What each parameter says of itself: read from ``dataclasses.field(metadata=...)`` of the run classes.
 
-Every user-facing field of the four run classes (:mod:`.runs`, :mod:`.options`) and of each registered
-surface rule's options class declares, once:
+Every user-facing field of the four run classes (:mod:`sandspin.params.runs`, :mod:`sandspin.params.options`)
+and of each registered surface rule's options class declares, once:
 
 ``help``
     What the command line shows; ``(default …)`` is appended (:meth:`Parameter.help_text`) unless it

@@ -22,22 +22,25 @@ class StillOptions:
         return self
 
 
+class StillState:
+    """The test rule's state: nothing to keep, nothing for a checkpoint."""
+
+    def arrays(self):
+        return {}
+
+    def restore(self, arrays):
+        pass
+
+    def check(self, params, grid):
+        pass
+
+
 class Still:
-    """A rule that never moves a grain: its ``State`` and ``advance`` are all a stepping module needs."""
+    """A rule that never moves a grain: ``new_state`` and ``advance`` are all a stepping module needs."""
 
-    class State:
-        @classmethod
-        def of(cls, params, grid):
-            return cls()
-
-        def arrays(self):
-            return {}
-
-        def restore(self, arrays):
-            pass
-
-        def check(self, params, grid):
-            pass
+    @staticmethod
+    def new_state(params, grid):
+        return StillState()
 
     @staticmethod
     def advance(h, params, grid, phases, alphas, w2g=1.0, frame_steps=(), state=None):

@@ -187,8 +187,8 @@ def line_band(ctx, k):
     """``(lo, hi)`` of bond ``k`` of the line that the record ``ctx`` describes, inside compiled code only.
 
     Each kind of line registers an overload for its own record type: here the
-    1D diameter (:class:`DiameterLine`); ``_kernel2d`` a segment of the 2D
-    grid (``_kernel2d.SegmentLine``). An overload answers only for a
+    1D diameter (:class:`DiameterLine`); ``bondclip._kernel`` a segment of the 2D
+    grid (``bondclip._kernel.SegmentLine``). An overload answers only for a
     ``NamedTuple`` of its own class. (An overload, not a function passed as
     an argument: Numba caches neither the caller of the latter.)
     """
@@ -268,7 +268,7 @@ def _relax_range(h, bounds, band, stop, how, counts):
     Bonds outside the range are stable and need no look until a site next to
     them moves; then the range grows to take them in, with their band
     (:func:`line_band` of ``band.line``, a :class:`DiameterLine` or a
-    ``_kernel2d.SegmentLine``) computed on the spot. The order of every
+    ``bondclip._kernel.SegmentLine``) computed on the spot. The order of every
     topple is that of a sweep over all bonds, so the result is the same to
     the bit.
 

@@ -2,7 +2,7 @@
 
 The grid, the two initial surfaces of Fig. 5, and :func:`advance`, which
 turns the bucket step by step and relaxes the profile at each step with the
-compiled kernel (``_kernel1d``). Rules and choices: docs/model.md.
+compiled kernel (``diameter._kernel``). Rules and choices: docs/model.md.
 
 Examples
 --------

@@ -19,7 +19,7 @@ from ... import kinks
 from ...budget import DIAMETER_CELL_STEP
 from ..base import end_record
 from ..outputs import LENGTH, SPACE, Output, text_number, variables
-from . import automaton as automaton1d
+from . import automaton
 
 _WINDOW_FIELDS = ("h", "phase", "alpha", "rpm")
 
@@ -101,19 +101,19 @@ class DiameterModel:
         self.geometry = params.geometry
         #: Fewest rotations of a segment before its kink may be called steady.
         self.min_rotations = params.min_rotations
-        self.radii = automaton1d.site_radii(params)
+        self.radii = automaton.site_radii(params)
         spr = params.steps_per_rotation
         self._buffers = [np.empty((spr, self.radii.size)), np.empty((spr, self.radii.size))]
 
     def initial(self, surface, alpha, fill):
-        return automaton1d.initial_profile(self.params, surface, alpha, fill)
+        return automaton.initial_profile(self.params, surface, alpha, fill)
 
     def advance(self, h, phases, alphas, w2g, record=True):
         if not record:
-            return automaton1d.advance(h, self.params, phases, alphas, w2g, record=False)
+            return automaton.advance(h, self.params, phases, alphas, w2g, record=False)
         self._buffers.reverse()
         out = self._buffers[0][: len(phases)] if len(phases) <= self._buffers[0].shape[0] else None
-        return automaton1d.advance(h, self.params, phases, alphas, w2g, out=out)
+        return automaton.advance(h, self.params, phases, alphas, w2g, out=out)
 
     def push(self, window, observed, phase, alpha, rpm):
         window.push(observed, phase, alpha, rpm)

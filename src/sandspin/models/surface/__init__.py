@@ -1,5 +1,6 @@
-"""The whole surface, ``h(x, y)``: its grid (:mod:`.grid`), its model (:mod:`.model`) and its rules (:mod:`.rules`).
+"""The whole surface, ``h(x, y)``: its grid, its model and its rules (``grid``, ``model`` and ``rules`` here).
 
-Each rule is one folder: :mod:`.projection` (the default) and :mod:`.bondclip`. Importing this package does
+Each rule is one folder: :mod:`sandspin.models.surface.projection` (the default) and
+:mod:`sandspin.models.surface.bondclip`. Importing this package does
 not import a rule's kernels: a rule's stepping module is imported when a run uses it.
 """

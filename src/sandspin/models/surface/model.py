@@ -57,7 +57,7 @@ class SurfaceWindow:
         self.regions = deque(self.regions, maxlen=self.depth)
 
     def push(self, observed, phase, alpha, rpm):
-        """Take the newest steps (:class:`~sandspin.models.automaton2d.StepStats` and where its frames were)."""
+        """Take the newest steps (:class:`~sandspin.models.surface.rules.StepStats` and where its frames were)."""
         stats, kept = observed
         if self.h_min is None or phase.shape[0] >= self.size:
             self.h_min, self.h_max = stats.h_min, stats.h_max
@@ -114,8 +114,9 @@ OUTPUTS = (
 class RasterModel:
     """The 2D automaton on the container of ``params`` (:class:`~sandspin.models.base.Model`).
 
-    ``params.rule`` picks the step: the projection of a sweeping process (:mod:`~sandspin.models.sweeping`,
-    default) or the earlier bond clipping (:mod:`~sandspin.models.automaton2d`).
+    ``params.rule`` picks the step, a rule of :mod:`~sandspin.models.surface.rules`: the projection of a sweeping
+    process (:mod:`~sandspin.models.surface.projection`, default) or the earlier bond clipping
+    (:mod:`~sandspin.models.surface.bondclip`).
 
     ``frames`` surfaces of each rotation are kept, evenly spaced, and always
     the last step's. The kernel's record of which bonds are safe lives in
@@ -143,7 +144,7 @@ class RasterModel:
         self.grid = Grid.of(params)
         self.frames = int(frames)
         self._stepper = rule_named(params.rule).load()
-        self._state = self._stepper.State.of(params, self.grid)
+        self._state = self._stepper.new_state(params, self.grid)
 
     def initial(self, surface, alpha, fill):
         return initial_surface(self.params, self.grid, surface, alpha, fill)

@@ -5,8 +5,8 @@ A rule is one folder under ``models/surface/`` with two parts:
 * an options class (a frozen dataclass of the rule's own options, with their defaults and metadata, and a
   ``check(params)`` that validates them against the run and returns them), imported when the parameters are
   made: it must not import Numba;
-* a stepping module, imported only when a run uses the rule: a ``State`` class (``State.of(params, grid)``,
-  ``arrays()``, ``restore(arrays)``, ``check(params, grid)``) and
+* a stepping module, imported only when a run uses the rule: ``new_state(params, grid)``, whose state has
+  ``arrays()``, ``restore(arrays)`` and ``check(params, grid)``, and
   ``advance(h, params, grid, phases, alphas, w2g=1.0, frame_steps=(), state=None)`` returning a
   :class:`StepStats`.
 
@@ -23,6 +23,7 @@ ProjectionOptions(line_map='exact')
 
 import importlib
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -53,7 +54,7 @@ class SurfaceRule:
     description: str
 
     def load(self):
-        """The stepping module (``State``, ``advance``), imported now if it was given by name."""
+        """The stepping module (``new_state``, ``advance``), imported now if it was given by name."""
         return importlib.import_module(self.stepper) if isinstance(self.stepper, str) else self.stepper
 
 
@@ -111,6 +112,38 @@ class StepStats:
     h_max: np.ndarray
     frames: np.ndarray
     rounds: np.ndarray
+
+    def record(self, frame_steps):
+        """The :class:`StepRecord` a rule's kernel writes these into (flat views, no copies)."""
+        return StepRecord(
+            h_min=self.h_min.reshape(-1),
+            h_max=self.h_max.reshape(-1),
+            frames=self.frames.reshape(frame_steps.size, self.h_min.size),
+            rounds=self.rounds,
+            frame_steps=frame_steps,
+        )
+
+
+class StepRecord(NamedTuple):
+    """What a rule's kernel ``advance`` writes: per-cell extremes, saved surfaces and the rounds of each step.
+
+    Attributes
+    ----------
+    h_min, h_max : ndarray of float, one per cell
+        The lowest and highest height of each cell (updated in place, from their values on entry).
+    frames : ndarray of float, shape (len(frame_steps), n_cells)
+        ``frames[f]`` receives the surface after step ``frame_steps[f]``.
+    rounds : ndarray of int64, one per step
+        The rounds each step took (the projection's rounds, or the sweeps over the directions of a line rule).
+    frame_steps : ndarray of int64, increasing
+        The steps whose surface is kept.
+    """
+
+    h_min: np.ndarray
+    h_max: np.ndarray
+    frames: np.ndarray
+    rounds: np.ndarray
+    frame_steps: np.ndarray
 
 
 def state_for(kind, state, params, grid):

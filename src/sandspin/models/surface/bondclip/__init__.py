@@ -1,1 +1,1 @@
-"""Bond clipping, the earlier 2D rule kept for comparison: its options, its stepping (:mod:`.rule`), its kernel."""
+"""Bond clipping, the earlier 2D rule kept for comparison: its options, its stepping (``rule``), its kernel."""

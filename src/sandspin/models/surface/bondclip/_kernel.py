@@ -7,7 +7,7 @@ Grid (docs/physics.md conventions): ``h[j, i]`` is the height of the cell
 centred at ``x = (i + x_off) Δ``, ``y = (j + y_off) Δ`` relative to the axis.
 Lengths are in any unit; ``w2g = ω²/g`` in the inverse unit turns a position
 into the dimensionless ``X = x ω²/g`` that the load depends on (as in
-``_kernel1d``): dimensionless runs measure lengths in ``g/ω²`` and pass
+``diameter._kernel``): dimensionless runs measure lengths in ``g/ω²`` and pass
 ``w2g = 1``, physical runs hold metres and pass the current ``ω²/g``. Slopes
 and so the steps' bands in units of a bond's length need no conversion.
 Cells outside the container's ``mask`` are ignored, and the grid has a
@@ -27,8 +27,8 @@ The kernels take their state as typed records (``NamedTuple``, which Numba
 compiles to plain structs): :class:`Lattice` (the container and its
 segments), :class:`Rule` (the relaxation rule), :class:`Field` (the load of
 one step), :class:`Marks` (what was looked at, kept from step to step and
-from call to call), :class:`StepRecord` (what :func:`advance` reports) and
-:class:`SegmentLine` (one segment, as ``_kernel1d.line_band`` reads it).
+from call to call), ``rules.StepRecord`` (what :func:`advance` reports) and
+:class:`SegmentLine` (one segment, as ``diameter._kernel.line_band`` reads it).
 """
 
 import math
@@ -43,7 +43,7 @@ from ...diameter._kernel import LineBands, Relaxation, _relax_range, band_one, l
 
 
 class Lattice(NamedTuple):
-    """The container's cells and their segments, as the kernel reads them (``automaton2d.KernelState`` builds it).
+    """The container's cells and their segments, as the kernel reads them (``bondclip.rule.KernelState`` builds it).
 
     Attributes
     ----------
@@ -52,7 +52,7 @@ class Lattice(NamedTuple):
     nx : int
         Cells per row.
     x_off, y_off : float
-        Position of cell ``(0, 0)``'s centre, in cells (``automaton2d.Grid``).
+        Position of cell ``(0, 0)``'s centre, in cells (``surface.grid.Grid``).
     spacing : float
         The grid spacing, in the run's length unit.
     directions : ndarray of int64, shape (n_directions, 2)
@@ -103,7 +103,7 @@ class Rule(NamedTuple):
     tol : float
         Slack of the stability test, in height.
     backward_code : int
-        Backward propagation, a value of ``_kernel1d.BACKWARD_CODES``.
+        Backward propagation, a value of ``diameter._kernel.BACKWARD_CODES``.
     max_sweeps : int
         Most sweeps of one segment's relaxation.
     """
@@ -166,7 +166,7 @@ class Marks(NamedTuple):
         The flat surface these marks describe: :func:`advance` marks as moved every cell of the mask
         that differs from it (NaN at first: all), so a surface changed between calls is looked at anew.
     no_counts : ndarray of int64, shape (0,)
-        An empty work counter for ``_kernel1d._relax_range``.
+        An empty work counter for ``diameter._kernel._relax_range``.
     """
 
     bond_time: np.ndarray
@@ -182,27 +182,8 @@ class Marks(NamedTuple):
     no_counts: np.ndarray
 
 
-class StepRecord(NamedTuple):
-    """What :func:`advance` writes: per-cell extremes, saved surfaces and relaxation rounds per step.
-
-    Attributes
-    ----------
-    h_min, h_max : ndarray of float, one per cell
-        The lowest and highest height of each cell (updated in place, from their values on entry).
-    frames : ndarray of float, shape (len(frame_steps), n_cells)
-        ``frames[f]`` receives the surface after step ``frame_steps[f]``.
-    rounds : ndarray of int64, one per step
-        The rounds each step took.
-    """
-
-    h_min: np.ndarray
-    h_max: np.ndarray
-    frames: np.ndarray
-    rounds: np.ndarray
-
-
 class SegmentLine(NamedTuple):
-    """One segment at one step, as ``_kernel1d.line_band`` reads it (the 2D overload, :func:`_line_band_2d`).
+    """One segment at one step, as ``diameter._kernel.line_band`` reads it (the 2D overload, :func:`_line_band_2d`).
 
     The flat surface ``h`` and ``mask``, the segment's flat ``cells`` and
     geometry (:func:`_segment_geometry`: ``off``, ``j0``, ``i0``, ``e_x``,
@@ -267,7 +248,7 @@ def cone_band(b, n_cross, n_z, q, tan_f, cos_f2, dr, sideways):
     ``sideways=False`` lets the bond feel only the part of ``n_h`` in its own
     vertical plane (the cross part carried by constraints, as in the 1D
     model): ``n_cross`` and ``q`` are then 0 and θ' = θ_f, which is Eq. 3 with
-    the radial β, computed with the same arithmetic as ``_kernel1d.band_one``.
+    the radial β, computed with the same arithmetic as ``diameter._kernel.band_one``.
     """
     if not sideways:
         # Eq. 3 with the radial β: the 1D kernel's own band, x = b, t = b / cos α.
@@ -448,7 +429,7 @@ def stable_at_every_phase(s, q, m_x, m_y, e_x, e_y, sin_a, n_z, cos_f2):
 
 @overload(line_band)
 def _line_band_2d(ctx, k):
-    """:func:`_kernel1d.line_band` of bond ``k`` of a segment: the record ``ctx`` is a :class:`SegmentLine`.
+    """:func:`diameter._kernel.line_band` of bond ``k`` of a segment: the record ``ctx`` is a :class:`SegmentLine`.
 
     The band of :func:`_bond_band` at the bond's dimensionless midpoint (:func:`_midpoint`).
     """
@@ -503,7 +484,7 @@ def _relax_segment(h, lattice, cells, slot0, chunk0, dj, di, field, rule, row, m
     step (``since``; -1 in a new step). A bond outside the band of ``tan_f``
     is unstable, and its violated bound moves to the stopping band's
     (``tan_r``) where that lies inside. Then the 1D relaxation
-    (``_kernel1d._relax_range``, from the first to the last unstable bond,
+    (``diameter._kernel._relax_range``, from the first to the last unstable bond,
     growing as grains move: the same topples and backward propagation, in
     the order of a sweep over the whole segment) brings every bond into its
     band, computed from the neighbours as they were. Bond midpoints enter
@@ -732,11 +713,13 @@ def new_marks(lattice):
 
 
 @njit(cache=True)
-def advance(h, lattice, phases, alphas, w2gs, rule, max_rounds, marks, record, frame_steps):
+def advance(h, lattice, steps, rule, max_rounds, marks, record):
     """Relax the flat ``h`` at each ``(phase, alpha, w2g)`` in turn, tracking each cell's extremes and saving frames.
 
-    ``record`` (:class:`StepRecord`) receives the extremes, the surfaces
-    after steps ``frame_steps`` (increasing) and the rounds of every step.
+    ``steps`` is the steps' record (``diameter._kernel.Steps``: phases, tilts,
+    ω²/g). ``record`` (:class:`~sandspin.models.surface.rules.StepRecord`)
+    receives the extremes, the surfaces after steps ``record.frame_steps``
+    (increasing) and the rounds of every step.
     ``marks`` (:class:`Marks`, from :func:`new_marks` or an earlier call on
     this lattice and rule) is carried on: the bonds it found stable at every
     phase stay so while ``(alpha, w2g)`` stays what it was at the last step
@@ -747,7 +730,7 @@ def advance(h, lattice, phases, alphas, w2gs, rule, max_rounds, marks, record, f
     (then ``marks.seen`` is left as it was, so the next call looks anew at
     every cell that moved).
 
-    Call it with one signature only (``automaton2d.advance`` passes writable
+    Call it with one signature only (``bondclip.rule.advance`` passes writable
     C-contiguous arrays of fixed dtypes): Numba 0.68 writes a cache entry
     that crashes when loaded if a cached function is compiled for a second
     signature in a process that loaded its parallel callee
@@ -773,6 +756,7 @@ def advance(h, lattice, phases, alphas, w2gs, rule, max_rounds, marks, record, f
     if changed:
         marks.clock[0] = now + 1
     tilt = marks.tilt
+    phases, alphas, w2gs, frame_steps = steps.phases, steps.alphas, steps.w2gs, record.frame_steps
     f = 0
     for step in range(phases.shape[0]):
         if not (alphas[step] == tilt[0] and w2gs[step] == tilt[1]):

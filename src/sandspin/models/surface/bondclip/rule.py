@@ -52,7 +52,7 @@ class Segments:
     direction ``d`` (-1 where it has none); bond ``k`` of a segment, from its
     cell ``k`` to ``k + 1``, has the slot of cell ``k``. The bonds of segment
     ``s`` fall into chunks ``chunk_ptr[s] … chunk_ptr[s+1]-1`` of
-    ``_kernel2d._CHUNK`` bonds; ``chunk_of[slot]`` is the chunk of a slot.
+    ``bondclip._kernel._CHUNK`` bonds; ``chunk_of[slot]`` is the chunk of a slot.
     """
 
     directions: np.ndarray
@@ -99,7 +99,8 @@ class Segments:
 
 
 def _rule(params, grid):
-    """The kernel's :class:`~sandspin.models._kernel2d.Rule` of ``params`` on ``grid`` (tolerance in height).
+    """The kernel's :class:`~sandspin.models.surface.bondclip._kernel.Rule` of ``params`` on ``grid`` (tolerance
+    in height).
 
     A bond topples outside the band of θ_start and stops at θ_stop less the rule's stopping margin.
     """
@@ -136,11 +137,11 @@ class KernelState:
         4 or 8, as ``params.neighbours``.
     segments : Segments
         The segments of ``grid`` for ``neighbours``.
-    lattice : sandspin.models._kernel2d.Lattice
+    lattice : sandspin.models.surface.bondclip._kernel.Lattice
         The grid and its segments as the kernel reads them.
-    rule : sandspin.models._kernel2d.Rule
+    rule : sandspin.models.surface.bondclip._kernel.Rule
         The relaxation rule of the parameters it was made for.
-    marks : sandspin.models._kernel2d.Marks
+    marks : sandspin.models.surface.bondclip._kernel.Marks
         The kernel's record of what it looked at (arrays updated in place by each call).
     """
 
@@ -217,23 +218,14 @@ def advance(h, params, grid, phases, alphas, w2g=1.0, frame_steps=(), state=None
     """
     phases, alphas, w2gs, frame_steps, stats = step_arguments(h, grid, phases, alphas, w2g, frame_steps)
     state = state_for(KernelState, state, params, grid)
-    record = _kernel2d.StepRecord(
-        stats.h_min.reshape(-1),
-        stats.h_max.reshape(-1),
-        stats.frames.reshape(frame_steps.size, h.size),
-        stats.rounds,
-    )
     status = _kernel2d.advance(
         h.reshape(-1),
         state.lattice,
-        phases,
-        alphas,
-        w2gs,
+        _kernel1d.Steps(phases=phases, alphas=alphas, w2gs=w2gs),
         state.rule,
         params.max_rounds,
         state.marks,
-        record,
-        frame_steps,
+        stats.record(frame_steps),
     )
     if status < 0:
         raise RuntimeError(
@@ -242,5 +234,7 @@ def advance(h, params, grid, phases, alphas, w2g=1.0, frame_steps=(), state=None
     return stats
 
 
-#: The rule's state, as :mod:`sandspin.models.surface.rules` calls it.
-State = KernelState
+def new_state(params, grid):
+    """A fresh :class:`KernelState` for ``grid`` and the rule of ``params`` (what
+    :mod:`sandspin.models.surface.rules` asks of a rule's stepping module)."""
+    return KernelState.of(params, grid)

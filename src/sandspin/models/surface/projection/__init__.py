@@ -1,1 +1,1 @@
-"""The projection rule (the default 2D rule): its options, its state and stepping (:mod:`.rule`), its kernels."""
+"""The projection rule (the default 2D rule): its options, its state and stepping (``rule``), its kernels."""

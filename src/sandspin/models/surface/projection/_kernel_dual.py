@@ -27,7 +27,7 @@ _DEGREE = 8
 
 
 class Forest(NamedTuple):
-    """The bonds held at a bound, kept from one step to the next (``sweeping.SweepState`` makes it).
+    """The bonds held at a bound, kept from one step to the next (``projection.rule.SweepState`` makes it).
 
     Attributes
     ----------

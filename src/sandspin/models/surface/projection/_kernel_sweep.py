@@ -7,7 +7,7 @@ sense) whose every bond lies in its band, Moreau's catching-up step of a sweepin
 paper's 1D rule, direction after direction, until nothing moves. Rules and choices: docs/model.md, "The
 whole surface as a sweeping process"; the slow, obvious twin is ``tests/reference/sweeping2d.py``.
 
-Conventions as in ``_kernel2d``: flat cells ``j * nx + i``; a bond joins the cells of slots ``s`` and ``s + 1``
+Conventions as in ``bondclip._kernel``: flat cells ``j * nx + i``; a bond joins the cells of slots ``s`` and ``s + 1``
 of its line, its step is ``h[far] - h[near]``, its band ``[lo, hi]`` the allowed steps. At phase Φ the
 frictionless normal is ``n_h = (sin α sin Φ - X, sin α cos Φ - Y, cos α)`` with ``X = x ω²/g``.
 """
@@ -25,7 +25,7 @@ from ._kernel_dual import _excess, project
 
 
 class Lines(NamedTuple):
-    """The container's lines, grouped by direction, as the kernel reads them (``sweeping.SweepState`` builds it).
+    """The container's lines, grouped by direction, as the kernel reads them (``projection.rule.SweepState`` builds it).
 
     Attributes
     ----------
@@ -74,7 +74,7 @@ class Rule(NamedTuple):
     tol : float
         Slack of the stability test, in height.
     backward_code : int
-        Backward propagation of the paper's rule, a value of ``_kernel1d.BACKWARD_CODES``.
+        Backward propagation of the paper's rule, a value of ``diameter._kernel.BACKWARD_CODES``.
     max_rounds : int
         Most rounds of the projection, or sweeps over the directions of the paper's rule, in one step
         (``params.max_rounds``).
@@ -95,7 +95,7 @@ class Rule(NamedTuple):
 
 
 class Bands(NamedTuple):
-    """The bands of bonds, computed beforehand: as ``_kernel1d.line_band`` reads them for the paper's rule.
+    """The bands of bonds, computed beforehand: as ``diameter._kernel.line_band`` reads them for the paper's rule.
 
     Attributes
     ----------
@@ -125,7 +125,7 @@ class Work(NamedTuple):
     clock : ndarray of int64, one element
         The current time; it only grows.
     no_counts : ndarray of int64, empty
-        No work counter for ``_kernel1d._relax_range``.
+        No work counter for ``diameter._kernel._relax_range``.
     lo_stop, hi_stop : ndarray of float, one per slot
         Each bond's band of θ_stop at the step (two angles only).
     h_start : ndarray of float, one per cell
@@ -167,28 +167,6 @@ class Dual(NamedTuple):
     graph: tuple
     work: tuple
     marked: np.ndarray
-
-
-class StepRecord(NamedTuple):
-    """What :func:`advance` writes: per-cell extremes, saved surfaces and the rounds of each step.
-
-    Attributes
-    ----------
-    h_min, h_max : ndarray of float, one per cell
-        The lowest and highest height of each cell (updated in place, from their values on entry).
-    frames : ndarray of float, shape (len(frame_steps), n_cells)
-        ``frames[f]`` receives the surface after step ``frame_steps[f]``.
-    rounds : ndarray of int64, one per step
-        The rounds (projection) or sweeps over the directions (paper's rule) each step took.
-    frame_steps : ndarray of int64, increasing
-        The steps whose surface is kept.
-    """
-
-    h_min: np.ndarray
-    h_max: np.ndarray
-    frames: np.ndarray
-    rounds: np.ndarray
-    frame_steps: np.ndarray
 
 
 @overload(line_band)
@@ -284,7 +262,7 @@ def _relax_line(h, lines, line, rule, work, stop):
     """Relax line ``line`` by the paper's 1D rule into ``work.line_buf``; returns how far it moved, or -1 if it failed.
 
     Its bonds topple outside ``work.lo``/``work.hi`` and stop in ``stop`` (:class:`Bands`;
-    ``_kernel1d._relax_range``).
+    ``diameter._kernel._relax_range``).
     """
     out = work.line_buf
     first = lines.line_ptr[line]
@@ -442,8 +420,8 @@ def new_work(lines):
 def advance(h, lines, steps, rule, work, dual, record):
     """Step ``h`` through every step of ``steps``, tracking each cell's extremes and keeping frames.
 
-    ``steps`` is a ``_kernel1d.Steps`` (phase, tilt and ω²/g of each step), ``rule`` a :class:`Rule`,
-    ``work`` a :class:`Work`, ``dual`` a :class:`Dual` and ``record`` a :class:`StepRecord`. Each step
+    ``steps`` is a ``diameter._kernel.Steps`` (phase, tilt and ω²/g of each step), ``rule`` a :class:`Rule`,
+    ``work`` a :class:`Work`, ``dual`` a :class:`Dual` and ``record`` a ``rules.StepRecord``. Each step
     computes the bands and then projects ``h`` exactly (``rule.exact``, ``_kernel_dual.project``, the forest
     carried on from step to step) or relaxes it by the paper's rule along the lines. ``record.h_min`` and
     ``record.h_max`` are updated in place, ``record.frames[f]`` receives the surface after step

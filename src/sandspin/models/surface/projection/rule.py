@@ -70,7 +70,8 @@ def lines_of(grid, neighbours):
 
 
 def graph_of(lines):
-    """The :class:`~sandspin.models._kernel_dual.Graph` of ``lines``: each bond's cells, the bonds at each cell."""
+    """The :class:`~sandspin.models.surface.projection._kernel_dual.Graph` of ``lines``: each bond's cells, the
+    bonds at each cell."""
     n_slots = lines.cells.shape[0]
     last = np.zeros(n_slots, dtype=bool)
     last[lines.line_ptr[1:] - 1] = True
@@ -96,7 +97,8 @@ def graph_of(lines):
 
 
 def rule_of(params, grid):
-    """The kernel's :class:`~sandspin.models._kernel_sweep.Rule` of ``params`` on ``grid`` (tolerance in height)."""
+    """The kernel's :class:`~sandspin.models.surface.projection._kernel_sweep.Rule` of ``params`` on ``grid``
+    (tolerance in height)."""
     start, stop = (math.radians(a) for a in params.angles)
     return _kernel_sweep.Rule(
         tan_f=math.tan(start),
@@ -166,8 +168,9 @@ class SweepState:
 def advance(h, params, grid, phases, alphas, w2g=1.0, frame_steps=(), state=None):
     """Turn the bucket through ``phases`` at tilts ``alphas`` (radians), projecting ``h`` in place at each step.
 
-    The arguments and the returned :class:`~sandspin.models.automaton2d.StepStats` are those of
-    :func:`sandspin.models.automaton2d.advance`; its ``rounds`` are the sweeps over the directions of each step.
+    The arguments and the returned :class:`~sandspin.models.surface.rules.StepStats` are those of
+    :func:`sandspin.models.surface.bondclip.rule.advance`; its ``rounds`` are the sweeps over the directions of each
+    step.
 
     Raises
     ------
@@ -194,13 +197,7 @@ def advance(h, params, grid, phases, alphas, w2g=1.0, frame_steps=(), state=None
             work=state.dual_work,
             marked=np.empty(4 * state.lines.n_cells, dtype=np.int64),  # cells a move changed
         ),
-        _kernel_sweep.StepRecord(
-            h_min=stats.h_min.reshape(-1),
-            h_max=stats.h_max.reshape(-1),
-            frames=stats.frames.reshape(frame_steps.size, h.size),
-            rounds=stats.rounds,
-            frame_steps=frame_steps,
-        ),
+        stats.record(frame_steps),
     )
     if status < 0:
         raise RuntimeError(
@@ -231,5 +228,7 @@ def stable(h, params, grid, phase, alpha, w2g=1.0):
     return violation(h, params, grid, phase, alpha, w2g) <= params.slope_tol * grid.spacing
 
 
-#: The rule's state, as :mod:`sandspin.models.surface.rules` calls it.
-State = SweepState
+def new_state(params, grid):
+    """A fresh :class:`SweepState` for ``grid`` and the rule of ``params`` (what
+    :mod:`sandspin.models.surface.rules` asks of a rule's stepping module)."""
+    return SweepState.of(params, grid)
