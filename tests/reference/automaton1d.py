@@ -1,6 +1,6 @@
 """The paper's automaton written out plainly, in pure Python with trig calls.
 
-Same rules as ``sandspin.models._kernel1d`` (docs/model.md), none of its
+Same rules as ``sandspin.models.diameter._kernel`` (docs/model.md), none of its
 shortcuts: the band comes from ``math.tan(beta ± theta_f)`` of the angle
 itself, and the profile is a Python list.
 """

@@ -1,6 +1,6 @@
 """The 2D surface automaton written out plainly, in pure Python.
 
-Two references for ``sandspin.models._kernel2d``:
+Two references for ``sandspin.models.surface.bondclip._kernel``:
 
 - :func:`cone_band_by_search` finds the allowed steps of a bond by testing
   surface normals against Coulomb's cone directly (angle between the normal
@@ -9,7 +9,7 @@ Two references for ``sandspin.models._kernel2d``:
   shortcuts: every run of cells is checked in every round, direction by
   direction and colour by colour; the band uses the same arithmetic as the
   kernel, since a threshold automaton turns one-ulp differences into
-  different avalanches (see ``diameter.band_by_addition``).
+  different avalanches (see ``reference/automaton1d.band_by_addition``).
 """
 
 import math

@@ -1,6 +1,6 @@
 """The whole-surface projection rule written out plainly: bands by search, the projection by a QP solver.
 
-Three references for ``sandspin.models._kernel_sweep`` and ``_kernel_dual``:
+Three references for ``sandspin.models.surface.projection`` (``_kernel_sweep`` and ``_kernel_dual``):
 
 - :func:`direction_band_by_search` finds the slopes along a bond that some tangent plane inside
   Coulomb's cone has, by minimising the angle to ``n_h`` over the slope across and bisecting on the
