@@ -577,3 +577,22 @@ def test_bad_arguments_are_refused_before_anything_is_written(tmp_path, kwargs, 
         sw.sweep(tmp_path / "s.zarr", processes=False, **kwargs)
     assert needle in str(err.value) and "\n" not in str(err.value)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_rules_own_option_is_swept_and_one_of_another_rule_is_refused(tmp_path):
+    """``line_map`` lives in the projection's options (issue 28), and a 2D sweep still varies it; the bond-clip
+    rule's ``stop_margin_deg`` under the projection rule would be ignored, so it is refused, naming both."""
+    from sandspin._validate import ParameterError
+    from sandspin.models.surface.projection.options import ProjectionOptions
+    from sandspin.params import SurfaceParams
+
+    base = SurfaceParams(dR=0.5, max_rotations=1, kink_rotations=1, dphi_deg=6.0)
+    sweep, run = sandspin.sweep, sandspin.run
+    ds = sweep(tmp_path / "maps.zarr", {"line_map": ["exact", "paper"]}, base, workers=1, processes=False)
+    assert ds.status.values.tolist() == [1, 1] and ds.line_map.values.tolist() == ["exact", "paper"]
+    one = {m: run(base.replace(rule_options=ProjectionOptions(m))) for m in ("exact", "paper")}
+    assert ds.R_k.values.tolist() == [float(one["exact"].R_k), float(one["paper"].R_k)]
+    with pytest.raises(ParameterError, match="stop_margin_deg = 1.0 is not allowed with rule = 'projection'"):
+        sweep(tmp_path / "margin.zarr", {"stop_margin_deg": [1.0, 2.0]}, base, workers=1, processes=False)
+    with pytest.raises(ParameterError, match="it belongs to the whole surface"):
+        sweep(tmp_path / "line.zarr", {"line_map": ["exact", "paper"]}, RunParams(), workers=1, processes=False)

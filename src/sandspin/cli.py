@@ -144,7 +144,7 @@ def _sweep_parameters():
     out = [
         (p.name, p.flags, _help(p))
         for p in parameters().values()
-        if p.rule is None and "metavar" not in p.metadata  # box and axis: pairs, not swept
+        if "metavar" not in p.metadata  # box and axis: pairs, not swept
     ]
     return [*out, ("rpm", ("--rpm",), "rotation rate, rev/min: the runs are in physical units")]
 

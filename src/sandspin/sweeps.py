@@ -49,7 +49,7 @@ import xarray as xr
 from . import protocols
 from ._validate import ParameterError, check_bool, check_int, check_string
 from ._version import __version__
-from .params import ExperimentParams, RunParams, params_class
+from .params import ExperimentParams, RunParams, SurfaceOptions, params_class
 
 #: The parameter class of a point, by (physical units?, dimensions of the model): an alias of
 #: :func:`sandspin.params.params_class`'s table, kept for earlier callers.
@@ -174,14 +174,37 @@ def _kind_of(name):
     """The Python type of parameter ``name`` (float, int or str)."""
     if name == "rpm":
         return float
-    for cls in PARAMS.values():
-        for f in fields(cls):
-            if f.name == name:
-                if f.type is int:
-                    return int
-                return float if f.type is float or "float" in str(f.type) else str
-    allowed = sorted({f.name for cls in PARAMS.values() for f in fields(cls)} | {"rpm"})
+    for f in _sweepable_fields():
+        if f.name == name:
+            if f.type is int:
+                return int
+            return float if f.type is float or "float" in str(f.type) else str
+    allowed = sorted({f.name for f in _sweepable_fields()} | {"rpm"})
     raise ParameterError(f"{name} is not a run parameter: allowed {', '.join(allowed)}", name, None, allowed)
+
+
+def _sweepable_fields():
+    """The fields a sweep may set: those of the four run classes and of every registered rule's options."""
+    from .models.surface.rules import RULES
+
+    classes = [*PARAMS.values(), *(rule.options for rule in RULES.values())]
+    return [f for cls in classes for f in fields(cls) if f.name != "rule_options"]
+
+
+def _rule_options_of(params, values):
+    """Refuse a rule's option in ``values`` that the rule of ``params`` does not have (it would be ignored)."""
+    from .models.surface.rules import RULES
+
+    own = {f.name for f in fields(params.rule_options)} if hasattr(params, "rule_options") else set()
+    for rule in RULES.values():
+        for name in {f.name for f in fields(rule.options)} & set(values) - own:
+            why = f"an option of rule = {rule.name!r}"
+            raise ParameterError(
+                f"{name} = {values[name]!r} is not allowed with rule = {getattr(params, 'rule', None)!r}: it is {why}",
+                name,
+                values[name],
+                why,
+            )
 
 
 def _spec(grid, base, fixed, profiles, max_points=MAX_POINTS):
@@ -248,10 +271,19 @@ def _spec(grid, base, fixed, profiles, max_points=MAX_POINTS):
         raise ParameterError(
             "rpm is missing: a sweep in physical units needs rpm, swept or fixed", "rpm", None, "swept or fixed"
         )
-    allowed = {f.name for f in fields(type(base))} | (set(SCHEDULE_KEYS) if physical else set())
+    rule_options = {f.name for f in _sweepable_fields()} - {f.name for cls in PARAMS.values() for f in fields(cls)}
+    allowed = {f.name for f in fields(type(base)) if f.name != "rule_options"} | (
+        set(SCHEDULE_KEYS) if physical else set()
+    )
+    if hasattr(base, "rule_options"):  # the whole surface: each rule's own options too (checked point by point)
+        allowed |= rule_options
     for name in [*grid, *fixed]:
         if name not in allowed:
-            hint = "it belongs to runs in physical units: give rpm" if not physical else "give dr_mm and radius_cm"
+            surface = {f.name for f in fields(SurfaceOptions)} | rule_options
+            if name in surface and not hasattr(base, "rule_options"):
+                hint = "it belongs to the whole surface: give a 2D base (--model 2d)"
+            else:
+                hint = "it belongs to runs in physical units: give rpm" if not physical else "give dr_mm and radius_cm"
             raise ParameterError(
                 f"{name} is not a parameter of this {'physical' if physical else 'dimensionless'} sweep: {hint}",
                 name,
@@ -305,12 +337,15 @@ def _build(spec, point):
     values = {**spec["fixed"], **point[1]}
     dimensions = spec.get("dimensions", SPEC_DIMENSIONS)
     if spec["kind"] == "dimensionless":
-        return params_class(False, dimensions).from_attrs({**spec["base"], **values}), None
+        params = params_class(False, dimensions).from_attrs({**spec["base"], **values})
+        _rule_options_of(params, values)
+        return params, None
     bucket = {k: v for k, v in values.items() if k not in SCHEDULE_KEYS}
     if "material" in bucket:  # each material brings its own angles, unless the grid gives them
         for angle in ("theta_f", "theta_start", "theta_stop"):
             bucket.setdefault(angle, None)
     params = params_class(True, dimensions).from_attrs({**spec["base"], **bucket})
+    _rule_options_of(params, values)
     preparation = {k: values.get(k) for k in ("alpha", "tilt_rotations")}
     schedule = protocols.preparation(
         rpm=values["rpm"], init=values.get("init", "tilt"), rotations=values.get("max_rotations"), **preparation
