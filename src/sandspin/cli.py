@@ -26,7 +26,7 @@ from ._validate import ParameterError
 from ._version import __version__
 from .dem.params import DEMRun
 from .models.outputs import text_number as _fmt
-from .models.surface.rules import RULES, rule_named
+from .models.surface.rules import rule_named
 from .params import (
     RUN_CLASSES,
     ExperimentParams,
@@ -196,7 +196,7 @@ def _params(args, physical, model, strict=True):
 
 def _surface_kwargs(args, kw):
     """The rule's options ``args`` give (refusing another rule's), and the check of ``--box``."""
-    rule = kw.get("rule", next(iter(RULES)))
+    rule = kw.get("rule", SurfaceOptions.rule)  # the default rule
     options = rule_named(rule).options
     own = {f.name for f in fields(options)}
     given = {}

@@ -49,6 +49,7 @@ import xarray as xr
 from . import protocols
 from ._validate import ParameterError, check_bool, check_int, check_string
 from ._version import __version__
+from .models.surface.rules import option_fields
 from .params import ExperimentParams, RunParams, SurfaceOptions, params_class
 
 #: The parameter class of a point, by (physical units?, dimensions of the model): an alias of
@@ -185,20 +186,16 @@ def _kind_of(name):
 
 def _sweepable_fields():
     """The fields a sweep may set: those of the four run classes and of every registered rule's options."""
-    from .models.surface.rules import RULES
-
-    classes = [*PARAMS.values(), *(rule.options for rule in RULES.values())]
-    return [f for cls in classes for f in fields(cls) if f.name != "rule_options"]
+    run_fields = [f for cls in PARAMS.values() for f in fields(cls) if f.name != "rule_options"]
+    return run_fields + [f for _, f in option_fields()]
 
 
-def _rule_options_of(params, values):
+def _check_rule_options(params, values):
     """Refuse a rule's option in ``values`` that the rule of ``params`` does not have (it would be ignored)."""
-    from .models.surface.rules import RULES
-
     own = {f.name for f in fields(params.rule_options)} if hasattr(params, "rule_options") else set()
-    for rule in RULES.values():
-        for name in {f.name for f in fields(rule.options)} & set(values) - own:
-            why = f"an option of rule = {rule.name!r}"
+    for rule, f in option_fields():
+        if f.name in values and f.name not in own:
+            name, why = f.name, f"an option of rule = {rule.name!r}"
             raise ParameterError(
                 f"{name} = {values[name]!r} is not allowed with rule = {getattr(params, 'rule', None)!r}: it is {why}",
                 name,
@@ -271,7 +268,7 @@ def _spec(grid, base, fixed, profiles, max_points=MAX_POINTS):
         raise ParameterError(
             "rpm is missing: a sweep in physical units needs rpm, swept or fixed", "rpm", None, "swept or fixed"
         )
-    rule_options = {f.name for f in _sweepable_fields()} - {f.name for cls in PARAMS.values() for f in fields(cls)}
+    rule_options = {f.name for _, f in option_fields()}
     allowed = {f.name for f in fields(type(base)) if f.name != "rule_options"} | (
         set(SCHEDULE_KEYS) if physical else set()
     )
@@ -338,14 +335,14 @@ def _build(spec, point):
     dimensions = spec.get("dimensions", SPEC_DIMENSIONS)
     if spec["kind"] == "dimensionless":
         params = params_class(False, dimensions).from_attrs({**spec["base"], **values})
-        _rule_options_of(params, values)
+        _check_rule_options(params, values)
         return params, None
     bucket = {k: v for k, v in values.items() if k not in SCHEDULE_KEYS}
     if "material" in bucket:  # each material brings its own angles, unless the grid gives them
         for angle in ("theta_f", "theta_start", "theta_stop"):
             bucket.setdefault(angle, None)
     params = params_class(True, dimensions).from_attrs({**spec["base"], **bucket})
-    _rule_options_of(params, values)
+    _check_rule_options(params, values)
     preparation = {k: values.get(k) for k in ("alpha", "tilt_rotations")}
     schedule = protocols.preparation(
         rpm=values["rpm"], init=values.get("init", "tilt"), rotations=values.get("max_rotations"), **preparation

@@ -68,11 +68,12 @@ class Output:
         return self.physical is None or self.physical == physical
 
 
-def variables(outputs, values, physical, space=()):
+def variables(outputs, values, physical, space=(), **run):
     """The dataset's ``data`` of a model: ``values`` (name -> array) with the attributes ``outputs`` declare.
 
-    ``space`` replaces :data:`SPACE` in the dims. Every value must be declared and every declared variable of
-    the run given, so that the declaration is the whole truth.
+    ``space`` replaces :data:`SPACE` in the dims; ``run`` fills the fields of the long names that depend on the
+    run (``{window}``). Every value must be declared and every declared variable of the run given, so that the
+    declaration is the whole truth.
     """
     declared = {o.name: o for o in outputs if o.in_run(physical)}
     if set(declared) != set(values):
@@ -83,13 +84,23 @@ def variables(outputs, values, physical, space=()):
     data = {}
     for name, o in declared.items():
         dims = tuple(d for dim in o.dims for d in (space if dim == SPACE else (dim,)))
-        data[name] = (dims, values[name], o.attrs(physical))
+        attrs = o.attrs(physical)
+        data[name] = (dims, values[name], attrs | {"long_name": attrs["long_name"].format(**run)})
     return data
 
 
 def text_number(x):
     """``x`` with three decimals for a line of text, ``"nan"`` where it is missing (``None`` or nan)."""
     return "nan" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.3f}"
+
+
+def kink_size_text(summary):
+    """The kink's size for a line of text, from a run's summary: ``R_k`` and, in a physical run, ``r_k`` in cm
+    and the rate."""
+    size = f"R_k = {text_number(summary['R_k'])}"
+    if "r_k_cm" in summary:
+        return f"r_k = {text_number(summary['r_k_cm'])} cm, {size} at {summary['rpm']:g} rpm"
+    return size
 
 
 def json_number(x):

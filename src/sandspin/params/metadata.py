@@ -162,7 +162,7 @@ def parameters():
 
     A field declared again by a subclass (a new default) keeps the metadata of its first declaration.
     """
-    from ..models.surface.rules import RULES
+    from ..models.surface.rules import option_fields
 
     found = {}
     for cls in RUN_CLASSES:
@@ -178,9 +178,8 @@ def parameters():
         for name, e in found.items()
         if "help" in e["metadata"]
     }
-    for rule in RULES.values():
-        for f in fields(rule.options):
-            if "help" in f.metadata and f.name not in out:
-                metadata = MappingProxyType(dict(f.metadata))
-                out[f.name] = Parameter(f.name, metadata, f.type, (), ((rule.options, _default(f)),), rule.name)
+    for rule, f in option_fields():
+        if "help" in f.metadata and f.name not in out:
+            metadata = MappingProxyType(dict(f.metadata))
+            out[f.name] = Parameter(f.name, metadata, f.type, (), ((rule.options, _default(f)),), rule.name)
     return out

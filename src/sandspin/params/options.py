@@ -392,7 +392,7 @@ class SurfaceOptions:
         attrs = dict(attrs)
         if "sideways" in attrs:
             attrs["sideways"] = bool(attrs["sideways"])
-        options = rule_named(str(attrs.get("rule", "projection"))).options
+        options = rule_named(str(attrs.get("rule", cls.rule))).options
         kw = {f.name: _from_attr(attrs[f.name]) for f in fields(options) if f.name in attrs}
         return super().from_attrs({**attrs, "rule_options": options(**kw)})
 

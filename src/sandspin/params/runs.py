@@ -301,12 +301,8 @@ class SurfaceExperimentParams(SurfaceOptions, ExperimentParams):
 
 #: The four run classes, in the order the command line lists their parameters.
 RUN_CLASSES = (RunParams, ExperimentParams, SurfaceParams, SurfaceExperimentParams)
-_CLASSES = {
-    (False, 1): RunParams,
-    (True, 1): ExperimentParams,
-    (False, 2): SurfaceParams,
-    (True, 2): SurfaceExperimentParams,
-}
+#: The same, by (in physical units?, dimensions of the model).
+_CLASSES = {(issubclass(cls, ExperimentParams), cls.dimensions): cls for cls in RUN_CLASSES}
 
 
 def params_class(physical, model):

@@ -18,7 +18,7 @@ import numpy as np
 from ... import kinks
 from ...budget import DIAMETER_CELL_STEP
 from ..base import end_record
-from ..outputs import LENGTH, SPACE, Output, text_number, variables
+from ..outputs import LENGTH, SPACE, Output, kink_size_text, text_number, variables
 from . import automaton
 
 _WINDOW_FIELDS = ("h", "phase", "alpha", "rpm")
@@ -198,11 +198,10 @@ class DiameterModel:
     @staticmethod
     def describe(summary):
         """The first line of ``sandspin run``'s text: the kink on both sides (its :func:`simulate.summary`)."""
-        R_k = text_number(summary["R_k"])
         if "r_k_cm" in summary:
-            return f"r_k = {text_number(summary['r_k_cm'])} cm, R_k = {R_k} at {summary['rpm']:g} rpm"
+            return kink_size_text(summary)
         left, right = text_number(summary["R_k_left"]), text_number(summary["R_k_right"])
-        return f"R_k = {R_k} (left {left}, right {right})"
+        return f"{kink_size_text(summary)} (left {left}, right {right})"
 
     @staticmethod
     def end_profiles(ds):

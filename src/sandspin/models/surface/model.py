@@ -25,7 +25,7 @@ import numpy as np
 from ... import kinks, kinks2d
 from ...budget import SURFACE_CELL
 from ..base import end_record
-from ..outputs import LENGTH, Output, json_number, text_number, variables
+from ..outputs import LENGTH, Output, json_number, kink_size_text, variables
 from .grid import Grid, initial_surface
 from .rules import rule_named
 
@@ -278,10 +278,7 @@ class RasterModel:
         }
         if physical:
             values["r_k"] = radius
-        data = variables(OUTPUTS, values, physical)
-        for name in ("fluid", "fluid_rotations"):  # the window's length is the run's
-            dims, value, attrs = data[name]
-            data[name] = (dims, value, {**attrs, "long_name": attrs["long_name"].format(window=window)})
+        data = variables(OUTPUTS, values, physical, window=window)
         coords = {
             "x": ("x", g.x, {"long_name": "x in the bucket's frame, from the axis", **length}),
             "y": ("y", g.y, {"long_name": "y in the bucket's frame, from the axis", **length}),
@@ -323,14 +320,9 @@ class RasterModel:
         if summary["kink"] == "none":
             return "no kink: the axis is solid-like"
         x0, y0 = summary["kink_centre"]
-        R_k = text_number(summary["R_k"])
-        size = (
-            f"r_k = {text_number(summary['r_k_cm'])} cm, R_k = {R_k} at {summary['rpm']:g} rpm"
-            if "r_k_cm" in summary
-            else f"R_k = {R_k}"
-        )
         return (
-            f"kink circle {size} centred at ({x0:.3g}, {y0:.3g}), residual {100 * summary['kink_residual']:.1f} % "
+            f"kink circle {kink_size_text(summary)} centred at ({x0:.3g}, {y0:.3g}), "
+            f"residual {100 * summary['kink_residual']:.1f} % "
             f"(sand fluid-like in each of the last {summary['kink_window']} rotations)"
         )
 

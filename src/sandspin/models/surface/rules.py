@@ -22,7 +22,7 @@ ProjectionOptions(line_map='exact')
 """
 
 import importlib
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import NamedTuple
 
 import numpy as np
@@ -102,6 +102,11 @@ register(
     )
 )
 _BUILT_IN = tuple(RULES)
+
+
+def option_fields():
+    """Every registered rule's own options, as ``(rule, dataclass field)`` pairs, in the order of the registry."""
+    return [(rule, f) for rule in RULES.values() for f in fields(rule.options)]
 
 
 @dataclass

@@ -168,9 +168,11 @@ class SweepState:
 def advance(h, params, grid, phases, alphas, w2g=1.0, frame_steps=(), state=None):
     """Turn the bucket through ``phases`` at tilts ``alphas`` (radians), projecting ``h`` in place at each step.
 
-    The arguments and the returned :class:`~sandspin.models.surface.rules.StepStats` are those of
-    :func:`sandspin.models.surface.bondclip.rule.advance`; its ``rounds`` are the sweeps over the directions of each
-    step.
+    ``w2g`` is ``ω²/g`` in the run's inverse length unit, one value or one per step; ``frame_steps``
+    (increasing step indices) selects the surfaces to keep; ``state`` (:class:`SweepState`) is carried on from
+    an earlier call, ``None`` makes a fresh one. Returns the :class:`~sandspin.models.surface.rules.StepStats` of
+    these steps (every rule's ``advance`` takes and gives these, :mod:`sandspin.models.surface.rules`); its
+    ``rounds`` are the rounds of each step.
 
     Raises
     ------
