@@ -26,6 +26,7 @@ from .... import _numba_cache  # noqa: F401  (before any cached function: where 
 _DEGREE = 8
 
 
+
 class Forest(NamedTuple):
     """The bonds held at a bound, kept from one step to the next (``projection.rule.SweepState`` makes it).
 
@@ -59,7 +60,12 @@ class Forest(NamedTuple):
 
 
 class Work(NamedTuple):
-    """Scratch of :func:`project`, per cell and per slot (``new_work``)."""
+    """Scratch of :func:`project`, per cell and per slot (``new_work``).
+
+    ``solved`` lists the cells :func:`project_again` solves again; ``seen`` holds the clock at which a cell
+    was last listed (there, or among the cells one :func:`_bring_to_bound` moved), and ``shift`` how far that
+    call moved it.
+    """
 
     h0: np.ndarray
     offset: np.ndarray
@@ -76,6 +82,9 @@ class Work(NamedTuple):
     clock: np.ndarray
     queue: np.ndarray
     queued: np.ndarray
+    solved: np.ndarray
+    seen: np.ndarray
+    shift: np.ndarray
 
 
 class Graph(NamedTuple):
@@ -153,6 +162,9 @@ def new_work(n_slots, n_cells):
         clock=np.zeros(1, np.int64),
         queue=np.zeros(n_slots, np.int64),
         queued=np.zeros(n_slots, np.bool_),
+        solved=cell(np.int64),
+        seen=cell(np.int64),
+        shift=cell(),
     )
 
 
@@ -216,21 +228,28 @@ def _tree(forest, root, order, par, up, size, stamp, now):
 
 
 @njit(cache=True)
-def solve_forest(h, h0, lo, hi, forest, graph, work, seeds):
+def solve_forest(h, h0, lo, hi, forest, graph, work, seeds, solved, mark):
     """``h`` on trees of the forest, and their multipliers, from ``h0``: each tree a rigid block at its mean height.
 
     The trees are those of the cells ``seeds`` (cells outside the forest among them are set to ``h0``), or
     every tree if ``seeds`` is empty; other cells are left as they are (``project`` keeps them at ``h0``
     outside the forest). Each tree is laid out from its lowest cell, so that its sums are taken in one
-    order whichever cell finds it.
+    order whichever cell finds it. Each cell set is appended to ``solved`` (when it has room) unless
+    ``work.seen`` already holds ``mark`` there; returns how many were appended.
     """
     stamp, order, par, up, offset, below = work.stamp, work.order1, work.par1, work.up1, work.offset, work.below
     start = work.clock[0] + 1
     every = seeds.shape[0] == 0
+    record = solved.shape[0] > 0
+    n_solved = 0
     for k in range(graph.cells.shape[0] if every else seeds.shape[0]):
         root = graph.cells[k] if every else seeds[k]
         if forest.deg[root] == 0:
             h[root] = h0[root]
+            if record and work.seen[root] != mark:
+                work.seen[root] = mark
+                solved[n_solved] = root
+                n_solved += 1
             continue
         if stamp[root] >= start:
             continue
@@ -254,11 +273,16 @@ def solve_forest(h, h0, lo, hi, forest, graph, work, seeds):
             v = order[q]
             h[v] = level + offset[v]
             below[v] = h[v] - h0[v]
+            if record and work.seen[v] != mark:
+                work.seen[v] = mark
+                solved[n_solved] = v
+                n_solved += 1
         for q in range(n - 1, 0, -1):
             v = order[q]
             s = par[v]
             forest.lam[s] = below[v] if v == graph.near[s] else -below[v]
             below[up[v]] += below[v]
+    return n_solved
 
 
 @njit(cache=True)
@@ -342,6 +366,8 @@ def _bring_to_bound(b, sgn, h, lo, hi, forest, graph, work, marked):
     """
     p, q = graph.near[b], graph.far[b]
     n_marked = 0
+    work.clock[0] += 1
+    mark = work.clock[0]  # each changed cell is recorded once, however many moves change it
     for _ in range(4 * graph.bonds.shape[0] + 8):
         work.clock[0] += 1
         now1 = work.clock[0]
@@ -394,9 +420,12 @@ def _bring_to_bound(b, sgn, h, lo, hi, forest, graph, work, marked):
             for k in range(n):
                 v = order[k]
                 h[v] += rise
-                if n_marked < marked.shape[0]:
+                if work.seen[v] != mark and n_marked < marked.shape[0]:
+                    work.seen[v] = mark
+                    work.shift[v] = 0.0
                     marked[n_marked] = v
                     n_marked += 1
+                work.shift[v] += rise
                 if k > 0:
                     e = par[v]
                     forest.lam[e] += tree_sign * best * size[v] / n * (1.0 if v == graph.near[e] else -1.0)
@@ -409,59 +438,136 @@ def _bring_to_bound(b, sgn, h, lo, hi, forest, graph, work, marked):
 
 
 @njit(cache=True)
+def _dual_moves(h, lo, hi, tol, forest, graph, work, marked, n_queue):
+    """Bring the bonds of ``work.queue[:n_queue]`` that break their band to it, one move at a time.
+
+    Each move keeps the multipliers' signs (:func:`_bring_to_bound`); the bonds next to every cell a move
+    changed are looked at again. Returns 1 when that ended with every changed cell recorded (the
+    Karush–Kuhn–Tucker conditions hold), 0 when ``marked`` overflowed (a fresh round is needed), -1 when a bond
+    cannot be brought to its bound.
+    """
+    head = 0
+    complete = True  # every cell a move changed was recorded, and its bonds looked at again
+    while head < n_queue:
+        b = work.queue[head % work.queue.shape[0]]
+        head += 1
+        work.queued[b] = False
+        if forest.side[b] != 0:
+            continue
+        amount, sgn = _excess(h, lo, hi, graph, b)
+        if amount <= tol:
+            continue
+        n_marked = _bring_to_bound(b, sgn, h, lo, hi, forest, graph, work, marked)
+        if n_marked < 0:
+            return -1
+        complete &= n_marked < marked.shape[0]
+        for k in range(n_marked):
+            n_queue = _enqueue_moved(h, lo, hi, tol, forest, graph, work, marked[k], n_queue)
+    return 1 if complete else 0
+
+
+@njit(cache=True, inline="always")
+def _enqueue_moved(h, lo, hi, tol, forest, graph, work, v, n_queue):
+    """:func:`_enqueue_broken` for a cell :func:`_bring_to_bound` moved, leaving out each bond whose other cell
+    it moved by the same additions (a bond within a tree that moved as a block keeps its step)."""
+    mark, shift = work.seen[v], work.shift[v]
+    for q in range(graph.cell_nb[v]):
+        s = graph.cell_bonds[v, q]
+        w = graph.far[s] if graph.near[s] == v else graph.near[s]
+        if work.seen[w] == mark and work.shift[w] == shift:
+            continue
+        if not work.queued[s] and forest.side[s] == 0 and _excess(h, lo, hi, graph, s)[0] > tol:
+            work.queue[n_queue % work.queue.shape[0]] = s
+            work.queued[s] = True
+            n_queue += 1
+    return n_queue
+
+
+@njit(cache=True, inline="always")
+def _enqueue_broken(h, lo, hi, tol, forest, graph, work, v, n_queue):
+    """Append to ``work.queue`` each bond at cell ``v``, outside the forest and not queued, that breaks its band."""
+    for q in range(graph.cell_nb[v]):
+        s = graph.cell_bonds[v, q]
+        if not work.queued[s] and forest.side[s] == 0 and _excess(h, lo, hi, graph, s)[0] > tol:
+            work.queue[n_queue % work.queue.shape[0]] = s
+            work.queued[s] = True
+            n_queue += 1
+    return n_queue
+
+
+@njit(cache=True)
+def _dual_feasible(h, h0, lo, hi, tol, forest, graph, work, marked, solved, mark):
+    """Drop the forest's bonds whose multiplier has the wrong sign and solve their trees again, until none has.
+
+    The cells solved again are appended to ``solved`` as :func:`solve_forest` does; returns how many.
+    """
+    n_solved = 0
+    while True:
+        n = _unlink_where(forest, graph, lo, hi, tol, False, marked)
+        if n == 0:
+            return n_solved
+        n_solved += solve_forest(h, h0, lo, hi, forest, graph, work, marked[:n], solved[n_solved:], mark)
+
+
+@njit(cache=True)
+def _rounds(h, lo, hi, tol, forest, graph, work, marked, max_rounds):
+    """Rounds of :func:`project` from ``work.h0`` and the forest; returns the rounds, or -1 if it failed."""
+    h0 = work.h0
+    every = np.empty(0, np.int64)
+    for rnd in range(max_rounds):
+        # Dual feasibility: the forest's blocks with every multiplier of its bound's sign (the trees that
+        # lost a bond solved again, until none does). Solving every tree also puts every cell outside the
+        # forest back at h0, where the last round's moves may have left one.
+        solve_forest(h, h0, lo, hi, forest, graph, work, every, every, 0)
+        _dual_feasible(h, h0, lo, hi, tol, forest, graph, work, marked, every, 0)
+        n_queue = _broken_bonds(h, lo, hi, tol, forest, graph, work.queue, work.queued)
+        status = _dual_moves(h, lo, hi, tol, forest, graph, work, marked, n_queue)
+        if status < 0:
+            return -1
+        if status > 0:
+            return rnd + 1
+    return -1
+
+
+@njit(cache=True)
 def project(h, lo, hi, tol, forest, graph, work, marked, max_rounds):
     """Project ``h`` (flat, in place) onto the bands ``lo``/``hi``; returns the rounds, or -1 if it failed.
 
     A round solves the forest afresh from the step's surface and drops its bonds whose multiplier has the
     wrong sign (again until none has), then brings every bond that breaks its band by more than ``tol`` to its
-    bound, looking again at the bonds next to every cell a move changed. When that ends with every such cell
-    recorded, the Karush–Kuhn–Tucker conditions hold and the round is the last; otherwise (more changed cells
-    than ``marked`` holds) another round starts from a fresh solve.
+    bound (:func:`_dual_moves`), looking again at the bonds next to every cell that moved. When that ends with
+    every such cell recorded, the Karush–Kuhn–Tucker conditions hold and the round is the last; otherwise
+    (more changed cells than ``marked`` holds) another round starts from a fresh solve.
     """
     h0 = work.h0
     for c in graph.cells:
         h0[c] = h[c]
-    every = np.empty(0, np.int64)
     _unlink_where(forest, graph, lo, hi, tol, True, marked)
-    for rnd in range(max_rounds):
-        # Dual feasibility: the forest's blocks with every multiplier of its bound's sign (the trees that
-        # lost a bond solved again, until none does). Solving every tree also puts every cell outside the
-        # forest back at h0, where the last round's moves may have left one.
-        solve_forest(h, h0, lo, hi, forest, graph, work, every)
-        while True:
-            n = _unlink_where(forest, graph, lo, hi, tol, False, marked)
-            if n == 0:
-                break
-            solve_forest(h, h0, lo, hi, forest, graph, work, marked[:n])
-        # Bring the bonds that break their band to it, one at a time, looking again where heights moved.
-        n_queue = _broken_bonds(h, lo, hi, tol, forest, graph, work.queue, work.queued)
-        if n_queue == 0:
-            return rnd + 1
-        head = 0
-        complete = True  # every cell a move changed was recorded, and its bonds looked at again
-        while head < n_queue:
-            b = work.queue[head % work.queue.shape[0]]
-            head += 1
-            work.queued[b] = False
-            if forest.side[b] != 0:
-                continue
-            amount, sgn = _excess(h, lo, hi, graph, b)
-            if amount <= tol:
-                continue
-            n_marked = _bring_to_bound(b, sgn, h, lo, hi, forest, graph, work, marked)
-            if n_marked < 0:
-                return -1
-            complete &= n_marked < marked.shape[0]
-            for k in range(n_marked):
-                v = marked[k]
-                for q in range(graph.cell_nb[v]):
-                    s = graph.cell_bonds[v, q]
-                    if not work.queued[s] and forest.side[s] == 0 and _excess(h, lo, hi, graph, s)[0] > tol:
-                        work.queue[n_queue % work.queue.shape[0]] = s
-                        work.queued[s] = True
-                        n_queue += 1
-        if complete:
-            # Every move kept the multipliers' signs, and every bond next to a moved cell is within its band:
-            # the conditions hold (the next step's forest solve starts afresh from this surface).
-            return rnd + 1
-    return -1
+    return _rounds(h, lo, hi, tol, forest, graph, work, marked, max_rounds)
+
+
+@njit(cache=True)
+def project_again(h, lo, hi, tol, forest, graph, work, marked, max_rounds, seeds):
+    """Project again from the surface of the last :func:`project` (``work.h0``) after the bands of forest
+    bonds changed; ``seeds`` holds a cell of each.
+
+    The last projection is the warm start: only the trees of ``seeds`` are solved again, and only the bonds
+    next to the cells that moved are looked at (:func:`_dual_moves`); the same fresh rounds as :func:`project`
+    follow where that does not end. Every band may only have narrowed at a bond held at its bound, so that
+    no other bond can be broken. Returns the rounds (the warm start counts as one), or -1.
+    """
+    work.clock[0] += 1
+    mark = work.clock[0]
+    solved = work.solved
+    n_solved = solve_forest(h, work.h0, lo, hi, forest, graph, work, seeds, solved, mark)
+    n_solved += _dual_feasible(h, work.h0, lo, hi, tol, forest, graph, work, marked, solved[n_solved:], mark)
+    n_queue = 0
+    for k in range(n_solved):
+        n_queue = _enqueue_broken(h, lo, hi, tol, forest, graph, work, solved[k], n_queue)
+    status = _dual_moves(h, lo, hi, tol, forest, graph, work, marked, n_queue)
+    if status < 0:
+        return -1
+    if status > 0:
+        return 1
+    rounds = _rounds(h, lo, hi, tol, forest, graph, work, marked, max_rounds)
+    return rounds + 1 if rounds >= 0 else -1

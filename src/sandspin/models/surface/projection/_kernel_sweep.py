@@ -21,7 +21,7 @@ from numba.extending import overload
 
 from .... import _numba_cache  # noqa: F401  (before any cached function: where their caches live)
 from ...diameter._kernel import LineBands, Relaxation, _relax_range, band_one, line_band
-from ._kernel_dual import _excess, project
+from ._kernel_dual import _excess, project, project_again
 
 
 class Lines(NamedTuple):
@@ -128,8 +128,6 @@ class Work(NamedTuple):
         No work counter for ``diameter._kernel._relax_range``.
     lo_stop, hi_stop : ndarray of float, one per slot
         Each bond's band of θ_stop at the step (two angles only).
-    h_start : ndarray of float, one per cell
-        The surface at the start of the step (two angles, the projection).
     toppled : ndarray of bool, one per slot
         Which bonds toppled in the step (two angles, the projection; all false between steps).
     """
@@ -144,7 +142,6 @@ class Work(NamedTuple):
     no_counts: np.ndarray
     lo_stop: np.ndarray
     hi_stop: np.ndarray
-    h_start: np.ndarray
     toppled: np.ndarray
 
 
@@ -348,11 +345,12 @@ def _project_two(h, rule, work, dual):
     projection holds it at that band's bound with a positive multiplier: the grains moved by the others would
     carry it past the bound, the whole surface's backward propagation. Each such bond's band becomes its band
     of θ_stop (``work.lo_stop``/``work.hi_stop``) and the step's surface is projected again (``dual``, a
-    :class:`Dual`; at most ``rule.max_rounds`` rounds each), until no bond is added. ``work.lo``/``work.hi``
-    are overwritten. Returns the rounds of every projection, added up, or -1.
+    :class:`Dual`; at most ``rule.max_rounds`` rounds each), until no bond is added. Each projection after the
+    first starts from the last (``_kernel_dual.project_again``): a bond that topples while held keeps its
+    side, so only its tree moves. ``work.lo``/``work.hi`` are overwritten. Returns the rounds of every
+    projection, added up, or -1.
     """
-    lo, hi, lo_r, hi_r = work.lo, work.hi, work.lo_stop, work.hi_stop
-    h_start, toppled = work.h_start, work.toppled
+    lo, hi, lo_r, hi_r, toppled = work.lo, work.hi, work.lo_stop, work.hi_stop, work.toppled
     tol = rule.tol
     forest, graph = dual.forest, dual.graph
     listed = np.empty(graph.bonds.shape[0], np.int64)
@@ -360,33 +358,29 @@ def _project_two(h, rule, work, dual):
     for s in graph.bonds:
         if _excess(h, lo, hi, graph, s)[0] > tol:
             listed[n] = s
+            toppled[s] = True
+            lo[s], hi[s] = lo_r[s], hi_r[s]
             n += 1
     if n == 0:
         return 1  # nothing topples: every bond stays where it is
-    for c in graph.cells:
-        h_start[c] = h[c]
-    total = 0
-    done = 0
-    while done < n:
-        for k in range(done, n):
-            s = listed[k]
-            toppled[s] = True
-            lo[s], hi[s] = lo_r[s], hi_r[s]
-        if done > 0:
-            for c in graph.cells:
-                h[c] = h_start[c]
-        done = n
-        rounds = project(h, lo, hi, tol, forest, graph, dual.work, dual.marked, rule.max_rounds)
-        if rounds < 0:
-            total = -1
-            break
-        total += rounds
+    total = project(h, lo, hi, tol, forest, graph, dual.work, dual.marked, rule.max_rounds)
+    seeds = np.empty(graph.bonds.shape[0], np.int64)
+    while total >= 0:
+        added = 0
         for k in range(forest.count[0]):
             s = forest.members[k]
             if not toppled[s] and forest.side[s] * forest.lam[s] > tol:
                 listed[n] = s
+                toppled[s] = True
+                lo[s], hi[s] = lo_r[s], hi_r[s]
+                seeds[added] = graph.near[s]
                 n += 1
-    for k in range(done):
+                added += 1
+        if added == 0:
+            break
+        rounds = project_again(h, lo, hi, tol, forest, graph, dual.work, dual.marked, rule.max_rounds, seeds[:added])
+        total = total + rounds if rounds >= 0 else -1
+    for k in range(n):
         toppled[listed[k]] = False
     return total
 
@@ -394,7 +388,7 @@ def _project_two(h, rule, work, dual):
 def new_work(lines):
     """The :class:`Work` of :func:`advance` for ``lines``: bands, a line buffer, time stamps, one sweep's moves.
 
-    Then the bands of θ_stop, the surface at the start of a step and which bonds toppled in it (two angles).
+    Then the bands of θ_stop and which bonds toppled in it (two angles).
     """
     n_slots = lines.cells.shape[0]
     n_lines = lines.line_ptr.shape[0] - 1
@@ -411,7 +405,6 @@ def new_work(lines):
         no_counts=np.empty(0, dtype=np.int64),
         lo_stop=stop[0],
         hi_stop=stop[1],
-        h_start=np.empty(lines.n_cells),
         toppled=np.zeros(n_slots, dtype=np.bool_),
     )
 
