@@ -63,8 +63,7 @@ class Work(NamedTuple):
     """Scratch of :func:`project`, per cell and per slot (``new_work``).
 
     ``solved`` lists the cells :func:`project_again` solves again; ``seen`` holds the clock at which a cell
-    was last listed (there, or among the cells one :func:`_bring_to_bound` moved), and ``shift`` how far that
-    call moved it.
+    was last listed (there, or among the cells one :func:`_bring_to_bound` moved).
     """
 
     h0: np.ndarray
@@ -84,7 +83,6 @@ class Work(NamedTuple):
     queued: np.ndarray
     solved: np.ndarray
     seen: np.ndarray
-    shift: np.ndarray
 
 
 class Graph(NamedTuple):
@@ -164,7 +162,6 @@ def new_work(n_slots, n_cells):
         queued=np.zeros(n_slots, np.bool_),
         solved=cell(np.int64),
         seen=cell(np.int64),
-        shift=cell(),
     )
 
 
@@ -422,10 +419,8 @@ def _bring_to_bound(b, sgn, h, lo, hi, forest, graph, work, marked):
                 h[v] += rise
                 if work.seen[v] != mark and n_marked < marked.shape[0]:
                     work.seen[v] = mark
-                    work.shift[v] = 0.0
                     marked[n_marked] = v
                     n_marked += 1
-                work.shift[v] += rise
                 if k > 0:
                     e = par[v]
                     forest.lam[e] += tree_sign * best * size[v] / n * (1.0 if v == graph.near[e] else -1.0)
@@ -462,25 +457,8 @@ def _dual_moves(h, lo, hi, tol, forest, graph, work, marked, n_queue):
             return -1
         complete &= n_marked < marked.shape[0]
         for k in range(n_marked):
-            n_queue = _enqueue_moved(h, lo, hi, tol, forest, graph, work, marked[k], n_queue)
+            n_queue = _enqueue_broken(h, lo, hi, tol, forest, graph, work, marked[k], n_queue)
     return 1 if complete else 0
-
-
-@njit(cache=True, inline="always")
-def _enqueue_moved(h, lo, hi, tol, forest, graph, work, v, n_queue):
-    """:func:`_enqueue_broken` for a cell :func:`_bring_to_bound` moved, leaving out each bond whose other cell
-    it moved by the same additions (a bond within a tree that moved as a block keeps its step)."""
-    mark, shift = work.seen[v], work.shift[v]
-    for q in range(graph.cell_nb[v]):
-        s = graph.cell_bonds[v, q]
-        w = graph.far[s] if graph.near[s] == v else graph.near[s]
-        if work.seen[w] == mark and work.shift[w] == shift:
-            continue
-        if not work.queued[s] and forest.side[s] == 0 and _excess(h, lo, hi, graph, s)[0] > tol:
-            work.queue[n_queue % work.queue.shape[0]] = s
-            work.queued[s] = True
-            n_queue += 1
-    return n_queue
 
 
 @njit(cache=True, inline="always")
