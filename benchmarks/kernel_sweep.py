@@ -107,9 +107,45 @@ def certify(state_path, n, qp):
             want = ref.project_by_qp(h0, grid.mask, band)
         else:
             stop_band = ref.bands(grid, params.neighbours, phases[-1], alphas[-1], stop)
-            want = ref.project_two_angles_by_qp(h0, grid.mask, band, stop_band)
+            want, by_reference = ref.project_two_angles_by_qp(h0, grid.mask, band, stop_band, with_toppled=True)
+            # The reference topples a bond past any break and above a multiplier of 1e-6 (what Clarabel resolves),
+            # the kernel past slope_tol·ΔR: the bonds only one of them topples, and the QP's projection with the
+            # kernel's own toppled bonds.
+            toppled = toppled_bonds(h0, params, grid, phases[-1], alphas[-1])
+            pairs = {(int(g.near[s]), int(g.far[s])) for s in toppled}
+            reference_pairs = {band[k][:2] for k in by_reference}
+            result["toppled"] = len(pairs)
+            result["toppled_differ"] = len(pairs ^ reference_pairs)
+            mixed = [stop_band[k] if b[:2] in pairs else b for k, b in enumerate(band)]
+            result["qp_kernel_toppled"] = float(np.abs(h - ref.project_by_qp(h0, grid.mask, mixed))[grid.mask].max())
         result["qp"] = float(np.abs(h - want)[grid.mask].max())
     return result
+
+
+def toppled_bonds(h0, params, grid, phase, alpha):
+    """The slots that topple in the two-angle step from ``h0``, by the kernel's rule written as a loop of
+    projections from the step's start (``tests/test_two_angles.py`` checks the kernel against it)."""
+    from sandspin.models.surface.projection import _kernel_dual
+
+    state = projection.SweepState.of(params, grid)
+    lines, g, rule = state.lines, state.graph, state.rule
+    lo, hi, lo_stop, hi_stop = (np.empty(lines.cells.size) for _ in range(4))
+    _kernel_sweep.all_bands(lines, 1.0, phase, alpha, rule, lo, hi)
+    _kernel_sweep.all_bands(lines, 1.0, phase, alpha, rule, lo_stop, hi_stop, True)
+    start = h0.reshape(-1).copy()
+    step = start[g.far[g.bonds]] - start[g.near[g.bonds]]
+    toppled = g.bonds[(step > hi[g.bonds] + rule.tol) | (step < lo[g.bonds] - rule.tol)]
+    marked = np.empty(4 * lines.n_cells, np.int64)
+    while toppled.size:
+        lo[toppled], hi[toppled] = lo_stop[toppled], hi_stop[toppled]
+        h = start.copy()
+        _kernel_dual.project(h, lo, hi, rule.tol, state.forest, g, state.dual_work, marked, rule.max_rounds)
+        held = g.bonds[state.forest.side[g.bonds] * state.forest.lam[g.bonds] > rule.tol]
+        new = np.setdiff1d(held, toppled)
+        if new.size == 0:
+            break
+        toppled = np.union1d(toppled, new)
+    return toppled
 
 
 def measure(before, rotations, n, qp, grids=tuple(GRIDS), alphas=ALPHAS):
@@ -143,6 +179,19 @@ def measure(before, rotations, n, qp, grids=tuple(GRIDS), alphas=ALPHAS):
     return {"machine": machine(), "before": before, "warm_rotations": rotations, "steps": n, "rows": rows}
 
 
+def recertify(qp, grids, alphas):
+    """The kept JSON, with the chosen cases certified again from a fresh warm-up (the same steps)."""
+    with open(DATA) as f:
+        data = json.load(f)
+    with tempfile.TemporaryDirectory() as folder:
+        for row in data["rows"]:
+            if row["grid"] in grids and row["alpha"] in alphas:
+                path, _, _ = warm_state(folder, row["grid"], row["alpha"], row["angles"], data["warm_rotations"])
+                row |= certify(path, data["steps"], qp)
+                print(json.dumps(row), flush=True)
+    return data
+
+
 def table(data):
     rows = data["rows"]
     ref = next(r for r in rows if r["grid"] == "default disk" and r["alpha"] == 45.0 and r["angles"] == "34°")
@@ -165,6 +214,11 @@ def table(data):
         )
         kkt = ", ".join(f"{r[k]:.0e}" for k in ("stationarity", "sign", "at_bound", "in_band"))
         qp = f"{r['qp']:.0e}" if "qp" in r else "–"
+        if "qp_kernel_toppled" in r:
+            qp = (
+                f"{r['qp_kernel_toppled']:.0e} with the kernel's {r['toppled']} toppled bonds; the reference's rule "
+                f"topples {r['toppled_differ']} otherwise: {qp}"
+            )
         lines.append(
             f"| {r['grid']} | {r['alpha']:g}° | {r['angles']} | {r['bonds']} | {r['after_rounds']:.2f} | "
             f"{r['before_1_ms']:.2f} → {r['after_1_ms']:.2f} | {r['before_2_ms']:.2f} → {r['after_2_ms']:.2f} | "
@@ -184,8 +238,14 @@ def main():
     parser.add_argument("--qp", action="store_true", help="also check each case's last step against Clarabel")
     parser.add_argument("--grids", nargs="+", choices=list(GRIDS), default=list(GRIDS))
     parser.add_argument("--alphas", nargs="+", type=float, default=list(ALPHAS))
+    parser.add_argument(
+        "--recertify", action="store_true", help="certify the chosen cases of the kept JSON again, timing nothing"
+    )
     args = parser.parse_args()
-    data = measure(args.before, args.warm, args.steps, args.qp, args.grids, args.alphas)
+    if args.recertify:
+        data = recertify(args.qp, args.grids, args.alphas)
+    else:
+        data = measure(args.before, args.warm, args.steps, args.qp, args.grids, args.alphas)
     save_json(DATA, data)
     text = table(data)
     write_section("kernel-sweep", text)

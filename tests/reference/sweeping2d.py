@@ -135,22 +135,23 @@ def project_by_qp(h, mask, bonds, multipliers=False):
     return out, lam
 
 
-def project_two_angles_by_qp(h, mask, start, stop, threshold=1e-6):
+def project_two_angles_by_qp(h, mask, start, stop, threshold=1e-6, with_toppled=False):
     """The two-angle step, written out: bonds that break their band of θ_start (``start``, as :func:`bands`
     gives it) are held to their band of θ_stop (``stop``) and the surface is projected; a bond still at
     θ_start's band whose multiplier exceeds ``threshold`` topples too, and the step's surface is projected
-    again, until no bond is added."""
+    again, until no bond is added. With ``with_toppled``, also the set of the bonds that toppled (their
+    indices in ``start``)."""
     flat = np.asarray(h, dtype=float).reshape(-1)
     toppled = {k for k, (near, far, lo, hi) in enumerate(start) if not lo <= flat[far] - flat[near] <= hi}
-    if not toppled:
-        return np.array(h, dtype=float)
-    while True:
+    out = np.array(h, dtype=float)
+    while toppled:
         bonds = [stop[k] if k in toppled else start[k] for k in range(len(start))]
         out, lam = project_by_qp(h, mask, bonds, multipliers=True)
         pushed = {k for k in range(len(start)) if k not in toppled and lam[k] > threshold}
         if not pushed:
-            return out
+            break
         toppled |= pushed
+    return (out, toppled) if with_toppled else out
 
 
 def run(h, grid, neighbours, phases, alpha, theta_f, sideways=True):
