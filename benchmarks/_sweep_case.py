@@ -13,6 +13,7 @@ import sys
 import time
 
 import numpy as np
+
 from sandspin.models.surface.grid import Grid
 from sandspin.models.surface.projection import rule as projection
 from sandspin.params import SurfaceParams

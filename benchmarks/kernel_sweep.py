@@ -209,8 +209,10 @@ def table(data):
     for r in rows:
         cost = [r[f"after_{t}_ms"] / r["bonds"] / (ref[f"after_{t}_ms"] / ref["bonds"]) for t in THREADS]
         speed = [r[f"before_{t}_ms"] / r[f"after_{t}_ms"] for t in THREADS]
-        same = "identical" if r["identical"] else f"differ by {r['max_diff']:.1e}" + (
-            " (same forest)" if r["same_forest"] else ""
+        same = (
+            "identical"
+            if r["identical"]
+            else f"differ by {r['max_diff']:.1e}" + (" (same forest)" if r["same_forest"] else "")
         )
         kkt = ", ".join(f"{r[k]:.0e}" for k in ("stationarity", "sign", "at_bound", "in_band"))
         qp = f"{r['qp']:.0e}" if "qp" in r else "–"
@@ -232,7 +234,7 @@ def main():
     if table_asked(DATA, table):
         return
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--before", required=True, help="the commit to compare with (a git worktree of it is made)")
+    parser.add_argument("--before", help="the commit to compare with (a git worktree of it is made; needed to time)")
     parser.add_argument("--warm", type=int, default=3, help="rotations from the level start before timing")
     parser.add_argument("--steps", type=int, default=120, help="steps timed in each case")
     parser.add_argument("--qp", action="store_true", help="also check each case's last step against Clarabel")
@@ -244,8 +246,10 @@ def main():
     args = parser.parse_args()
     if args.recertify:
         data = recertify(args.qp, args.grids, args.alphas)
-    else:
+    elif args.before:
         data = measure(args.before, args.warm, args.steps, args.qp, args.grids, args.alphas)
+    else:
+        parser.error("--before REV is needed to time (or --recertify, or --table)")
     save_json(DATA, data)
     text = table(data)
     write_section("kernel-sweep", text)

@@ -26,7 +26,6 @@ from .... import _numba_cache  # noqa: F401  (before any cached function: where 
 _DEGREE = 8
 
 
-
 class Forest(NamedTuple):
     """The bonds held at a bound, kept from one step to the next (``projection.rule.SweepState`` makes it).
 
