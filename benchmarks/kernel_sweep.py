@@ -111,7 +111,9 @@ def certify(state_path, n, qp):
             # The reference topples a bond past any break and above a multiplier of 1e-6 (what Clarabel resolves),
             # the kernel past slope_tol·ΔR: the bonds only one of them topples, and the QP's projection with the
             # kernel's own toppled bonds.
-            toppled = toppled_bonds(h0, params, grid, phases[-1], alphas[-1])
+            _, toppled, _ = ref.two_angle_step_from_start(
+                h0, projection.SweepState.of(params, grid), phases[-1], alphas[-1]
+            )
             pairs = {(int(g.near[s]), int(g.far[s])) for s in toppled}
             reference_pairs = {band[k][:2] for k in by_reference}
             result["toppled"] = len(pairs)
@@ -120,32 +122,6 @@ def certify(state_path, n, qp):
             result["qp_kernel_toppled"] = float(np.abs(h - ref.project_by_qp(h0, grid.mask, mixed))[grid.mask].max())
         result["qp"] = float(np.abs(h - want)[grid.mask].max())
     return result
-
-
-def toppled_bonds(h0, params, grid, phase, alpha):
-    """The slots that topple in the two-angle step from ``h0``, by the kernel's rule written as a loop of
-    projections from the step's start (``tests/test_two_angles.py`` checks the kernel against it)."""
-    from sandspin.models.surface.projection import _kernel_dual
-
-    state = projection.SweepState.of(params, grid)
-    lines, g, rule = state.lines, state.graph, state.rule
-    lo, hi, lo_stop, hi_stop = (np.empty(lines.cells.size) for _ in range(4))
-    _kernel_sweep.all_bands(lines, 1.0, phase, alpha, rule, lo, hi)
-    _kernel_sweep.all_bands(lines, 1.0, phase, alpha, rule, lo_stop, hi_stop, True)
-    start = h0.reshape(-1).copy()
-    step = start[g.far[g.bonds]] - start[g.near[g.bonds]]
-    toppled = g.bonds[(step > hi[g.bonds] + rule.tol) | (step < lo[g.bonds] - rule.tol)]
-    marked = np.empty(4 * lines.n_cells, np.int64)
-    while toppled.size:
-        lo[toppled], hi[toppled] = lo_stop[toppled], hi_stop[toppled]
-        h = start.copy()
-        _kernel_dual.project(h, lo, hi, rule.tol, state.forest, g, state.dual_work, marked, rule.max_rounds)
-        held = g.bonds[state.forest.side[g.bonds] * state.forest.lam[g.bonds] > rule.tol]
-        new = np.setdiff1d(held, toppled)
-        if new.size == 0:
-            break
-        toppled = np.union1d(toppled, new)
-    return toppled
 
 
 def measure(before, rotations, n, qp, grids=tuple(GRIDS), alphas=ALPHAS):

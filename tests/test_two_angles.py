@@ -133,7 +133,7 @@ def test_each_projection_of_a_two_angle_step_is_the_one_from_the_steps_start():
     """The kernel projects again from its last projection (``_kernel_dual.project_again``); the rule as written
     projects the step's surface from its start each time the toppled bonds grow. Both give the same surfaces, to
     the rounding of the moves."""
-    from sandspin.models.surface.projection import _kernel_dual, _kernel_sweep
+    from reference import sweeping2d as ref2d
     from sandspin.models.surface.projection import rule as projection
 
     p, grid, h = _surface(60.0, theta_start=40.0, theta_stop=32.0)
@@ -142,29 +142,10 @@ def test_each_projection_of_a_two_angle_step_is_the_one_from_the_steps_start():
     twin = h.reshape(-1).copy()
     stats = projection.advance(h, p, grid, phases, alphas, frame_steps=np.arange(n_steps))
     state = projection.SweepState.of(p, grid)  # the twin's own forest and scratch
-    lines, graph, rule, bonds = state.lines, state.graph, state.rule, state.graph.bonds
-    marked = np.empty(4 * lines.n_cells, np.int64)
     worst, again = 0.0, 0
     for k in range(n_steps):
-        lo, hi, lo_stop, hi_stop = (np.empty(lines.cells.size) for _ in range(4))
-        _kernel_sweep.all_bands(lines, 1.0, phases[k], alphas[k], rule, lo, hi)
-        _kernel_sweep.all_bands(lines, 1.0, phases[k], alphas[k], rule, lo_stop, hi_stop, True)
-        start = twin.copy()
-        step = start[graph.far[bonds]] - start[graph.near[bonds]]
-        toppled = bonds[(step > hi[bonds] + rule.tol) | (step < lo[bonds] - rule.tol)]
-        while toppled.size:
-            lo[toppled], hi[toppled] = lo_stop[toppled], hi_stop[toppled]
-            twin[:] = start
-            rounds = _kernel_dual.project(
-                twin, lo, hi, rule.tol, state.forest, graph, state.dual_work, marked, rule.max_rounds
-            )
-            assert rounds > 0
-            held = bonds[state.forest.side[bonds] * state.forest.lam[bonds] > rule.tol]
-            new = np.setdiff1d(held, toppled)
-            if new.size == 0:
-                break
-            toppled = np.union1d(toppled, new)
-            again += 1
+        twin, _, times = ref2d.two_angle_step_from_start(twin, state, phases[k], alphas[k])
+        again += times
         worst = max(worst, float(np.abs(stats.frames[k].reshape(-1) - twin).max()))
     assert again >= n_steps  # bonds toppled while held, in most steps
     assert worst <= 1e-12

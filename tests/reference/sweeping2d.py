@@ -162,3 +162,37 @@ def run(h, grid, neighbours, phases, alpha, theta_f, sideways=True):
         h = project_by_qp(h, grid.mask, bands(grid, neighbours, phase, alpha, theta_f, sideways))
         frames.append(h.copy())
     return np.array(frames)
+
+
+def two_angle_step_from_start(h, state, phase, alpha, w2g=1.0):
+    """The kernel's two-angle step written as the rule reads: each time bonds topple while held, the step's
+    surface is projected again from its start (by the kernel's one-angle ``_kernel_dual.project``, with
+    ``state``'s forest and scratch). Returns the surface after the step (flat), the toppled slots and how many
+    times it projected again."""
+    from sandspin.models.surface.projection import _kernel_dual, _kernel_sweep
+
+    lines, graph, rule, bonds = state.lines, state.graph, state.rule, state.graph.bonds
+    lo, hi, lo_stop, hi_stop = (np.empty(lines.cells.size) for _ in range(4))
+    _kernel_sweep.all_bands(lines, w2g, phase, alpha, rule, lo, hi)
+    _kernel_sweep.all_bands(lines, w2g, phase, alpha, rule, lo_stop, hi_stop, True)
+    start = np.asarray(h, dtype=float).reshape(-1).copy()
+    out = start.copy()
+    step = start[graph.far[bonds]] - start[graph.near[bonds]]
+    toppled = bonds[(step > hi[bonds] + rule.tol) | (step < lo[bonds] - rule.tol)]
+    marked = np.empty(4 * lines.n_cells, np.int64)
+    again = 0
+    while toppled.size:
+        lo[toppled], hi[toppled] = lo_stop[toppled], hi_stop[toppled]
+        out[:] = start
+        rounds = _kernel_dual.project(
+            out, lo, hi, rule.tol, state.forest, graph, state.dual_work, marked, rule.max_rounds
+        )
+        if rounds < 0:
+            raise RuntimeError("projection did not converge")
+        held = bonds[state.forest.side[bonds] * state.forest.lam[bonds] > rule.tol]
+        new = np.setdiff1d(held, toppled)
+        if new.size == 0:
+            break
+        toppled = np.union1d(toppled, new)
+        again += 1
+    return out, toppled, again
