@@ -488,7 +488,7 @@ def test_a_stale_partial_file_of_a_killed_write_is_removed(tmp_path, intact):
     assert store_files(path) == store_files(whole)
 
 
-def test_a_signal_that_python_drops_still_stops_the_sweep(capfd):
+def test_a_signal_that_python_drops_still_stops_the_sweep(capfd, sigint_raises):
     """A handler's exception raised in a garbage-collection callback or a __del__ (distributed has both) is
     printed as 'Exception ignored' and lost: the sweep went on to the end and exited 0 after a Ctrl-C."""
 

@@ -739,11 +739,16 @@ def _signals_as_exceptions(ignore_after=False):
     or, with ``ignore_after``, both signals are ignored from then on (the process is about to exit)."""
     import signal
 
+    from ._signals import handle_later, in_finalizer
+
     if threading.current_thread() is not threading.main_thread():  # only the main thread may set handlers
         yield
         return
 
     def stop(signum, frame):
+        if in_finalizer(frame):  # raised there, it would be dropped, and might leave a lock held: see _signals
+            handle_later(signum)
+            return
         for sig in old:  # once: a second Ctrl-C must not break the cleanup the first one started
             signal.signal(sig, signal.SIG_IGN)
         raise _Interrupted(signum)

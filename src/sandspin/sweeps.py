@@ -47,6 +47,7 @@ import numpy as np
 import xarray as xr
 
 from . import protocols
+from ._signals import in_finalizer
 from ._validate import ParameterError, check_bool, check_int, check_string
 from ._version import __version__
 from .models.surface.rules import option_fields
@@ -1064,7 +1065,9 @@ def _interruptible():
     garbage-collection callback or a ``__del__`` (distributed has both), Python
     prints "Exception ignored" and carries on, and the signal is lost. Here each
     signal is noted as it is handled; ``interrupted()`` handles it again if the
-    sweep is still running, and the lost exception is not printed.
+    sweep is still running, and the lost exception is not printed. A signal that
+    lands in a finalizer is only noted: raised there, it might also leave a lock
+    held (:mod:`sandspin._signals`).
     """
     if threading.current_thread() is not threading.main_thread():  # only there are Python's handlers run
         yield lambda: None
@@ -1076,7 +1079,8 @@ def _interruptible():
         caught.append(signum)
         handler = old[signum]
         if callable(handler):
-            handler(signum, frame)
+            if not in_finalizer(frame):  # there, its exception would be dropped and might leave a lock held
+                handler(signum, frame)  # (else interrupted() handles it)
         elif handler in (signal.SIG_DFL, None):  # the process ends, as it would have
             signal.signal(signum, signal.SIG_DFL)
             signal.raise_signal(signum)
