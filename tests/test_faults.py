@@ -392,7 +392,8 @@ def test_api_save_does_not_make_missing_folders(tmp_path):
 
 #: The small reproduction of the report tests, into the folder given, with the command line's signal handling.
 REPRODUCE = f"""
-import sys
+import faulthandler, signal, sys
+faulthandler.register(signal.SIGUSR1, all_threads=True)  # where it is, should a signal not end it
 sys.path.insert(0, {os.path.dirname(os.path.abspath(__file__))!r})
 from sandspin.cli import _signals_as_exceptions
 from small_reproduction import reproduce_small
@@ -436,7 +437,13 @@ def test_reproduce_stopped_at_random_moments_reruns_to_the_same_numbers(tmp_path
         with contextlib.suppress(subprocess.TimeoutExpired):
             proc.wait(timeout=rng.uniform(0.2, 0.9) * duration)
         proc.send_signal(signum)
-        _, err = proc.communicate(timeout=600)
+        try:
+            _, err = proc.communicate(timeout=600)
+        except subprocess.TimeoutExpired:
+            proc.send_signal(signal.SIGUSR1)
+            time.sleep(2)
+            proc.kill()
+            pytest.fail(f"{signum!r} did not end the reproduction in 600 s; its threads:\n{proc.communicate()[1]}")
         assert proc.returncode in (0, 1, -signal.SIGKILL), (signum, proc.returncode, err)  # 1: the script lets it out
         left = _whole_files(folder)
         if signum == signal.SIGTERM and proc.returncode == 1:
