@@ -1,0 +1,66 @@
+"""How long the whole surface takes to run the claim table's experiments (issue 29, item 3), measured.
+
+Runs what ``sandspin reproduce`` runs for the claims judged on the diameter (``sandspin.measurements.all_claims``:
+ω raised and lowered, the paths to one final ω, the α jump, silica gel against sand, the container sizes) with the
+whole surface in the paper's beaker (``SurfaceExperimentParams``, in cm and rpm), one part after the other, and
+writes each part's wall time and numbers to ``docs/data/claim_runs_2d_<dr>mm.json``. Each run ends by the driver's
+rule for the whole surface (at least ``min_rotations``, then steady); how many rotations a claim needs is issue 30's.
+
+    python benchmarks/claim_runs_2d.py [--dr-mm 1.0] [--parts omega_up alpha_jump ...]
+"""
+
+import argparse
+import os
+import time
+
+from _common import ROOT, machine, save_json
+
+from sandspin import measurements, protocols
+from sandspin.params import SurfaceExperimentParams
+
+
+def _containers(bucket, radii_cm=(4.0, 5.25, 8.0, 1.5), alpha=45.0, rpm=200.0):
+    """The runs of ``measurements.container_independence``, read by ``r_k`` alone: that function also reads the
+    diameter's two sides (``r_k_left``, ``r_k_right``), which the whole surface has not."""
+    radii = {}
+    for radius in radii_cm:
+        ds = measurements.run(bucket.replace(radius_cm=radius), protocols.tilt_then_spin(alpha, rpm))
+        radii[f"{radius:g}"] = None if ds.r_k.isnull() else 100.0 * float(ds.r_k)
+    return {"alpha": alpha, "rpm": rpm, "r_k_cm_by_radius_cm": radii}
+
+
+#: The parts of ``measurements.all_claims``, each a function of the bucket.
+PARTS = {
+    "omega_up": lambda b: measurements.omega_change(b, measurements.OMEGA_LOW, measurements.OMEGA_HIGH),
+    "omega_down": lambda b: measurements.omega_change(b, measurements.OMEGA_HIGH, measurements.OMEGA_LOW),
+    "path_independence": measurements.path_independence,
+    "alpha_jump": measurements.alpha_jump,
+    "silica_gel_vs_sand": measurements.materials_ratio,
+    "container_independence": _containers,
+}
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--dr-mm", type=float, default=1.0, help="grid spacing, mm (default 1.0, the photo's grid)")
+    parser.add_argument("--parts", nargs="+", choices=list(PARTS), default=list(PARTS), help="default: all")
+    args = parser.parse_args()
+    bucket = SurfaceExperimentParams(dr_mm=args.dr_mm)
+    path = os.path.join(ROOT, "docs", "data", f"claim_runs_2d_{args.dr_mm:g}mm.json")
+    result = {"machine": machine(), "dr_mm": args.dr_mm, "min_rotations": bucket.min_rotations, "parts": {}}
+    for name in args.parts:
+        part = PARTS[name]
+        start = time.perf_counter()
+        numbers = part(bucket)
+        wall = time.perf_counter() - start
+        result["parts"][name] = {"wall_s": round(wall, 1), "numbers": numbers}
+        print(f"{name:24s} {wall:8.1f} s", flush=True)
+        save_json(path, result)  # after each part: a stopped run shows what it finished
+    total = sum(p["wall_s"] for p in result["parts"].values())
+    result["total_s"] = round(total, 1)
+    save_json(path, result)
+    print(f"{'total':24s} {total:8.1f} s ({result['machine']})")
+
+
+if __name__ == "__main__":
+    main()
