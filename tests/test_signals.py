@@ -39,8 +39,8 @@ def _wait_for_the_signal():
 
 
 def test_a_sigterm_in_a_finalizer_is_raised_after_it_and_the_lock_is_given_back(capfd):
-    """Seen as a reproduction that hung for good after a SIGTERM: the exception, raised inside xarray's
-    ``__del__``, was dropped, and the HDF5 lock that ``__del__`` held was never given back."""
+    """The likely cause of a reproduction that CI stopped by SIGTERM and that never ended: the exception, raised
+    inside xarray's ``__del__``, is dropped, and the HDF5 lock that ``__del__`` holds is never given back."""
     lock = threading.Lock()
     with pytest.raises(_Interrupted) as stopped, _signals_as_exceptions():
         _HoldsALock(lock, signal.SIGTERM)

@@ -4,9 +4,9 @@ Python runs a signal's handler in the main thread between two bytecodes, whereve
 ``__del__``, a :mod:`weakref` callback or a garbage-collection callback, the handler's exception is printed as
 "Exception ignored" and dropped: the signal is lost. Worse, it may land between a finalizer's taking a lock and
 its ``try`` that gives it back. xarray's file manager closes a file in ``__del__`` under the HDF5 lock; a
-SIGTERM there left that lock held for good, and the next NetCDF write waited on it forever (a reproduction
-stopped by a SIGTERM hung instead of ending). Handlers ask :func:`in_finalizer` first and, when it says yes,
-leave the signal for later (:func:`handle_later`) instead of raising.
+SIGTERM there leaves that lock held for good, and the next NetCDF write waits on it forever (the likely cause of a
+reproduction that CI stopped by SIGTERM and that never ended). Handlers ask :func:`in_finalizer` first and, when
+it says yes, leave the signal for later (:func:`handle_later`) instead of raising.
 """
 
 import gc
