@@ -72,6 +72,15 @@ def _name(s):
     return f"{s['alpha']:g}°, {s['grains'] // 1000}k grains"
 
 
+def kept_summaries():
+    """The run summaries kept in ``docs/data/dem/``, by grains then α."""
+    summaries = []
+    for path in sorted(glob.glob(os.path.join(DATA, "*.json"))):
+        with open(path) as f:
+            summaries.append(json.load(f))
+    return sorted(summaries, key=lambda s: (s["grains"], s["alpha"]))
+
+
 def tables(summaries):
     kink = [
         "| run | DEM R_k (border) | 1D automaton at θ_f | 1D at θ_start | 1D, two angles | 2D at θ_f | 2D, two angles "
@@ -237,12 +246,7 @@ def main():
         with open(os.path.join(DATA, name + ".part"), "w") as f:
             json.dump(s, f, indent=1)
         shutil.move(os.path.join(DATA, name + ".part"), os.path.join(DATA, name))
-    summaries = []
-    for path in sorted(glob.glob(os.path.join(DATA, "*.json"))):
-        with open(path) as f:
-            summaries.append(json.load(f))
-    summaries.sort(key=lambda s: (s["grains"], s["alpha"]))
-    for name, text in tables(summaries).items():
+    for name, text in tables(kept_summaries()).items():
         print(text + "\n")
         if args.write:
             write_section(name, text, "validation.md")
