@@ -1,9 +1,12 @@
 """The tables the docs show are those their scripts build from the kept data (``benchmarks/``, ``docs/data/``)."""
 
 import importlib
+import json
 import os
 import re
 import sys
+
+import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -32,3 +35,18 @@ def test_the_dem_tables_of_the_validation_page_are_those_of_the_kept_run_summari
     assert len(tables) == 4
     for name, text in tables.items():
         assert _section("validation.md", name) == text.rstrip(), name
+
+
+@pytest.mark.parametrize(
+    "script, section, doc",
+    [
+        ("kernel_sweep", "kernel-sweep", "performance.md"),
+        ("kink_law", "kink-law", "performance.md"),
+        ("two_angle_claims", "two-angle-claims", "model.md"),
+    ],
+)
+def test_a_benchmarks_table_in_the_docs_is_the_one_its_kept_json_gives(script, section, doc):
+    """The scripts that keep their measurements in docs/data/ rebuild their table from them (``--table``)."""
+    module = _benchmark(script)
+    with open(module.DATA) as f:
+        assert _section(doc, section) == module.table(json.load(f)).rstrip()
