@@ -6,8 +6,9 @@ the bonds that break their band after the forest's solve, the moves (``_bring_to
 changed, the bonds held at a bound and the bonds that leave the forest (cuts: at the solve, by the sign of their
 multiplier, and in the moves). A move walks both trees it joins, so "cells a move changes" is the size of the
 trees, and the step's cost follows it (docs/performance.md). A second table gives the shape of the largest trees
-after the last step: their cells, the bonds from them to other trees (their boundary) and the bonds that close a
-loop inside them; a move changes the steps of the first only.
+after the last step: their cells, the bonds from them to other trees (their boundary), the bonds that close a
+loop inside them (a move changes the steps of the boundary's only), and the mean and largest depth of their cells
+below the lowest one (the length of the path a rooted tree walks from a cell to its root).
 
     python benchmarks/kernel_sweep_counts.py [--warm 3] [--steps 100]
 """
@@ -20,7 +21,7 @@ from _common import machine
 from _sweep_case import steps
 from kernel_sweep import ALPHAS, GRIDS
 from numba import njit
-from scipy.sparse.csgraph import connected_components
+from scipy.sparse.csgraph import connected_components, shortest_path
 
 from sandspin.models.surface.grid import Grid, initial_surface
 from sandspin.models.surface.projection import _kernel_dual as dual
@@ -89,7 +90,8 @@ def count(grid_name, alpha, warm, n):
 
 
 def tree_shapes(forest, graph, n_cells, largest=3):
-    """``(cells, boundary bonds, loop bonds)`` of the forest's ``largest`` trees, largest first."""
+    """``(cells, boundary bonds, loop bonds, mean depth, most depth)`` of the forest's ``largest`` trees, largest
+    first; depths in bonds below the tree's lowest cell."""
     bonds = graph.bonds
     held = bonds[forest.side[bonds] != 0]
     links = scipy.sparse.coo_matrix((np.ones(held.size), (graph.near[held], graph.far[held])), (n_cells, n_cells))
@@ -99,7 +101,12 @@ def tree_shapes(forest, graph, n_cells, largest=3):
     size = np.bincount(tree[graph.cells], minlength=tree.max() + 1)
     boundary = np.bincount(a[a != b], minlength=size.size) + np.bincount(b[a != b], minlength=size.size)
     loops = np.bincount(a[a == b], minlength=size.size)
-    return [(int(size[t]), int(boundary[t]), int(loops[t])) for t in np.argsort(size)[::-1][:largest]]
+    shapes = []
+    for t in np.argsort(size)[::-1][:largest]:
+        cells = np.flatnonzero(tree == t)
+        depth = shortest_path(links, directed=False, unweighted=True, indices=cells.min())[cells]
+        shapes.append((int(size[t]), int(boundary[t]), int(loops[t]), float(depth.mean()), int(depth.max())))
+    return shapes
 
 
 if __name__ == "__main__":
@@ -123,8 +130,9 @@ if __name__ == "__main__":
                 flush=True,
             )
             shapes.append((grid_name, alpha, c["largest_trees"]))
-    print("\nThe largest trees after the last step: cells, boundary bonds, loop bonds.\n")
+    print("\nThe largest trees after the last step: cells, boundary bonds, loop bonds, depth (mean / most).\n")
     print("| bucket | α | largest | second | third |")
     print("|---|---|---|---|---|")
     for grid_name, alpha, trees in shapes:
-        print(f"| {grid_name} | {alpha:g}° | " + " | ".join(f"{n}, {b}, {lp}" for n, b, lp in trees) + " |")
+        cells = (f"{n}, {b}, {lp}, {d:.0f} / {dmax}" for n, b, lp, d, dmax in trees)
+        print(f"| {grid_name} | {alpha:g}° | " + " | ".join(cells) + " |")
