@@ -15,7 +15,7 @@ from sandspin.models import diameter
 from sandspin.models.diameter import _kernel as _kernel1d
 from sandspin.models.surface.bondclip.options import BondClipOptions
 from sandspin.models.surface.grid import Grid, initial_surface
-from sandspin.models.surface.projection import _kernel_sweep
+from sandspin.models.surface.projection import _kernel_dual, _kernel_sweep
 from sandspin.models.surface.projection import rule as projection
 from sandspin.models.surface.projection.options import ProjectionOptions
 from sandspin.params import RunParams, SurfaceParams
@@ -272,3 +272,94 @@ def test_the_default_rule_gives_a_circle_about_the_axis_and_a_half_disc_on_a_sid
     assert float(disk.R_k) > float(disk.R_c_phi)
     fluid = box.fluid.values.astype(bool)
     assert fluid[:, 1].any() and not fluid[:, -2].any()  # against the axis wall, not the far one
+
+
+def _rooted_tree(forest, graph, root):
+    """The cells of ``root``'s tree in breadth-first order from it, and each cell's bond to its parent."""
+    order, parent = [root], {root: -1}
+    for v in order:
+        for q in range(forest.deg[v]):
+            w = int(forest.nbr[v, q])
+            if w not in parent:
+                parent[w] = int(forest.adj[v, q])
+                order.append(w)
+    return order, parent
+
+
+def _first_to_vanish(forest, graph, h, h0, order, parent, entry, sign):
+    """The tree's bonds whose multiplier reaches zero as grains enter the tree at ``entry`` (``sign`` 1; -1: leave
+    it), by the grains that takes (docs/performance.md, "What the target needs", fact 3), checking on the way that
+    each multiplier is ± (|S| L + K) over its child's subtree S, with L the tree's level and K the sum of
+    ``offset - h0`` over S.
+
+    A bond off the path from ``entry`` to the root reaches zero when L reaches ``-K / |S|``; a bond on it, when
+    ``|S| L + K`` less the grains that crossed it reaches zero.
+    """
+    n, root = len(order), order[0]
+    subtree = {v: {v} for v in order}
+    for v in reversed(order[1:]):
+        s = parent[v]
+        subtree[graph.near[s] + graph.far[s] - v] |= subtree[v]
+    level = h[root]
+    times = {}
+    for v in order[1:]:
+        s, cells = parent[v], subtree[v]
+        k = sum(h[u] - level - h0[u] for u in cells)
+        toward_near = 1.0 if graph.near[s] in cells else -1.0
+        assert forest.lam[s] == pytest.approx(toward_near * (len(cells) * level + k), abs=1e-12)
+        rate = sign * (len(cells) / n - (entry in cells))  # of |S| L + K - (grains across), per grain
+        t = (len(cells) * level + k) / -rate if entry in cells else sign * n * (-k / len(cells) - level)
+        if t > 0 and forest.side[s] * toward_near * rate < 0:
+            times[s] = t
+    return sorted(times.items(), key=lambda item: item[1])
+
+
+@pytest.mark.parametrize("alpha", [60.0, 75.0])
+def test_the_bond_a_move_drops_is_the_one_whose_critical_level_the_tree_reaches_first(alpha):
+    """A tree's multipliers are affine in its level, and the first to vanish is predicted without walking the tree.
+
+    From a step's forest, grains are brought into (or out of) its largest trees at a cell of the rim, across a bond
+    to a cell outside the forest, just past the amount at which the first multiplier vanishes; the kernel's move
+    (``_kernel_dual._bring_to_bound``) then drops that bond and links the one it brought to its bound.
+    """
+    p, grid, h = _disk(alpha, dR=0.1, radius=2.0)
+    state = projection.SweepState.of(p, grid)
+    phases, alphas = _steps(alpha, 301)
+    projection.advance(h, p, grid, phases, alphas, state=state)
+    f, g = state.forest, state.graph
+    trees = {}
+    for c in np.flatnonzero(f.deg):
+        lowest = min(_rooted_tree(f, g, int(c))[0])
+        trees[lowest] = _rooted_tree(f, g, lowest)
+    cases = []
+    for order, parent in sorted(trees.values(), key=lambda tree: -len(tree[0]))[:8]:
+        rim = [  # bonds s from v to a lone cell; a move of s above its band raises near, lowers far
+            (v, s, 1 if g.near[s] == v else -1)
+            for v in order
+            for s in g.cell_bonds[v, : g.cell_nb[v]]
+            if f.side[s] == 0 and f.deg[g.near[s] + g.far[s] - v] == 0
+        ]
+        cases += [(order, parent, *rim[k]) for k in range(0, len(rim), max(1, len(rim) // 2))][:2]
+    assert len(cases) >= 6 and len(cases[0][0]) > 100
+    kept = {k: v.copy() for k, v in state.arrays().items()}
+    checked = 0
+    for order, parent, entry, b, sign in cases:
+        fresh = projection.SweepState.of(p, grid)
+        fresh.restore({k: v.copy() for k, v in kept.items()})
+        flat, h0 = h.reshape(-1).copy(), state.dual_work.h0.copy()
+        assert abs(sum(flat[v] - h0[v] for v in order)) <= 1e-12  # every tree ends a step balanced
+        vanishing = _first_to_vanish(fresh.forest, g, flat, h0, order, parent, entry, sign)
+        if len(vanishing) < 2:
+            continue
+        (first, t1), (_, t2) = vanishing[:2]
+        grains = t1 + min(1e-3 * t1, 0.5 * (t2 - t1))
+        lo, hi = state.work.lo.copy(), state.work.hi.copy()
+        hi[b] = flat[g.far[b]] - flat[g.near[b]] - grains * (1.0 / len(order) + 1.0)  # the other tree: a lone cell
+        held = set(np.flatnonzero(fresh.forest.side))
+        marked = np.empty(4 * flat.size, np.int64)
+        assert _kernel_dual._bring_to_bound(b, 1, flat, lo, hi, fresh.forest, g, fresh.dual_work, marked) >= 0
+        after = set(np.flatnonzero(fresh.forest.side))
+        assert held - after == {first}
+        assert after - held == {b}
+        checked += 1
+    assert checked >= 4
