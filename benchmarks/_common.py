@@ -17,16 +17,27 @@ def machine():
     return f"{described_machine()}, {datetime.date.today().isoformat()}"
 
 
+def _section_pattern(name):
+    """The section ``name`` of a doc: ``<!-- name:start -->``, its text on the lines between, ``<!-- name:end -->``."""
+    return re.compile(f"(<!-- {re.escape(name)}:start -->)\n?(.*?)\n?(<!-- {re.escape(name)}:end -->)", re.S)
+
+
+def read_section(name, doc="performance.md"):
+    """The text of section ``name`` in ``docs/<doc>`` (what :func:`write_section` wrote there), or None."""
+    with open(os.path.join(ROOT, "docs", doc)) as f:
+        found = _section_pattern(name).search(f.read())
+    return found.group(2) if found else None
+
+
 def write_section(name, text, doc="performance.md"):
     """Replace the text between ``<!-- name:start -->`` and ``<!-- name:end -->`` in ``docs/<doc>``."""
     path = os.path.join(ROOT, "docs", doc)
     with open(path) as f:
         content = f.read()
-    start, end = f"<!-- {name}:start -->", f"<!-- {name}:end -->"
-    pattern = re.compile(re.escape(start) + ".*?" + re.escape(end), re.S)
+    pattern = _section_pattern(name)
     if not pattern.search(content):
-        raise SystemExit(f"docs/{doc} has no {start} … {end} section")
-    content = pattern.sub(lambda _: f"{start}\n{text.rstrip()}\n{end}", content)
+        raise SystemExit(f"docs/{doc} has no <!-- {name}:start --> … <!-- {name}:end --> section")
+    content = pattern.sub(lambda m: f"{m.group(1)}\n{text.rstrip()}\n{m.group(3)}", content)
     with open(path + ".part", "w") as f:
         f.write(content)
     os.replace(path + ".part", path)

@@ -3,7 +3,6 @@
 import importlib
 import json
 import os
-import re
 import sys
 
 import pytest
@@ -21,10 +20,9 @@ def _benchmark(name):
 
 
 def _section(doc, name):
-    with open(os.path.join(ROOT, "docs", doc)) as f:
-        found = re.search(f"<!-- {name}:start -->\n(.*?)\n<!-- {name}:end -->", f.read(), re.S)
-    assert found, f"docs/{doc} has no section {name}"
-    return found.group(1)
+    text = _benchmark("_common").read_section(name, doc)
+    assert text is not None, f"docs/{doc} has no section {name}"
+    return text
 
 
 def test_the_dem_tables_of_the_validation_page_are_those_of_the_kept_run_summaries():

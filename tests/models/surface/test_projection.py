@@ -327,12 +327,14 @@ def test_the_bond_a_move_drops_is_the_one_whose_critical_level_the_tree_reaches_
     phases, alphas = _steps(alpha, 301)
     projection.advance(h, p, grid, phases, alphas, state=state)
     f, g = state.forest, state.graph
-    trees = {}
+    trees, seen = [], set()
     for c in np.flatnonzero(f.deg):
-        lowest = min(_rooted_tree(f, g, int(c))[0])
-        trees[lowest] = _rooted_tree(f, g, lowest)
+        if c not in seen:
+            cells = _rooted_tree(f, g, int(c))[0]
+            seen.update(cells)
+            trees.append(_rooted_tree(f, g, min(cells)))  # rooted at its lowest cell
     cases = []
-    for order, parent in sorted(trees.values(), key=lambda tree: -len(tree[0]))[:8]:
+    for order, parent in sorted(trees, key=lambda tree: -len(tree[0]))[:8]:
         rim = [  # bonds s from v to a lone cell; a move of s above its band raises near, lowers far
             (v, s, 1 if g.near[s] == v else -1)
             for v in order
@@ -345,7 +347,7 @@ def test_the_bond_a_move_drops_is_the_one_whose_critical_level_the_tree_reaches_
     checked = 0
     for order, parent, entry, b, sign in cases:
         fresh = projection.SweepState.of(p, grid)
-        fresh.restore({k: v.copy() for k, v in kept.items()})
+        fresh.restore(kept)  # copied into the fresh state's own arrays
         flat, h0 = h.reshape(-1).copy(), state.dual_work.h0.copy()
         assert abs(sum(flat[v] - h0[v] for v in order)) <= 1e-12  # every tree ends a step balanced
         vanishing = _first_to_vanish(fresh.forest, g, flat, h0, order, parent, entry, sign)
