@@ -222,7 +222,13 @@ def _synthetic_snapshots(rotations=6, per=4, r_fluid=0.012, radius=0.03, d=0.003
             "theta": ("snapshot", theta),
             "time": ("snapshot", time),
         },
-        attrs={"rpm": rpm, "snapshots_per_rotation": per, "radius_cm": 100 * radius},
+        attrs={
+            "rpm": rpm,
+            "snapshots_per_rotation": per,
+            "radius_cm": 100 * radius,
+            "alpha": 45.0,
+            "material_density": 2500.0,
+        },
     )
 
 
@@ -330,3 +336,81 @@ def test_the_profile_figure_says_when_there_is_no_kink_and_keeps_the_grains_read
     assert "no kink: fluid-like to the wall" in ax.get_title()
     dem = 100 * (0.5 * r - (0.5 * r).mean())
     assert ax.get_ylim()[1] == pytest.approx(dem.max() + (dem.max() - dem.min()))
+
+
+def _sheared_bed(shear, r_fluid=0.012, creep=0.0, radius=0.03, d=0.003, rpm=120.0, alpha=45.0, rotations=3, per=4):
+    """Six layers of grains on a square lattice of spacing ``d``, turning with the bucket. Inside ``r_fluid`` the
+    layers above the second slide round the axis at ``shear · d · (layer - 1)`` (a uniform shear rate ``shear``
+    in the top four layers); outside it every layer slides at ``creep`` diameters a rotation, as one block."""
+    omega = 2 * math.pi * rpm / 60.0
+    g = np.arange(-radius, radius + 1e-12, d)
+    X, Y = (a.ravel() for a in np.meshgrid(g, g))
+    keep = np.hypot(X, Y) <= radius - 0.5 * d
+    layers = 6
+    X, Y = np.tile(X[keep], layers), np.tile(Y[keep], layers)
+    layer = np.repeat(np.arange(layers), keep.sum())
+    Z = (layer + 0.5) * d
+    r = np.hypot(X, Y)
+    period = 2 * math.pi / omega
+    speed = np.where(r < r_fluid, shear * d * np.maximum(layer - 1, 0), creep * d / period)  # azimuthal, m/s
+    steps = rotations * per
+    fields = {k: np.empty((steps, X.size)) for k in ("x", "y", "vx", "vy")}
+    theta = omega * np.arange(steps) * period / per
+    for k in range(steps):
+        phi = np.arctan2(Y, X) + speed * (k * period / per) / r
+        xb, yb = r * np.cos(phi), r * np.sin(phi)
+        vxb, vyb = -speed * np.sin(phi), speed * np.cos(phi)
+        c, s = math.cos(theta[k]), math.sin(theta[k])
+        fields["x"][k], fields["y"][k] = c * xb - s * yb, s * xb + c * yb  # lab frame
+        ux, uy = c * vxb - s * vyb, s * vxb + c * vyb
+        fields["vx"][k], fields["vy"][k] = ux - omega * fields["y"][k], uy + omega * fields["x"][k]
+    zeros = np.zeros((steps, X.size))
+    return xr.Dataset(
+        {
+            **{k: (("snapshot", "grain"), v) for k, v in fields.items()},
+            "z": (("snapshot", "grain"), zeros + Z),
+            "vz": (("snapshot", "grain"), zeros),
+            "radius": ("grain", np.full(X.size, 0.5 * d)),
+            "contacts": (("snapshot", "grain"), zeros + 4),
+            "theta": ("snapshot", theta),
+            "time": ("snapshot", theta / omega),
+        },
+        attrs={
+            "rpm": rpm,
+            "snapshots_per_rotation": per,
+            "radius_cm": 100 * radius,
+            "alpha": alpha,
+            "material_density": 2500.0,
+        },
+    )
+
+
+def test_the_inertial_number_of_a_sheared_top_layer_is_its_shear_over_the_pressure_of_its_weight():
+    """Analytic: the upper layer (two lattice layers, ``1/d²`` grains per layer and unit area) weighs
+    ``P = 2 m g cos α / d²`` on the lower; the two layers' mean heights are ``2 d`` apart and their mean speeds
+    ``2 γ̇ d``. So ``I = γ̇ d / sqrt(P / ρ_s) = γ̇ d / sqrt(π d g cos α / 3)``. A polar bin counts whole lattice
+    sites, about 10 % off its area's share at the radii used (four sectors, rings 2–3 diameters out and more)."""
+    d, shear, alpha = 0.003, 0.8, 45.0
+    ds = _sheared_bed(shear, alpha=alpha)
+    ring, inertial = analysis.inertial_numbers(ds, 0, n_az=4)
+    want = shear * d / math.sqrt(math.pi * d * analysis.G * math.cos(math.radians(alpha)) / 3)
+    inside = (ring >= 2) & (ring < 4)  # the shear reaches 4 diameters out
+    assert np.median(inertial[inside]) == pytest.approx(want, rel=0.1)
+    np.testing.assert_array_equal(inertial[ring >= 4], 0.0)  # a bed at rest in the bucket does not flow
+
+
+def test_the_second_criterion_tells_creep_at_the_rim_from_flow():
+    """Outside the sheared core the whole bed creeps 0.6 diameters a rotation as one block: the half-diameter
+    rule counts it fluid-like to the wall, the inertial number (no shear there) ends the flow at the core's rim."""
+    d = 0.003
+    ds = _sheared_bed(shear=0.8, creep=0.6)
+    result = analysis.analyse(ds, n_az=4)  # bins of 4 d² and more: each holds a grain of the top layer
+    assert math.isnan(float(result.r_k))  # fluid-like to the wall by the half-diameter rule
+    assert float(result.r_k_flow) == pytest.approx(0.012, abs=d)  # the core's rim, within one ring
+    assert float(result.inertial_median[1]) > analysis.QUASI_STATIC_I
+    assert np.all(result.inertial_median.values[5:] == 0.0)
+    top = 0.8 * d * 4 / math.sqrt(analysis.G * d)  # the top layer's speed, in sqrt(g d)
+    # now and then the sheared lattice leaves a bin only a grain of the layer below (3/4 of the speed)
+    assert float(result.surface_speed[2]) == pytest.approx(top, rel=1e-2)
+    creep = 0.6 * d / 0.5 / math.sqrt(analysis.G * d)  # 0.6 d in a rotation of 0.5 s
+    assert float(result.surface_speed[6]) == pytest.approx(creep, rel=1e-6)

@@ -8,6 +8,12 @@ Definitions (docs/validation.md):
   sectors), the grain whose top (z + radius) is highest;
 * **fluid-like**: a surface grain that has moved more than half a diameter
   relative to the bucket over the last rotation;
+* **flowing** (the second criterion): a polar bin whose top layer shears at an
+  inertial number ``I = γ̇ d / sqrt(P / ρ_s)`` above :data:`QUASI_STATIC_I`,
+  the bound of the quasi-static regime (:func:`inertial_numbers`); its kink is
+  the same border walk over the flowing share. Half a diameter a rotation is
+  3.5 mm/s in the 141 rpm bucket, about 0.02 sqrt(g d): that rule counts slow
+  creep as flow, this one does not;
 * **kink (border)**: walking out from the axis, the first radius where the
   share of fluid-like surface grains (over sectors and snapshots of the last
   rotation) falls below one half, the centre being fluid-like when one of
@@ -36,6 +42,11 @@ from scipy.spatial import cKDTree
 from .. import kinks
 from ..params.units import STANDARD_GRAVITY as G
 
+#: The inertial number below which a dense granular flow is quasi-static: friction at its static value,
+#: no rate dependence (GDR MiDi, Eur. Phys. J. E 14, 341 (2004); Forterre and Pouliquen, Annu. Rev. Fluid Mech.
+#: 40, 1 (2008): quasi-static for I below about 1e-3, dense flow from 1e-3 to 1e-1).
+QUASI_STATIC_I = 1e-3
+
 
 def bucket_frame(x, y, vx, vy, theta, omega):
     """Positions and velocities relative to the bucket, turned back by its angle ``theta`` about +z.
@@ -60,9 +71,7 @@ def surface(ds, snapshot, n_az=24):
     speed = np.sqrt(vxb**2 + vyb**2 + snap.vz.values**2)
     d = 2.0 * float(ds.radius.mean())
     nr = int(math.ceil(float(ds.attrs["radius_cm"]) * 1e-2 / d))
-    ir = np.minimum((r / d).astype(int), nr - 1)
-    ia = ((az + math.pi) / (2 * math.pi) * n_az).astype(int) % n_az
-    cell = ir * n_az + ia
+    cell = _bins(r, az, d, nr, n_az)
     order = np.lexsort((top, cell))  # by cell, highest last
     last = np.r_[cell[order][1:] != cell[order][:-1], True]
     grains = order[last]
@@ -79,6 +88,64 @@ def surface(ds, snapshot, n_az=24):
         "n_r": nr,
         "n_az": n_az,
     }
+
+
+def _bins(r, az, d, nr, n_az):
+    """The polar bin of each point: one diameter ``d`` in r (the outermost ring takes what lies beyond), ``n_az``
+    sectors."""
+    ir = np.minimum((r / d).astype(int), nr - 1)
+    ia = ((az + math.pi) / (2 * math.pi) * n_az).astype(int) % n_az
+    return ir * n_az + ia
+
+
+def inertial_numbers(ds, snapshot, n_az=24, layer=2.0):
+    """The inertial number ``I = γ̇ d / sqrt(P / ρ_s)`` of the top of the bed in every polar bin of one snapshot.
+
+    In each bin (as :func:`surface` cuts them) the grains whose tops lie within ``layer`` diameters below the
+    bin's highest top are its upper layer, the next ``layer`` diameters its lower one. The shear rate is the
+    difference of their mean velocities relative to the bucket over the distance between their mean heights;
+    the pressure between them is the weight of the upper layer's grains along the bucket's axis (``g cos α``,
+    the only part of gravity the spin does not balance along it) over the bin's area. Returns
+    ``(ring, I)`` for the bins where both layers hold grains.
+
+    Examples
+    --------
+    A bed at rest has ``I = 0`` everywhere (``ds``: snapshots as ``run_bucket`` writes them):
+
+    >>> ring, I = inertial_numbers(ds, 0)  # doctest: +SKIP
+    """
+    snap = ds.isel(snapshot=snapshot)
+    omega = 2 * math.pi * float(ds.attrs["rpm"]) / 60.0
+    xb, yb, vxb, vyb = bucket_frame(
+        snap.x.values, snap.y.values, snap.vx.values, snap.vy.values, float(snap.theta), omega
+    )
+    radius = ds.radius.values
+    d = 2.0 * float(radius.mean())
+    nr = int(math.ceil(float(ds.attrs["radius_cm"]) * 1e-2 / d))
+    n_bins = nr * n_az
+    cell = _bins(np.hypot(xb, yb), np.arctan2(yb, xb), d, nr, n_az)
+    top = snap.z.values + radius
+    highest = np.full(n_bins, -np.inf)
+    np.maximum.at(highest, cell, top)
+    depth = (highest[cell] - top) / d
+    upper, lower = depth < layer, (depth >= layer) & (depth < 2 * layer)
+    sums = {}
+    for name, where in (("upper", upper), ("lower", lower)):
+        count = np.bincount(cell[where], minlength=n_bins).astype(float)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            sums[name] = [
+                np.bincount(cell[where], weights=q[where], minlength=n_bins) / count
+                for q in (vxb, vyb, snap.vz.values, snap.z.values)
+            ]
+    u, w = sums["upper"], sums["lower"]
+    shear = np.sqrt(sum((a - b) ** 2 for a, b in zip(u[:3], w[:3], strict=True))) / (u[3] - w[3])
+    mass = float(ds.attrs["material_density"]) * 4.0 / 3.0 * math.pi * radius**3
+    area = math.pi * d**2 * (2 * (np.arange(n_bins) // n_az) + 1) / n_az  # ring k spans k d to (k + 1) d
+    g_axis = G * math.cos(math.radians(float(ds.attrs["alpha"])))
+    pressure = np.bincount(cell[upper], weights=mass[upper], minlength=n_bins) * g_axis / area
+    inertial = shear * d / np.sqrt(pressure / float(ds.attrs["material_density"]))
+    ok = np.isfinite(inertial)
+    return np.flatnonzero(ok) // n_az, inertial[ok]
 
 
 def _positions(ds, snapshot):
@@ -240,7 +307,7 @@ def free_flight(ds, last=4, n_az=24, wall_band=2.0, clearance_diameters=0.0):
     }
 
 
-def analyse(ds, step_threshold=0.5, speed_threshold=0.1, n_az=24):
+def analyse(ds, step_threshold=0.5, speed_threshold=0.1, n_az=24, inertial_threshold=QUASI_STATIC_I):
     """Kink, profile and free flight over the last rotation of ``ds``, as a Dataset.
 
     A surface grain is fluid-like when it has moved more than
@@ -250,6 +317,12 @@ def analyse(ds, step_threshold=0.5, speed_threshold=0.1, n_az=24):
     ``speed_threshold · sqrt(g d)`` at the instant. The kink's uncertainty
     is half a ring, plus the spread of the border over the snapshots, plus
     half the change of the border between thresholds of 1/4 and 1 diameter.
+
+    The second criterion: a bin flows when its top layer's inertial number
+    (:func:`inertial_numbers`) exceeds ``inertial_threshold``; ``r_k_flow`` is
+    the border of the flowing share by the same walk, ``inertial_median`` the
+    median inertial number of each ring and ``surface_speed`` the mean speed of
+    its surface grains relative to the bucket, in ``sqrt(g d)``.
     """
     per = int(ds.attrs["snapshots_per_rotation"])
     n = ds.sizes["snapshot"]
@@ -262,7 +335,10 @@ def analyse(ds, step_threshold=0.5, speed_threshold=0.1, n_az=24):
     r_mid = (np.arange(nr) + 0.5) * d
     moving_now = np.full((len(snaps), nr), np.nan)
     height = np.full((len(snaps), nr), np.nan)
-    for k, surf in enumerate(surfaces):
+    speed = np.full((len(snaps), nr), np.nan)
+    flowing = np.full((len(snaps), nr), np.nan)
+    bin_rings, bin_values = [], []
+    for k, (s, surf) in enumerate(zip(snaps, surfaces, strict=True)):
         ring = surf["cell"] // n_az
         counts = np.bincount(ring, minlength=nr).astype(float)
         counts[counts == 0] = np.nan
@@ -270,11 +346,26 @@ def analyse(ds, step_threshold=0.5, speed_threshold=0.1, n_az=24):
             np.bincount(ring, weights=(surf["speed"] > speed_threshold * math.sqrt(G * d)), minlength=nr) / counts
         )
         height[k] = np.bincount(ring, weights=surf["top"], minlength=nr) / counts
+        speed[k] = np.bincount(ring, weights=surf["speed"], minlength=nr) / counts / math.sqrt(G * d)
+        bin_ring, bin_i = inertial_numbers(ds, s, n_az)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            flowing[k] = np.bincount(bin_ring, weights=bin_i > inertial_threshold, minlength=nr) / np.bincount(
+                bin_ring, minlength=nr
+            )
+        bin_rings.append(bin_ring)
+        bin_values.append(bin_i)
     with warnings.catch_warnings():  # rings that no grain reaches, and snapshots without a rotation before, stay nan
         warnings.simplefilter("ignore", RuntimeWarning)
         mean = {t: np.nanmean(share, axis=0) for t, share in shares.items()}
         profile = np.nanmean(height, axis=0)
         now = np.nanmean(moving_now, axis=0)
+        surface_speed = np.nanmean(speed, axis=0)
+        flow = np.nanmean(flowing, axis=0)
+    bin_rings, bin_values = np.concatenate(bin_rings), np.concatenate(bin_values)
+    inertial_median = np.array(
+        [np.median(bin_values[bin_rings == i]) if (bin_rings == i).any() else np.nan for i in range(nr)]
+    )
+    r_k_flow = _border(r_mid, flow)
     fluid = mean[step_threshold]
     r_k = _border(r_mid, fluid)
     per_snapshot = np.array([_border(r_mid, m) for m in shares[step_threshold] if np.isfinite(m).any()])
@@ -289,6 +380,15 @@ def analyse(ds, step_threshold=0.5, speed_threshold=0.1, n_az=24):
             "mobile_fraction": ("r", fluid, {"long_name": "share of surface grains that moved over a rotation"}),
             "moving_now": ("r", now, {"long_name": "share of surface grains moving at the instant"}),
             "profile": ("r", profile, {"long_name": "azimuthally averaged surface height", "units": "m"}),
+            "flowing_fraction": ("r", flow, {"long_name": "share of bins whose top layer flows (inertial number)"}),
+            "inertial_median": ("r", inertial_median, {"long_name": "median inertial number of the top layer"}),
+            "surface_speed": (
+                "r",
+                surface_speed,
+                {"long_name": "mean speed of surface grains relative to the bucket", "units": "sqrt(g d)"},
+            ),
+            "r_k_flow": ((), r_k_flow, {"long_name": "kink radius: border of the flowing region", "units": "m"}),
+            "R_k_flow": ((), r_k_flow * w2g, {"units": "1"}),
             "r_k": ((), r_k, {"long_name": "kink radius: border of the fluid-like region", "units": "m"}),
             "r_k_err": ((), r_k_err, {"long_name": "its uncertainty", "units": "m"}),
             "R_k": ((), r_k * w2g, {"long_name": "r_k omega^2/g", "units": "1"}),
@@ -304,6 +404,8 @@ def analyse(ds, step_threshold=0.5, speed_threshold=0.1, n_az=24):
             **ds.attrs,
             "step_threshold_diameters": step_threshold,
             "speed_threshold_sqrt_gd": speed_threshold,
+            "inertial_threshold": inertial_threshold,
+            "grain_diameter": d,
             "n_az": n_az,
         },
     )

@@ -198,6 +198,13 @@ def dem_experiment(
         "profile_r_cm": [round(100 * v, 4) for v in result.r.values.tolist()],
         "profile_cm": [json_number(round(100 * v, 4)) for v in result.profile.values.tolist()],
         "mobile_fraction_last": [json_number(round(v, 4)) for v in result.mobile_fraction.values.tolist()],
+        # the second fluid-like criterion: the top layer's inertial number (analysis.inertial_numbers)
+        "inertial_threshold": float(result.attrs["inertial_threshold"]),
+        "R_k_dem_flow": json_number(result.R_k_flow),
+        "r_k_dem_flow_cm": json_number(100 * result.r_k_flow),
+        "flowing_fraction_last": [json_number(round(v, 4)) for v in result.flowing_fraction.values.tolist()],
+        "inertial_median_last": [json_number(float(f"{v:.3g}")) for v in result.inertial_median.values.tolist()],
+        "surface_speed_sqrt_gd_last": [json_number(round(v, 5)) for v in result.surface_speed.values.tolist()],
         **{f"cost_{k}": v for k, v in cost(folder, run.grains).items()},
         "parameters": run.as_attrs(),
         "folder": os.path.abspath(folder),
@@ -349,4 +356,5 @@ def check_experiment(run, folder, theta_f, theta_f_err=0.0, ranks=1, checkpoint_
 
 
 def _table(result):
-    return result[["mobile_fraction", "profile"]].to_dataframe().reset_index()
+    fields = ["mobile_fraction", "flowing_fraction", "inertial_median", "surface_speed", "profile"]
+    return result[fields].to_dataframe().reset_index()

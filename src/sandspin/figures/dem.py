@@ -7,7 +7,7 @@ import numpy as np
 from matplotlib.colors import LogNorm
 from matplotlib.patches import Circle, FancyArrowPatch
 
-from ..dem.analysis import surface
+from ..dem.analysis import G, surface
 
 
 def plot_dem_topview(snapshots, analysis, snapshot=-1):
@@ -50,8 +50,14 @@ def plot_dem_topview(snapshots, analysis, snapshot=-1):
 
 
 def plot_dem_profile(analysis, automaton=None):
-    """The azimuthally averaged DEM surface and, when given, the automaton's at the DEM's θ_f."""
-    fig, (ax, bx) = plt.subplots(2, 1, figsize=(6.5, 6.5), sharex=True, constrained_layout=True)
+    """The azimuthally averaged DEM surface and, when given, the automaton's at the DEM's θ_f; below, the shares of
+    the surface that are fluid-like (half a diameter a rotation) and that flow (inertial number), and the surface
+    grains' speed and the top layer's inertial number against the radius."""
+    speeds = "surface_speed" in analysis
+    fig, axes = plt.subplots(
+        3 if speeds else 2, 1, figsize=(6.5, 9.0 if speeds else 6.5), sharex=True, constrained_layout=True
+    )
+    ax, bx = axes[:2]
     r = 100 * analysis.r.values
     profile = 100 * analysis.profile.values
     ok = np.isfinite(profile)
@@ -80,7 +86,7 @@ def plot_dem_profile(analysis, automaton=None):
                 fontsize=8,
                 color="tab:blue",
             )
-    for a in (ax, bx):
+    for a in axes:
         if math.isfinite(float(analysis.r_k)):
             a.axvspan(
                 100 * (float(analysis.r_k) - float(analysis.r_k_err)),
@@ -98,11 +104,40 @@ def plot_dem_profile(analysis, automaton=None):
         kink = "no fluid-like centre"
     else:
         kink = f"kink R_k = {R_k:.2f} ± {float(analysis.R_k_err):.2f} (red)"
-    ax.set_title(
-        f"Profiles: DEM {kink}" + (f", automaton {automaton['R_k']:.2f} (blue)" if automaton is not None else ""),
-        fontsize=9,
-    )
-    bx.plot(r, analysis.mobile_fraction.values, "o-", color="tab:orange", ms=3)
+    title = f"Profiles: DEM {kink}" + (f", automaton {automaton['R_k']:.2f} (blue)" if automaton is not None else "")
+    if speeds:
+        flow = float(analysis.R_k_flow)
+        title += "\nflowing by the inertial number: " + (
+            "to the wall" if math.isnan(flow) else "no flowing centre" if flow == 0 else f"R = {flow:.2f}"
+        )
+    ax.set_title(title, fontsize=9)
+    bx.plot(r, analysis.mobile_fraction.values, "o-", color="tab:orange", ms=3, label="moved ½ d in a rotation")
     bx.axhline(0.5, color="0.6", lw=0.8)
-    bx.set(xlabel="distance from the axis (cm)", ylabel="mobile share of surface grains", ylim=(-0.02, 1.02))
+    bx.set(ylabel="share of the surface", ylim=(-0.02, 1.02))
+    if speeds:
+        _plot_speeds(axes[2], r, analysis)
+        bx.plot(r, analysis.flowing_fraction.values, "s-", color="tab:green", ms=3, label="flowing: I > I_q")
+        bx.legend(fontsize=8)
+    axes[-1].set_xlabel("distance from the axis (cm)")
     return fig
+
+
+def _plot_speeds(ax, r, analysis):
+    """The surface grains' mean speed relative to the bucket and the top layer's median inertial number, by ring.
+
+    Zeros (a bed at rest) are left off the logarithmic axis. The dotted line is the speed of half a diameter a
+    rotation, the fluid-like rule's; the dashed one the inertial number that ends the quasi-static regime.
+    """
+    speed = analysis.surface_speed.values
+    inertial = analysis.inertial_median.values
+    ax.semilogy(r, np.where(speed > 0, speed, np.nan), "o-", color="k", ms=3, label="surface speed / √(g d)")
+    ax.semilogy(r, np.where(inertial > 0, inertial, np.nan), "s-", color="tab:green", ms=3, label="inertial number I")
+    threshold = float(analysis.attrs.get("inertial_threshold", math.nan))
+    if math.isfinite(threshold):
+        ax.axhline(threshold, color="tab:green", ls="--", lw=0.8)
+    if "rpm" in analysis.attrs and "grain_diameter" in analysis.attrs:
+        d = float(analysis.attrs["grain_diameter"])
+        half = 0.5 * d * float(analysis.attrs["rpm"]) / 60.0 / math.sqrt(G * d)
+        ax.axhline(half, color="k", ls=":", lw=0.8)
+    ax.set_ylabel("speed, inertial number")
+    ax.legend(fontsize=8)
