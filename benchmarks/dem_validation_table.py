@@ -45,6 +45,16 @@ def _dem_kink(s):
     return f"{fmt(s['R_k_dem'])} ± {fmt(s['R_k_dem_err'])}"
 
 
+def _dem_flow(s):
+    """The border of the flowing region (the top layer's inertial number above its threshold), for the runs
+    analysed since that criterion was fixed (issue 31)."""
+    if "R_k_dem_flow" not in s:
+        return "not measured (snapshots not kept)"
+    if s["R_k_dem_flow"] is None:
+        return f"flowing to the wall (R > {s['R_wall']:.2f})"
+    return "no flowing centre" if s["R_k_dem_flow"] == 0 else fmt(s["R_k_dem_flow"])
+
+
 def _surface(s, one):
     """The whole-surface automaton's kink at θ_f (``one``) or with two angles; "not run" when the run left it out,
     and flagged when its drive ended unsteady (summaries kept before ``surface_automata`` do not say) or was
@@ -83,9 +93,9 @@ def kept_summaries():
 
 def tables(summaries):
     kink = [
-        "| run | DEM R_k (border) | 1D automaton at θ_f | 1D at θ_start | 1D, two angles | 2D at θ_f | 2D, two angles "
+        "| run | DEM R_k (border) | DEM, flowing (I > 10⁻³) | 1D automaton at θ_f | 1D at θ_start | 1D, two angles | 2D at θ_f | 2D, two angles "
         "| R_c | R_c^φ |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     grid = [
         "| run | grain | rpm, g/ω² | bucket radius (R at the wall) | grains | rotations at full speed "
@@ -97,7 +107,7 @@ def tables(summaries):
         name = _name(s)
         also = {k: v["R_k"] for k, v in s.get("automaton_at", {}).items()}
         kink.append(
-            f"| {name} | {_dem_kink(s)} | {fmt(s['R_k_automaton'])} "
+            f"| {name} | {_dem_kink(s)} | {_dem_flow(s)} | {fmt(s['R_k_automaton'])} "
             f"(θ_f = {s['theta_f_dem']:g}°) | {_pairs(also)} | {_pairs(s.get('R_k_automaton_two_angles', {}))} "
             f"| {_surface(s, one=True)} | {_surface(s, one=False)} | {s['R_c']:.2f} "
             f"| {fmt(s.get('R_c_phi'))} |"
