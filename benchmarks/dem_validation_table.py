@@ -93,8 +93,8 @@ def kept_summaries():
 
 def tables(summaries):
     kink = [
-        "| run | DEM R_k (border) | DEM, flowing (I > 10⁻³) | 1D automaton at θ_f | 1D at θ_start | 1D, two angles | 2D at θ_f | 2D, two angles "
-        "| R_c | R_c^φ |",
+        "| run | DEM R_k (border) | DEM, flowing (I > 10⁻³) | 1D automaton at θ_f | 1D at θ_start | 1D, two angles "
+        "| 2D at θ_f | 2D, two angles | R_c | R_c^φ |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
     grid = [

@@ -51,6 +51,35 @@ def test_bad_dem_parameters():
         DEMMaterial(friction=-1)
 
 
+def test_a_frictionless_side_wall_keeps_the_floors_friction():
+    """The curved wall loses its sliding and rolling friction, the floor keeps the material's; by default the
+    bucket is the one region it always was (old runs resume on the same script)."""
+    from sandspin.dem.bucket import _physics
+
+    plain = _physics(TINY, "0.0")
+    assert "region bucket cylinder" in plain and "open 2 units box" in plain and "region side" not in plain
+    script = _physics(TINY.replace(frictionless_side_wall=True), "0.0").splitlines()
+    fixes = {line.split()[1]: line for line in script if line.startswith("fix") and "wall/gran/region" in line}
+    regions = {line.split()[1]: line for line in script if line.startswith("region")}
+    assert "open 2 open 3" in regions["floor"] and "open 1 open 2" in regions["side"]  # lower cap; curved side
+    assert TINY.material.contact_model() in fixes["floor"]
+    assert "mindlin NULL 1.0 0 " in fixes["side"] and "rolling sds 1000 0.5 0 " in fixes["side"]
+    assert all("rotate v_theta" in line for line in regions.values())  # both turn with the bucket
+    with pytest.raises(ValueError, match="frictionless_side_wall = 'yes' is not allowed: give True or False"):
+        DEMRun(frictionless_side_wall="yes")
+
+
+@pytest.mark.slow
+@needs_lammps
+def test_a_bucket_with_a_frictionless_side_wall_runs(tmp_path):
+    from sandspin.dem.bucket import run_bucket
+
+    snaps = run_bucket(TINY.replace(frictionless_side_wall=True), tmp_path)
+    assert snaps.attrs["frictionless_side_wall"] == 1
+    assert np.all(np.hypot(snaps.x, snaps.y) <= 0.015 + 1e-4)  # the side wall still holds the grains in
+    assert snaps.sizes["snapshot"] >= 3
+
+
 def test_a_folder_holding_another_run_is_refused_before_anything_runs(tmp_path):
     from sandspin.dem.bucket import RUN_RECORD, _claim_folder, run_bucket
 

@@ -350,6 +350,11 @@ def build_parser():
         kind = int if name in ("grains", "rotations", "snapshots_per_rotation", "seed") else float
         default = getattr(_DEM_DEFAULTS, name)
         q.add_argument("--" + name.replace("_", "-"), type=kind, default=default, help=f"default {default}")
+    q.add_argument(
+        "--frictionless-side-wall",
+        action="store_true",
+        help="the bucket's curved wall without sliding or rolling friction (the floor keeps it)",
+    )
     q.add_argument("--np", type=int, default=1, help="MPI ranks (default 1)")
     q.add_argument(
         "--checkpoint-every", type=_count("checkpoint_every"), default=1, help="rotations between restarts (default 1)"
@@ -597,7 +602,7 @@ def _dem(args):
         k: getattr(args, k)
         for k in ("alpha", "rpm", "radius_cm", "grains", "rotations", "snapshots_per_rotation", "seed")
     }
-    run = DEMRun(**kw)
+    run = DEMRun(**kw, frictionless_side_wall=args.frictionless_side_wall)
     out = dem_experiment(
         run,
         args.out,

@@ -64,11 +64,21 @@ set type 1 density {m.density:g}
 def _physics(run, theta):
     """Pair style, bucket walls (turned by the angle ``theta``, an expression in ``time``), integration, contacts."""
     model = run.material.contact_model()
+    cylinder = f"cylinder z 0 0 {run.radius_m:g} 0.0 {_height(run):g} side in"
+    turning = "units box rotate v_theta 0 0 0 0 0 1"
+    if run.frictionless_side_wall:  # the floor (the lower cap alone) and the curved side (it alone), apart
+        side = run.material.contact_model(frictionless=True)
+        walls = f"""region floor {cylinder} open 2 open 3 {turning}
+fix floor all wall/gran/region granular {model} region floor
+region side {cylinder} open 1 open 2 {turning}
+fix side all wall/gran/region granular {side} region side"""
+    else:
+        walls = f"""region bucket {cylinder} open 2 {turning}
+fix walls all wall/gran/region granular {model} region bucket"""
     return f"""pair_style granular
 pair_coeff * * {model}
 variable theta equal {theta}
-region bucket cylinder z 0 0 {run.radius_m:g} 0.0 {_height(run):g} side in open 2 units box rotate v_theta 0 0 0 0 0 1
-fix walls all wall/gran/region granular {model} region bucket
+{walls}
 fix integrate all nve/sphere
 compute contacts all contact/atom
 compute ke all ke

@@ -77,12 +77,21 @@ class DEMMaterial:
     def grain_m(self):
         return self.grain_mm * 1e-3
 
-    def contact_model(self):
-        """The LAMMPS granular contact model, for grain pairs and walls alike."""
+    def contact_model(self, frictionless=False):
+        """The LAMMPS granular contact model, for grain pairs and walls alike.
+
+        ``frictionless``: the same contact with no sliding and no rolling friction (a frictionless wall).
+
+        Examples
+        --------
+        >>> DEMMaterial().contact_model(frictionless=True).split("tangential")[1].split("damping")[0]
+        ' mindlin NULL 1.0 0 '
+        """
+        friction, rolling = (0.0, 0.0) if frictionless else (self.friction, self.rolling_friction)
         return (
             f"hertz/material {self.young_pa:g} {self.restitution:g} {self.poisson:g} "
-            f"tangential mindlin NULL 1.0 {self.friction:g} damping tsuji "
-            f"rolling sds {self.rolling_stiffness:g} {self.rolling_damping:g} {self.rolling_friction:g} "
+            f"tangential mindlin NULL 1.0 {friction:g} damping tsuji "
+            f"rolling sds {self.rolling_stiffness:g} {self.rolling_damping:g} {rolling:g} "
             "twisting marshall"
         )
 
@@ -119,6 +128,9 @@ class DEMRun:
         Seed of the random filling and of the diameters.
     material : DEMMaterial
         Grains and contacts.
+    frictionless_side_wall : bool
+        The bucket's curved wall without sliding or rolling friction (its floor keeps the material's): whether
+        the wall holds the bed (issue 31).
     """
 
     alpha: float = 45.0
@@ -132,9 +144,17 @@ class DEMRun:
     spinup_s: float = 0.5
     seed: int = 12345
     material: DEMMaterial = field(default_factory=DEMMaterial)
+    frictionless_side_wall: bool = False
 
     def __post_init__(self):
         set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
+        if not isinstance(self.frictionless_side_wall, bool):
+            raise ParameterError(
+                f"frictionless_side_wall = {self.frictionless_side_wall!r} is not allowed: give True or False",
+                "frictionless_side_wall",
+                self.frictionless_side_wall,
+                "True or False",
+            )
         set_("alpha", check_number("alpha", self.alpha, 0.0, 90.0, high_open=True, unit="degrees"))
         set_("rpm", check_number("rpm", self.rpm, 0.0, math.inf, low_open=True, unit="rev/min"))
         set_("radius_cm", check_number("radius_cm", self.radius_cm, 0.0, math.inf, low_open=True, unit="cm"))
@@ -177,6 +197,7 @@ class DEMRun:
         return replace(self, **changes)
 
     def as_attrs(self):
-        attrs = {k: v for k, v in asdict(self).items() if k != "material"}
+        # netCDF has no booleans: a flag is kept as 0 or 1
+        attrs = {k: int(v) if isinstance(v, bool) else v for k, v in asdict(self).items() if k != "material"}
         attrs.update({f"material_{k}": v for k, v in asdict(self.material).items()})
         return attrs
