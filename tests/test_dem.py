@@ -116,6 +116,11 @@ def test_bucket_pipeline_runs_resumes_and_reports(tmp_path):
     assert np.all(np.hypot(snaps.x, snaps.y) <= 0.015 + 1e-4)  # inside the bucket
     assert out["R_c"] == pytest.approx(float(theory.critical_radius(45.0, 30.0)))
     assert out["cost_us_per_grain_step"] > 0
+    # the second criterion and the paths are in the summary; the paths need a whole rotation of snapshots
+    assert out["inertial_threshold"] == analysis.QUASI_STATIC_I
+    assert len(out["flowing_fraction_last"]) == len(out["mobile_fraction_last"])
+    whole = snaps.sizes["snapshot"] >= TINY.snapshots_per_rotation + 1
+    assert (tmp_path / "dem_paths.png").exists() == whole and (out["paths_last_rotation"] is not None) == whole
     assert out["R_k_automaton"] is None  # this bucket (R = 0.74 at 210 rpm) is smaller than the automaton's kink
     assert json.loads((tmp_path / "summary.json").read_text())["grains"] == 300
     timings = json.loads((tmp_path / "timings.json").read_text())

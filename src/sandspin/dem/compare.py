@@ -4,6 +4,7 @@ import json
 import os
 
 import numpy as np
+import pandas as pd
 
 from .. import theory
 from .._io import atomic_path, read_json, remove_after
@@ -15,6 +16,7 @@ from ..params.units import STANDARD_GRAVITY as G
 from ..protocols import tilt_then_spin
 from ..simulate import json_number
 from ..simulate import run as run_automaton
+from . import paths
 from .analysis import analyse, border_history, free_flight, steady
 from .bucket import cost, run_bucket
 from .params import DEMRun
@@ -165,6 +167,12 @@ def dem_experiment(
     spread = [float(theory.critical_radius(run.alpha, theta_f + s)) for s in (-theta_f_err, theta_f_err)]
     write_figure(plot_dem_topview(snapshots, result), result, folder, "dem_topview", _table(result))
     write_figure(plot_dem_profile(result, auto), result, folder, "dem_profile", _table(result))
+    path_ds, path_summary = _paths(snapshots, result, folder)
+    swirl = (
+        paths.swirl_rates(path_ds.ring_r.values, path_ds.circulation.values, float(result.r_k))
+        if path_ds is not None
+        else (None, None)
+    )
     summary = {
         "alpha": run.alpha,
         "rpm": run.rpm,
@@ -205,6 +213,13 @@ def dem_experiment(
         "flowing_fraction_last": [json_number(round(v, 4)) for v in result.flowing_fraction.values.tolist()],
         "inertial_median_last": [json_number(float(f"{v:.3g}")) for v in result.inertial_median.values.tolist()],
         "surface_speed_sqrt_gd_last": [json_number(round(v, 5)) for v in result.surface_speed.values.tolist()],
+        # the grains' paths over the last rotation, by band against the kink (dem.paths)
+        "paths_last_rotation": path_summary,
+        "circulation_cm2_s": None
+        if path_ds is None
+        else [json_number(round(1e4 * v, 5)) for v in path_ds.circulation.values.tolist()],
+        "swirl_rate_inside_rad_s": json_number(swirl[0]),
+        "swirl_rate_outside_rad_s": json_number(swirl[1]),
         **{f"cost_{k}": v for k, v in cost(folder, run.grains).items()},
         "parameters": run.as_attrs(),
         "folder": os.path.abspath(folder),
@@ -353,6 +368,27 @@ def check_experiment(run, folder, theta_f, theta_f_err=0.0, ranks=1, checkpoint_
     for t in (theta_f, *also):
         _automaton_setup(run, t)  # the automaton's bucket at each angle
     return theta_f, theta_f_err, also
+
+
+def _paths(snapshots, result, folder):
+    """The surface grains' paths and the swirl's circulation over the last rotation (:mod:`sandspin.dem.paths`),
+    their figure ``dem_paths`` and its data; returns the paths' Dataset and their summary by band (None, None
+    when the run has not one whole rotation of snapshots)."""
+    from ..figures import write_figure
+    from ..figures.dem import plot_dem_paths
+
+    if snapshots.sizes["snapshot"] < int(snapshots.attrs["snapshots_per_rotation"]) + 1:
+        return None, None
+    path_ds = paths.paths(snapshots, float(result.r_k))
+    ring_r, gamma = paths.circulation(snapshots)
+    path_ds = path_ds.assign_coords(ring_r=("ring_r", ring_r, {"units": "m"})).assign(
+        circulation=("ring_r", gamma, {"long_name": "2 pi r <v_phi> of the surface grains", "units": "m2 s-1"})
+    )
+    found = {band: {k: json_number(v) for k, v in values.items()} for band, values in paths.summary(path_ds).items()}
+    table = pd.DataFrame([{"band": band, **values} for band, values in found.items()])
+    radius_cm = float(snapshots.attrs["radius_cm"])
+    write_figure(plot_dem_paths(path_ds, ring_r, gamma, radius_cm), path_ds, folder, "dem_paths", table)
+    return path_ds, found
 
 
 def _table(result):

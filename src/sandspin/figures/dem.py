@@ -141,3 +141,54 @@ def _plot_speeds(ax, r, analysis):
         ax.axhline(half, color="k", ls=":", lw=0.8)
     ax.set_ylabel("speed, inertial number")
     ax.legend(fontsize=8)
+
+
+#: The colour of each band of :mod:`sandspin.dem.paths`.
+BAND_COLOURS = {"inside": "tab:blue", "just inside": "tab:red", "outside": "0.45"}
+
+
+def plot_dem_paths(path_ds, r, gamma, radius_cm, most=60):
+    """Top view of surface grains' paths in the bucket's frame over the window of ``path_ds``
+    (:func:`sandspin.dem.paths.paths`), by band, with the kink; beside it the circulation ``Γ(r)`` of the swirl
+    (:func:`sandspin.dem.paths.circulation`). At most ``most`` paths a band are drawn, spread over the radius."""
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11.0, 5.2), constrained_layout=True, width_ratios=(1.1, 1.0))
+    r0 = np.hypot(path_ds.x.values[0], path_ds.y.values[0])
+    for band, colour in BAND_COLOURS.items():
+        pick = np.flatnonzero(path_ds.band.values == band)
+        pick = pick[np.argsort(r0[pick])][:: max(1, pick.size // most)]
+        for i, g in enumerate(pick):
+            ax.plot(
+                100 * path_ds.x.values[:, g],
+                100 * path_ds.y.values[:, g],
+                "-",
+                color=colour,
+                lw=0.9,
+                label=f"{band} ({(path_ds.band.values == band).sum()} grains)" if i == 0 else None,
+            )
+            ax.plot(100 * path_ds.x.values[-1, g], 100 * path_ds.y.values[-1, g], ".", color=colour, ms=3)
+    ax.add_patch(Circle((0, 0), radius_cm, fill=False, color="0.3", lw=1.2))
+    r_k = float(path_ds.attrs["r_k"])
+    if math.isfinite(r_k) and r_k > 0:
+        ax.add_patch(Circle((0, 0), 100 * r_k, fill=False, color="tab:red", ls=":", lw=1.5))
+    ax.set(
+        aspect="equal",
+        xlabel="x in the bucket (cm)",
+        ylabel="y in the bucket (cm)",
+        xlim=(-1.05 * radius_cm, 1.05 * radius_cm),
+        ylim=(-1.05 * radius_cm, 1.05 * radius_cm),
+        title=f"surface grains' paths over {path_ds.attrs['rotations']} rotation(s), in the bucket's frame "
+        "(dot: the end)",
+    )
+    ax.title.set_fontsize(9)
+    ax.legend(fontsize=8, loc="lower left")
+    bx.axhline(0.0, color="0.6", lw=0.8)
+    bx.plot(100 * r, 1e4 * gamma, "o-", color="k", ms=3)
+    if math.isfinite(r_k) and r_k > 0:
+        bx.axvline(100 * r_k, color="tab:red", ls=":", lw=1.5)
+    bx.set(
+        xlabel="distance from the axis (cm)",
+        ylabel="circulation Γ = 2π r ⟨v_φ⟩ (cm²/s, + with the spin)",
+        title="the swirl: circulation of the surface grains relative to the bucket",
+    )
+    bx.title.set_fontsize(9)
+    return fig
