@@ -78,8 +78,33 @@ def _surface(s, one):
     return ", ".join(cells) or "not run"
 
 
+def _variant(s):
+    """What sets a run apart from issue 15's bucket at the same α and grains: a frictionless side wall, or more
+    snapshots a rotation (each changes the time step)."""
+    p = s.get("parameters", {})
+    parts = ["frictionless side wall"] if p.get("frictionless_side_wall") else []
+    if p.get("snapshots_per_rotation", 8) != 8:
+        parts.append(f"{p['snapshots_per_rotation']} snapshots a rotation")
+    return parts
+
+
 def _name(s):
-    return f"{s['alpha']:g}°, {s['grains'] // 1000}k grains"
+    return ", ".join([f"{s['alpha']:g}°", f"{s['grains'] // 1000}k grains", *_variant(s)])
+
+
+def kept_name(s):
+    """The file a run's summary is kept in: ``a{α}_{grains}``, then ``_slip`` and ``_s{snapshots}`` for variants.
+
+    Examples
+    --------
+    >>> kept_name({"alpha": 45.0, "grains": 58500, "parameters": {"frictionless_side_wall": 1}})
+    'a45_58500_slip.json'
+    """
+    p = s.get("parameters", {})
+    suffix = "_slip" if p.get("frictionless_side_wall") else ""
+    if p.get("snapshots_per_rotation", 8) != 8:
+        suffix += f"_s{p['snapshots_per_rotation']}"
+    return f"a{s['alpha']:g}_{s['grains']}{suffix}.json"
 
 
 def kept_summaries():
@@ -146,7 +171,7 @@ def convergence(summaries):
     ]
     for s in summaries:
         c = coarse.get(s["alpha"])
-        if c is None or "R_k_by_rotation" not in s:
+        if c is None or "R_k_by_rotation" not in s or _variant(s):  # the coarse runs are of the plain bucket
             continue
         err = (c["R_k_dem_err"] ** 2 + s["R_k_dem_err"] ** 2) ** 0.5
         if s["R_k_dem"] is None:
@@ -171,7 +196,7 @@ def free_flight(summaries):
     the floor (docs/validation.md: the rules were fixed before the measure was computed above 45°).
     """
     resolved = [s for s in summaries if "separated_surface_share_err" in s]
-    floors = {_bucket(s): s for s in resolved if s["alpha"] == FLOOR_ALPHA}
+    floors = {_bucket(s): s for s in resolved if s["alpha"] == FLOOR_ALPHA and not _variant(s)}
     rows = [
         "| α | run | touching nothing: mean ± s.e. (max) | separated by > ½ d: mean ± s.e. (max) "
         "| separated, above the 45° floor | wall band: touching nothing, separated |",
@@ -252,7 +277,7 @@ def main():
             s = json.load(f)
         s.pop("folder", None)  # a path on the machine that ran it
         _add_surface_automata(s, folder)
-        name = f"a{s['alpha']:g}_{s['grains']}.json"
+        name = kept_name(s)
         with open(os.path.join(DATA, name + ".part"), "w") as f:
             json.dump(s, f, indent=1)
         shutil.move(os.path.join(DATA, name + ".part"), os.path.join(DATA, name))
