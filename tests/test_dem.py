@@ -192,6 +192,7 @@ def test_a_heap_comes_to_rest_below_the_angle_at_which_a_bed_fails(tmp_path):
     assert float(heap.theta_f) + 2 * float(heap.theta_f_err) < failure
     before = bed.kinetic_energy.values[bed.tilt.values < failure]
     assert float(bed.kinetic_energy.max()) > 100 * float(np.median(before[: max(3, before.size // 10)]))
+    assert float(bed.creep_angle) <= failure <= float(bed.flow_angle)  # decades 10, 100 and 10⁴ of one curve
 
 
 @needs_lammps

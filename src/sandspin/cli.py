@@ -573,8 +573,16 @@ def _dem(args):
         grains = _given(args, "grains")  # the tests' own defaults (2000, 1500) and their check, >= 50
         if args.test == "tilted-bed":
             ds = measure_failure(args.out, ranks=args.np, **grains)
-            out = {"failure_angle": float(ds.failure_angle), "out": args.out}
-            return out, f"the bed starts to flow at a tilt of {out['failure_angle']:.1f}° ({args.out}/failure.nc)"
+            out = {
+                "creep_angle": float(ds.creep_angle),
+                "failure_angle": float(ds.failure_angle),
+                "flow_angle": float(ds.flow_angle),
+                "out": args.out,
+            }
+            return out, (
+                f"the bed creeps from {out['creep_angle']:.1f}°, starts to flow at a tilt of "
+                f"{out['failure_angle']:.1f}° and flows fully from {out['flow_angle']:.1f}° ({args.out}/failure.nc)"
+            )
         ds = measure_repose(args.out, radius_cm=args.radius_cm, ranks=args.np, progress=_tty(args), **grains)
         out = {"theta_f": float(ds.theta_f), "theta_f_err": float(ds.theta_f_err), "out": args.out}
         return out, f"angle of repose {out['theta_f']:.1f} ± {out['theta_f_err']:.1f}° ({args.out}/repose.nc)"

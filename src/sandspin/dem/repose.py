@@ -194,19 +194,40 @@ run {tilt}
     )
 
 
-def failure_angle(tilt_deg, kinetic, factor=100.0):
-    """The tilt at which the bed fails: where the kinetic energy first exceeds ``factor`` times its early level.
+#: The tilted bed's angles, as decades of its kinetic energy over its early (resting) level: creep from where it
+#: stays above 10× (the grains' speeds 3× the resting jitter, for good), failure where it first exceeds 100×
+#: (issue 11's rule), full flow where it exceeds 10⁴× (speeds 100× the jitter: about √(g d) / 2 in the standard
+#: bed, the speed scale of a dense flow). Fixed on 2026-12-24, before issue 31's 50°, 55° and 65° kinks were known.
+BED_ANGLES = {"creep": (10.0, True), "failure": (100.0, False), "full_flow": (1.0e4, False)}
+
+
+def failure_angle(tilt_deg, kinetic, factor=100.0, stays=False):
+    """The tilt at which the bed's kinetic energy first exceeds ``factor`` times its early level (with ``stays``:
+    the first tilt from which it never falls back below that). The default is the angle at which the bed fails.
 
     Examples
     --------
     >>> t = np.linspace(20, 60, 81)
     >>> round(failure_angle(t, np.where(t < 41, 1e-9, 1e-5)), 1)
     41.0
+    >>> jitter = np.where((t > 30) & (t < 31), 1e-7, np.where(t < 38, 1e-9, 1e-6))
+    >>> failure_angle(t, jitter, 10.0), failure_angle(t, jitter, 10.0, stays=True)
+    (30.5, 38.0)
     """
     tilt_deg, kinetic = np.asarray(tilt_deg, dtype=float), np.asarray(kinetic, dtype=float)
     early = np.median(kinetic[: max(3, kinetic.size // 10)])
-    over = np.nonzero(kinetic > factor * max(early, 1e-30))[0]
-    return float(tilt_deg[over[0]]) if over.size else float("nan")
+    over = kinetic > factor * max(early, 1e-30)
+    if stays:
+        below = np.nonzero(~over)[0]
+        first = 0 if below.size == 0 else below[-1] + 1
+        return float(tilt_deg[first]) if first < over.size else float("nan")
+    hits = np.nonzero(over)[0]
+    return float(tilt_deg[hits[0]]) if hits.size else float("nan")
+
+
+def bed_angles(tilt_deg, kinetic):
+    """The tilted bed's creep, failure and full-flow angles (:data:`BED_ANGLES`), degrees."""
+    return {name: failure_angle(tilt_deg, kinetic, factor, stays) for name, (factor, stays) in BED_ANGLES.items()}
 
 
 def measure_failure(folder, material=None, grains=1500, width_cm=3.0, seed=999, settle_s=0.3, rate_deg_s=20.0, ranks=1):
@@ -229,10 +250,20 @@ def measure_failure(folder, material=None, grains=1500, width_cm=3.0, seed=999, 
                     continue
     data = np.array(rows)
     data = data[data[:, 2] >= start - 1e-9]  # the tilting run only
-    angle = failure_angle(data[:, 2], data[:, 3])
+    angles = bed_angles(data[:, 2], data[:, 3])
     ds = xr.Dataset(
         {
-            "failure_angle": ((), angle, {"long_name": "tilt at which the bed starts to flow", "units": "degree"}),
+            "failure_angle": (
+                (),
+                angles["failure"],
+                {"long_name": "tilt at which the bed starts to flow", "units": "degree"},
+            ),
+            "creep_angle": ((), angles["creep"], {"long_name": "tilt from which the bed creeps", "units": "degree"}),
+            "flow_angle": (
+                (),
+                angles["full_flow"],
+                {"long_name": "tilt at which the bed flows fully", "units": "degree"},
+            ),
             "kinetic_energy": ("sample", data[:, 3], {"units": "J"}),
             "tilt": ("sample", data[:, 2], {"units": "degree"}),
         },
