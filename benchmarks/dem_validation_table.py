@@ -21,12 +21,15 @@ import shutil
 
 from _common import ROOT, write_section
 
+from sandspin import theory
 from sandspin._io import read_json
 from sandspin.dem.compare import SURFACE_AUTOMATA, angle_key, surface_kink_so_far, surface_starts, surface_summary
 from sandspin.dem.params import DEMRun
 
 DATA = os.path.join(ROOT, "docs", "data", "dem")
 COARSE = os.path.join(ROOT, "docs", "data", "dem_coarse_14k.json")
+ANGLES = os.path.join(ROOT, "docs", "data", "dem_angles.json")  # benchmarks/dem_angles.py
+ANGLE_NAMES = {"repose": "repose", "creep": "creep", "failure": "failure", "full_flow": "full flow"}
 FLOOR_ALPHA = 45.0  # no grain leaves the surface there, in the paper or in the coarse runs
 
 
@@ -152,12 +155,63 @@ def tables(summaries):
                 f"| {s['cost_wall_s'] / 60:.0f} min, "
                 f"{','.join(map(str, s['cost_ranks']))} ranks |"
             )
+    angles = angle_table(summaries)
     return {
+        **({"dem-angles": angles} if angles else {}),
         "dem-resolved": "\n".join(kink),
         "dem-resolution": "\n".join(grid),
         "dem-convergence": convergence(summaries),
         "dem-free-flight": free_flight(summaries),
     }
+
+
+def _closed_form(alpha, angle):
+    """``theory.kink_radius`` at an angle of the material and over its error: ``(value, low, high)``."""
+    values = [float(theory.kink_radius(alpha, angle["theta"] + e)) for e in (0.0, angle["err"], -angle["err"])]
+    return values[0], min(values), max(values)
+
+
+def _fits(low, high, ranges):
+    """The material's angles whose closed-form range meets ``[low, high]``."""
+    names = [ANGLE_NAMES[name] for name, (_, lo, hi) in ranges.items() if lo <= high and hi >= low]
+    return ", ".join(names) or "none"
+
+
+def _fits_of(value, err, wall, ranges):
+    """The angles that fit a DEM border: ``value ± err``; beyond the wall (None) only what reaches past it."""
+    if value is None:
+        return _fits(wall, float("inf"), ranges)
+    return _fits(value - err, value + err, ranges)
+
+
+def angle_table(summaries):
+    """R_k(α) of the DEM beside the closed form at each of the material's own angles (issue 31, item 3): which,
+    if any, fits at every tilt with nothing fitted. Empty before ``docs/data/dem_angles.json`` exists."""
+    if not os.path.exists(ANGLES):
+        return ""
+    with open(ANGLES) as f:
+        angles = json.load(f)
+    heads = " | ".join(
+        f"closed form at {ANGLE_NAMES[n]} ({angles[n]['theta']:.1f} ± {angles[n]['err']:.1f}°)" for n in ANGLE_NAMES
+    )
+    rows = [
+        f"| run | DEM R_k (border) | DEM, flowing | {heads} | 1D automaton at θ_f | 2D at θ_f "
+        "| angles within the border's error | angles within the flowing border's half ring |",
+        "|---" * (7 + len(ANGLE_NAMES)) + "|",
+    ]
+    for s in sorted(summaries, key=lambda s: (bool(_variant(s)), s["alpha"])):
+        ranges = {n: _closed_form(s["alpha"], angles[n]) for n in ANGLE_NAMES}
+        forms = " | ".join(f"{v:.2f} ({lo:.2f}–{hi:.2f})" for v, lo, hi in ranges.values())
+        half_ring = 0.5 * s["grain_mm"] / (10 * s["g_over_omega2_cm"])  # half a ring, in R
+        flow = "—"
+        if "R_k_dem_flow" in s:
+            flow = _fits_of(s["R_k_dem_flow"], half_ring, s["R_wall"], ranges)
+        rows.append(
+            f"| {_name(s)} | {_dem_kink(s)} | {_dem_flow(s)} | {forms} | {fmt(s['R_k_automaton'])} "
+            f"| {_surface(s, one=True)} | {_fits_of(s['R_k_dem'], s['R_k_dem_err'], s['R_wall'], ranges)} "
+            f"| {flow} |"
+        )
+    return "\n".join(rows)
 
 
 def convergence(summaries):

@@ -194,11 +194,12 @@ run {tilt}
     )
 
 
-#: The tilted bed's angles, as decades of its kinetic energy over its early (resting) level: creep from where it
-#: stays above 10× (the grains' speeds 3× the resting jitter, for good), failure where it first exceeds 100×
-#: (issue 11's rule), full flow where it exceeds 10⁴× (speeds 100× the jitter: about √(g d) / 2 in the standard
-#: bed, the speed scale of a dense flow). Fixed on 2026-12-24, before issue 31's 50°, 55° and 65° kinks were known.
-BED_ANGLES = {"creep": (10.0, True), "failure": (100.0, False), "full_flow": (1.0e4, False)}
+#: The tilted bed's angles, as decades of its kinetic energy over its early (resting) level, each the tilt from
+#: which the energy stays above it: creep 10× (the grains' speeds 3× the resting jitter, for good), failure 100×
+#: (issue 11's level), full flow 10⁴× (speeds 100× the jitter: about √(g d) / 2 in the standard bed, the speed
+#: scale of a dense flow). "Stays" passes over the kick that the tilt's start gives the bed (one seed's energy
+#: jumps 94× there and falls back by 18°). Fixed on 2026-12-24, before issue 31's 50°, 55° and 65° kinks were known.
+BED_ANGLES = {"creep": (10.0, True), "failure": (100.0, True), "full_flow": (1.0e4, True)}
 
 
 def failure_angle(tilt_deg, kinetic, factor=100.0, stays=False):
