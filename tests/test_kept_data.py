@@ -30,7 +30,7 @@ def test_the_dem_tables_of_the_validation_page_are_those_of_the_kept_run_summari
     ``benchmarks/dem_validation_table.py`` prints from them."""
     script = _benchmark("dem_validation_table")
     tables = script.tables(script.kept_summaries())
-    assert len(tables) == 4
+    assert len(tables) == 5  # with the kink against the material's angles (docs/data/dem_angles.json)
     for name, text in tables.items():
         assert _section("validation.md", name) == text.rstrip(), name
 
