@@ -373,10 +373,14 @@ def test_the_profile_figure_says_when_there_is_no_kink_and_keeps_the_grains_read
     assert ax.get_ylim()[1] == pytest.approx(dem.max() + (dem.max() - dem.min()))
 
 
-def _sheared_bed(shear, r_fluid=0.012, creep=0.0, radius=0.03, d=0.003, rpm=120.0, alpha=45.0, rotations=3, per=4):
+def _sheared_bed(
+    shear, r_fluid=0.012, creep=0.0, jitter=0.0, radius=0.03, d=0.003, rpm=120.0, alpha=45.0, rotations=3, per=4
+):
     """Six layers of grains on a square lattice of spacing ``d``, turning with the bucket. Inside ``r_fluid`` the
     layers above the second slide round the axis at ``shear · d · (layer - 1)`` (a uniform shear rate ``shear``
-    in the top four layers); outside it every layer slides at ``creep`` diameters a rotation, as one block."""
+    in the top four layers); outside it every layer slides at ``creep`` diameters a rotation, as one block.
+    ``jitter`` (m/s) adds a random velocity along the axis to every grain that moves no grain: the contacts'
+    vibration, fast at the instant and of no amplitude."""
     omega = 2 * math.pi * rpm / 60.0
     g = np.arange(-radius, radius + 1e-12, d)
     X, Y = (a.ravel() for a in np.meshgrid(g, g))
@@ -400,11 +404,12 @@ def _sheared_bed(shear, r_fluid=0.012, creep=0.0, radius=0.03, d=0.003, rpm=120.
         ux, uy = c * vxb - s * vyb, s * vxb + c * vyb
         fields["vx"][k], fields["vy"][k] = ux - omega * fields["y"][k], uy + omega * fields["x"][k]
     zeros = np.zeros((steps, X.size))
+    shake = jitter * np.random.default_rng(7).standard_normal((steps, X.size))
     return xr.Dataset(
         {
             **{k: (("snapshot", "grain"), v) for k, v in fields.items()},
             "z": (("snapshot", "grain"), zeros + Z),
-            "vz": (("snapshot", "grain"), zeros),
+            "vz": (("snapshot", "grain"), shake),
             "radius": ("grain", np.full(X.size, 0.5 * d)),
             "contacts": (("snapshot", "grain"), zeros + 4),
             "theta": ("snapshot", theta),
@@ -449,3 +454,15 @@ def test_the_second_criterion_tells_creep_at_the_rim_from_flow():
     assert float(result.surface_speed[2]) == pytest.approx(top, rel=1e-2)
     creep = 0.6 * d / 0.5 / math.sqrt(analysis.G * d)  # 0.6 d in a rotation of 0.5 s
     assert float(result.surface_speed[6]) == pytest.approx(creep, rel=1e-6)
+
+
+def test_the_second_criterion_reads_the_mean_flow_not_the_contacts_jitter():
+    """Every grain jitters along the axis at 5 mm/s without going anywhere (as the DEM's soft contacts do, at
+    micrometre amplitudes): the instant's inertial number is far above the threshold everywhere, that of the mean
+    flow over a rotation is zero outside the sheared core, whose rim stays the flowing border."""
+    ds = _sheared_bed(shear=0.8, jitter=0.005)
+    result = analysis.analyse(ds, n_az=4)
+    outside = slice(5, 9)
+    assert np.all(result.inertial_median_instant.values[outside] > 3 * analysis.QUASI_STATIC_I)
+    np.testing.assert_array_equal(result.inertial_median.values[outside], 0.0)
+    assert float(result.r_k_flow) == pytest.approx(0.012, abs=0.003)  # the core's rim, within one ring

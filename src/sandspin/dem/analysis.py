@@ -98,7 +98,7 @@ def _bins(r, az, d, nr, n_az):
     return ir * n_az + ia
 
 
-def inertial_numbers(ds, snapshot, n_az=24, layer=2.0):
+def inertial_numbers(ds, snapshot, n_az=24, layer=2.0, over=None):
     """The inertial number ``I = γ̇ d / sqrt(P / ρ_s)`` of the top of the bed in every polar bin of one snapshot.
 
     In each bin (as :func:`surface` cuts them) the grains whose tops lie within ``layer`` diameters below the
@@ -108,17 +108,29 @@ def inertial_numbers(ds, snapshot, n_az=24, layer=2.0):
     the only part of gravity the spin does not balance along it) over the bin's area. Returns
     ``(ring, I)`` for the bins where both layers hold grains.
 
+    The velocities are those of the instant, or with ``over`` (an earlier snapshot) each grain's displacement
+    relative to the bucket since then over the time between: the mean flow, without the contacts' vibration
+    (their speeds of millimetres a second at micrometre amplitudes count as flow at the instant). The layers and
+    bins are then those of ``over``.
+
     Examples
     --------
     A bed at rest has ``I = 0`` everywhere (``ds``: snapshots as ``run_bucket`` writes them):
 
-    >>> ring, I = inertial_numbers(ds, 0)  # doctest: +SKIP
+    >>> ring, I = inertial_numbers(ds, 8, over=0)  # doctest: +SKIP
     """
-    snap = ds.isel(snapshot=snapshot)
+    snap = ds.isel(snapshot=snapshot if over is None else over)
     omega = 2 * math.pi * float(ds.attrs["rpm"]) / 60.0
-    xb, yb, vxb, vyb = bucket_frame(
-        snap.x.values, snap.y.values, snap.vx.values, snap.vy.values, float(snap.theta), omega
-    )
+    if over is None:
+        xb, yb, vxb, vyb = bucket_frame(
+            snap.x.values, snap.y.values, snap.vx.values, snap.vy.values, float(snap.theta), omega
+        )
+        velocity = (vxb, vyb, snap.vz.values)
+    else:
+        start, end = _positions(ds, over), _positions(ds, snapshot)
+        elapsed = float(ds.time[snapshot] - ds.time[over])
+        xb, yb = start[:, 0], start[:, 1]
+        velocity = tuple((end[:, k] - start[:, k]) / elapsed for k in range(3))
     radius = ds.radius.values
     d = 2.0 * float(radius.mean())
     nr = int(math.ceil(float(ds.attrs["radius_cm"]) * 1e-2 / d))
@@ -134,8 +146,7 @@ def inertial_numbers(ds, snapshot, n_az=24, layer=2.0):
         count = np.bincount(cell[where], minlength=n_bins).astype(float)
         with np.errstate(invalid="ignore", divide="ignore"):
             sums[name] = [
-                np.bincount(cell[where], weights=q[where], minlength=n_bins) / count
-                for q in (vxb, vyb, snap.vz.values, snap.z.values)
+                np.bincount(cell[where], weights=q[where], minlength=n_bins) / count for q in (*velocity, snap.z.values)
             ]
     u, w = sums["upper"], sums["lower"]
     shear = np.sqrt(sum((a - b) ** 2 for a, b in zip(u[:3], w[:3], strict=True))) / (u[3] - w[3])
@@ -318,11 +329,14 @@ def analyse(ds, step_threshold=0.5, speed_threshold=0.1, n_az=24, inertial_thres
     is half a ring, plus the spread of the border over the snapshots, plus
     half the change of the border between thresholds of 1/4 and 1 diameter.
 
-    The second criterion: a bin flows when its top layer's inertial number
-    (:func:`inertial_numbers`) exceeds ``inertial_threshold``; ``r_k_flow`` is
-    the border of the flowing share by the same walk, ``inertial_median`` the
-    median inertial number of each ring and ``surface_speed`` the mean speed of
-    its surface grains relative to the bucket, in ``sqrt(g d)``.
+    The second criterion: a bin flows when its top layer's inertial number of
+    the mean flow over the rotation before each snapshot
+    (:func:`inertial_numbers` with ``over``) exceeds ``inertial_threshold``;
+    ``r_k_flow`` is the border of the flowing share by the same walk,
+    ``inertial_median`` the median of those inertial numbers in each ring,
+    ``inertial_median_instant`` that of the instant's (the contacts' jitter
+    in them) and ``surface_speed`` the mean speed of its surface grains
+    relative to the bucket at the instant, in ``sqrt(g d)``.
     """
     per = int(ds.attrs["snapshots_per_rotation"])
     n = ds.sizes["snapshot"]
@@ -337,7 +351,7 @@ def analyse(ds, step_threshold=0.5, speed_threshold=0.1, n_az=24, inertial_thres
     height = np.full((len(snaps), nr), np.nan)
     speed = np.full((len(snaps), nr), np.nan)
     flowing = np.full((len(snaps), nr), np.nan)
-    bin_rings, bin_values = [], []
+    bin_rings, instant_rings = [], []
     for k, (s, surf) in enumerate(zip(snaps, surfaces, strict=True)):
         ring = surf["cell"] // n_az
         counts = np.bincount(ring, minlength=nr).astype(float)
@@ -347,13 +361,15 @@ def analyse(ds, step_threshold=0.5, speed_threshold=0.1, n_az=24, inertial_thres
         )
         height[k] = np.bincount(ring, weights=surf["top"], minlength=nr) / counts
         speed[k] = np.bincount(ring, weights=surf["speed"], minlength=nr) / counts / math.sqrt(G * d)
-        bin_ring, bin_i = inertial_numbers(ds, s, n_az)
+        instant_rings.append(inertial_numbers(ds, s, n_az))
+        if s - per < 0:
+            continue
+        bin_ring, bin_i = inertial_numbers(ds, s, n_az, over=s - per)  # the mean flow over the rotation
         with np.errstate(invalid="ignore", divide="ignore"):
             flowing[k] = np.bincount(bin_ring, weights=bin_i > inertial_threshold, minlength=nr) / np.bincount(
                 bin_ring, minlength=nr
             )
-        bin_rings.append(bin_ring)
-        bin_values.append(bin_i)
+        bin_rings.append((bin_ring, bin_i))
     with warnings.catch_warnings():  # rings that no grain reaches, and snapshots without a rotation before, stay nan
         warnings.simplefilter("ignore", RuntimeWarning)
         mean = {t: np.nanmean(share, axis=0) for t, share in shares.items()}
@@ -361,10 +377,7 @@ def analyse(ds, step_threshold=0.5, speed_threshold=0.1, n_az=24, inertial_thres
         now = np.nanmean(moving_now, axis=0)
         surface_speed = np.nanmean(speed, axis=0)
         flow = np.nanmean(flowing, axis=0)
-    bin_rings, bin_values = np.concatenate(bin_rings), np.concatenate(bin_values)
-    inertial_median = np.array(
-        [np.median(bin_values[bin_rings == i]) if (bin_rings == i).any() else np.nan for i in range(nr)]
-    )
+    inertial_median, instant_median = (_ring_medians(pairs, nr) for pairs in (bin_rings, instant_rings))
     r_k_flow = _border(r_mid, flow)
     fluid = mean[step_threshold]
     r_k = _border(r_mid, fluid)
@@ -381,7 +394,16 @@ def analyse(ds, step_threshold=0.5, speed_threshold=0.1, n_az=24, inertial_thres
             "moving_now": ("r", now, {"long_name": "share of surface grains moving at the instant"}),
             "profile": ("r", profile, {"long_name": "azimuthally averaged surface height", "units": "m"}),
             "flowing_fraction": ("r", flow, {"long_name": "share of bins whose top layer flows (inertial number)"}),
-            "inertial_median": ("r", inertial_median, {"long_name": "median inertial number of the top layer"}),
+            "inertial_median": (
+                "r",
+                inertial_median,
+                {"long_name": "median inertial number of the top layer, of its mean flow over a rotation"},
+            ),
+            "inertial_median_instant": (
+                "r",
+                instant_median,
+                {"long_name": "median inertial number of the top layer at the instant (with the contacts' jitter)"},
+            ),
             "surface_speed": (
                 "r",
                 surface_speed,
@@ -409,6 +431,14 @@ def analyse(ds, step_threshold=0.5, speed_threshold=0.1, n_az=24, inertial_thres
             "n_az": n_az,
         },
     )
+
+
+def _ring_medians(pairs, nr):
+    """The median per ring of ``(ring, value)`` pairs gathered over snapshots; nan where a ring has none."""
+    if not pairs:
+        return np.full(nr, np.nan)
+    rings, values = (np.concatenate(parts) for parts in zip(*pairs, strict=True))
+    return np.array([np.median(values[rings == i]) if (rings == i).any() else np.nan for i in range(nr)])
 
 
 def _border(r, mobile, near_axis=3):

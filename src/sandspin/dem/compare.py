@@ -212,6 +212,9 @@ def dem_experiment(
         "r_k_dem_flow_cm": json_number(100 * result.r_k_flow),
         "flowing_fraction_last": [json_number(round(v, 4)) for v in result.flowing_fraction.values.tolist()],
         "inertial_median_last": [json_number(float(f"{v:.3g}")) for v in result.inertial_median.values.tolist()],
+        "inertial_median_instant_last": [
+            json_number(float(f"{v:.3g}")) for v in result.inertial_median_instant.values.tolist()
+        ],
         "surface_speed_sqrt_gd_last": [json_number(round(v, 5)) for v in result.surface_speed.values.tolist()],
         # the grains' paths over the last rotation, by band against the kink (dem.paths)
         "paths_last_rotation": path_summary,
@@ -392,5 +395,12 @@ def _paths(snapshots, result, folder):
 
 
 def _table(result):
-    fields = ["mobile_fraction", "flowing_fraction", "inertial_median", "surface_speed", "profile"]
+    fields = [
+        "mobile_fraction",
+        "flowing_fraction",
+        "inertial_median",
+        "inertial_median_instant",
+        "surface_speed",
+        "profile",
+    ]
     return result[fields].to_dataframe().reset_index()

@@ -123,7 +123,8 @@ def plot_dem_profile(analysis, automaton=None):
 
 
 def _plot_speeds(ax, r, analysis):
-    """The surface grains' mean speed relative to the bucket and the top layer's median inertial number, by ring.
+    """The surface grains' mean speed relative to the bucket and the top layer's median inertial numbers (of the
+    mean flow over a rotation, and at the instant), by ring.
 
     Zeros (a bed at rest) are left off the logarithmic axis. The dotted line is the speed of half a diameter a
     rotation, the fluid-like rule's; the dashed one the inertial number that ends the quasi-static regime.
@@ -131,7 +132,10 @@ def _plot_speeds(ax, r, analysis):
     speed = analysis.surface_speed.values
     inertial = analysis.inertial_median.values
     ax.semilogy(r, np.where(speed > 0, speed, np.nan), "o-", color="k", ms=3, label="surface speed / √(g d)")
-    ax.semilogy(r, np.where(inertial > 0, inertial, np.nan), "s-", color="tab:green", ms=3, label="inertial number I")
+    ax.semilogy(r, np.where(inertial > 0, inertial, np.nan), "s-", color="tab:green", ms=3, label="I of the mean flow")
+    if "inertial_median_instant" in analysis:
+        instant = analysis.inertial_median_instant.values
+        ax.semilogy(r, np.where(instant > 0, instant, np.nan), "s:", color="tab:green", ms=2, label="I at the instant")
     threshold = float(analysis.attrs.get("inertial_threshold", math.nan))
     if math.isfinite(threshold):
         ax.axhline(threshold, color="tab:green", ls="--", lw=0.8)
