@@ -111,13 +111,8 @@ def inertial_numbers(ds, snapshot, n_az=24, layer=2.0, over=None):
     The velocities are those of the instant, or with ``over`` (an earlier snapshot) each grain's displacement
     relative to the bucket since then over the time between: the mean flow, without the contacts' vibration
     (their speeds of millimetres a second at micrometre amplitudes count as flow at the instant). The layers and
-    bins are then those of ``over``.
-
-    Examples
-    --------
-    A bed at rest has ``I = 0`` everywhere (``ds``: snapshots as ``run_bucket`` writes them):
-
-    >>> ring, I = inertial_numbers(ds, 8, over=0)  # doctest: +SKIP
+    bins are then those of ``over``. A bed at rest has ``I = 0`` everywhere (tests/test_dem.py pins ``I`` on a
+    sheared lattice to its analytic value).
     """
     snap = ds.isel(snapshot=snapshot if over is None else over)
     omega = 2 * math.pi * float(ds.attrs["rpm"]) / 60.0
