@@ -32,12 +32,17 @@ from sandspin.params import SurfaceParams
 
 @njit
 def _counted_moves(h, lo, hi, tol, forest, graph, work, marked, n_queue, counts):
-    """``_kernel_dual._dual_moves``, counting the moves (``counts[0]``) and the cells they change (``counts[1]``)."""
-    head = 0
-    while head < n_queue:
-        b = work.queue[head % work.queue.shape[0]]
-        head += 1
+    """``_kernel_dual._dual_moves`` (the most broken bond first), counting the moves (``counts[0]``) and the cells
+    they change (``counts[1]``)."""
+    key, bond = work.heap_key, work.heap_bond
+    n = 0
+    for k in range(n_queue):
+        b = work.queue[k]
         work.queued[b] = False
+        n = dual._push(key, bond, n, dual._excess(h, lo, hi, graph, b)[0], b)
+    while n > 0:
+        b = dual._pop(key, bond, n)
+        n -= 1
         if forest.side[b] != 0:
             continue
         amount, sgn = dual._excess(h, lo, hi, graph, b)
@@ -47,7 +52,10 @@ def _counted_moves(h, lo, hi, tol, forest, graph, work, marked, n_queue, counts)
         counts[0] += 1
         counts[1] += n_marked
         for k in range(n_marked):
-            n_queue = dual._enqueue_broken(h, lo, hi, tol, forest, graph, work, marked[k], n_queue)
+            for q in range(graph.cell_nb[marked[k]]):
+                s = graph.cell_bonds[marked[k], q]
+                if forest.side[s] == 0 and dual._excess(h, lo, hi, graph, s)[0] > tol and n < key.shape[0]:
+                    n = dual._push(key, bond, n, dual._excess(h, lo, hi, graph, s)[0], s)
 
 
 def count(grid_name, alpha, warm, n):

@@ -62,7 +62,8 @@ class Work(NamedTuple):
     """Scratch of :func:`project`, per cell and per slot (``new_work``).
 
     ``solved`` lists the cells :func:`project_again` solves again; ``seen`` holds the clock at which a cell
-    was last listed (there, or among the cells one :func:`_bring_to_bound` moved).
+    was last listed (there, or among the cells one :func:`_bring_to_bound` moved); ``heap_key``/``heap_bond``
+    are the heap of broken bonds of :func:`_dual_moves`.
     """
 
     h0: np.ndarray
@@ -82,6 +83,8 @@ class Work(NamedTuple):
     queued: np.ndarray
     solved: np.ndarray
     seen: np.ndarray
+    heap_key: np.ndarray
+    heap_bond: np.ndarray
 
 
 class Graph(NamedTuple):
@@ -161,6 +164,8 @@ def new_work(n_slots, n_cells):
         queued=np.zeros(n_slots, np.bool_),
         solved=cell(np.int64),
         seen=cell(np.int64),
+        heap_key=np.zeros(2 * n_slots + 64),
+        heap_bond=np.zeros(2 * n_slots + 64, np.int64),
     )
 
 
@@ -431,21 +436,63 @@ def _bring_to_bound(b, sgn, h, lo, hi, forest, graph, work, marked):
     return -1
 
 
+@njit(cache=True, inline="always")
+def _push(key, bond, n, amount, b):
+    """Put bond ``b`` with priority ``amount`` on the max-heap ``key``/``bond`` of ``n`` entries; returns ``n + 1``."""
+    i = n
+    key[i], bond[i] = amount, b
+    while i > 0 and key[(i - 1) // 2] < key[i]:
+        j = (i - 1) // 2
+        key[i], key[j] = key[j], key[i]
+        bond[i], bond[j] = bond[j], bond[i]
+        i = j
+    return n + 1
+
+
+@njit(cache=True, inline="always")
+def _pop(key, bond, n):
+    """The bond of highest priority on the max-heap of ``n`` entries, removed; the heap keeps ``n - 1``."""
+    top = bond[0]
+    n -= 1
+    key[0], bond[0] = key[n], bond[n]
+    i = 0
+    while True:
+        left = 2 * i + 1
+        m = i
+        if left < n and key[left] > key[m]:
+            m = left
+        if left + 1 < n and key[left + 1] > key[m]:
+            m = left + 1
+        if m == i:
+            return top
+        key[i], key[m] = key[m], key[i]
+        bond[i], bond[m] = bond[m], bond[i]
+        i = m
+
+
 @njit(cache=True)
 def _dual_moves(h, lo, hi, tol, forest, graph, work, marked, n_queue):
-    """Bring the bonds of ``work.queue[:n_queue]`` that break their band to it, one move at a time.
+    """Bring the bonds of ``work.queue[:n_queue]`` that break their band to it, one move at a time, the most
+    broken first.
 
     Each move keeps the multipliers' signs (:func:`_bring_to_bound`); the bonds next to every cell a move
-    changed are looked at again. Returns 1 when that ended with every changed cell recorded (the
-    Karush–Kuhn–Tucker conditions hold), 0 when ``marked`` overflowed (a fresh round is needed), -1 when a bond
-    cannot be brought to its bound.
+    changed are looked at again and, where broken, join the others by how far they break their band then (a
+    bond may stand in the heap more than once, and its amount is taken again when it comes up). The most broken
+    first takes a third fewer moves than first come, first served in the DEM bucket at 75° (docs/performance.md).
+    Returns 1 when that ended with every changed cell recorded and every broken bond heaped (the Karush–Kuhn–Tucker
+    conditions hold), 0 when ``marked`` or the heap overflowed (a fresh round is needed), -1 when a bond cannot be
+    brought to its bound.
     """
-    head = 0
-    complete = True  # every cell a move changed was recorded, and its bonds looked at again
-    while head < n_queue:
-        b = work.queue[head % work.queue.shape[0]]
-        head += 1
+    key, bond = work.heap_key, work.heap_bond
+    n = 0
+    for k in range(n_queue):
+        b = work.queue[k % work.queue.shape[0]]
         work.queued[b] = False
+        n = _push(key, bond, n, _excess(h, lo, hi, graph, b)[0], b)
+    complete = True  # every cell a move changed was recorded, and its broken bonds heaped
+    while n > 0:
+        b = _pop(key, bond, n)
+        n -= 1
         if forest.side[b] != 0:
             continue
         amount, sgn = _excess(h, lo, hi, graph, b)
@@ -456,7 +503,16 @@ def _dual_moves(h, lo, hi, tol, forest, graph, work, marked, n_queue):
             return -1
         complete &= n_marked < marked.shape[0]
         for k in range(n_marked):
-            n_queue = _enqueue_broken(h, lo, hi, tol, forest, graph, work, marked[k], n_queue)
+            v = marked[k]
+            for q in range(graph.cell_nb[v]):
+                s = graph.cell_bonds[v, q]
+                if forest.side[s] == 0:
+                    amount = _excess(h, lo, hi, graph, s)[0]
+                    if amount > tol:
+                        if n < key.shape[0]:
+                            n = _push(key, bond, n, amount, s)
+                        else:
+                            complete = False
     return 1 if complete else 0
 
 
