@@ -34,15 +34,20 @@ from sandspin.params import SurfaceParams
 def _counted_moves(h, lo, hi, tol, forest, graph, work, marked, n_queue, counts):
     """``_kernel_dual._dual_moves`` (the most broken bond first), counting the moves (``counts[0]``) and the cells
     they change (``counts[1]``)."""
-    key, bond = work.heap_key, work.heap_bond
+    key, bond, heaped = work.heap_key, work.heap_bond, work.heaped
     n = 0
     for k in range(n_queue):
         b = work.queue[k]
         work.queued[b] = False
-        n = dual._push(key, bond, n, dual._excess(h, lo, hi, graph, b)[0], b)
+        heaped[b] = dual._excess(h, lo, hi, graph, b)[0]
+        n = dual._push(key, bond, n, heaped[b], b)
     while n > 0:
+        top = key[0]
         b = dual._pop(key, bond, n)
         n -= 1
+        if top < heaped[b]:
+            continue
+        heaped[b] = -1.0
         if forest.side[b] != 0:
             continue
         amount, sgn = dual._excess(h, lo, hi, graph, b)
@@ -54,8 +59,10 @@ def _counted_moves(h, lo, hi, tol, forest, graph, work, marked, n_queue, counts)
         for k in range(n_marked):
             for q in range(graph.cell_nb[marked[k]]):
                 s = graph.cell_bonds[marked[k], q]
-                if forest.side[s] == 0 and dual._excess(h, lo, hi, graph, s)[0] > tol and n < key.shape[0]:
-                    n = dual._push(key, bond, n, dual._excess(h, lo, hi, graph, s)[0], s)
+                amount = dual._excess(h, lo, hi, graph, s)[0]
+                if forest.side[s] == 0 and amount > tol and amount > heaped[s] and n < key.shape[0]:
+                    heaped[s] = amount
+                    n = dual._push(key, bond, n, amount, s)
 
 
 def count(grid_name, alpha, warm, n):

@@ -63,7 +63,8 @@ class Work(NamedTuple):
 
     ``solved`` lists the cells :func:`project_again` solves again; ``seen`` holds the clock at which a cell
     was last listed (there, or among the cells one :func:`_bring_to_bound` moved); ``heap_key``/``heap_bond``
-    are the heap of broken bonds of :func:`_dual_moves`.
+    are the heap of broken bonds of :func:`_dual_moves`, ``heaped`` the amount each bond was last heaped by (-1:
+    not heaped).
     """
 
     h0: np.ndarray
@@ -85,6 +86,7 @@ class Work(NamedTuple):
     seen: np.ndarray
     heap_key: np.ndarray
     heap_bond: np.ndarray
+    heaped: np.ndarray
 
 
 class Graph(NamedTuple):
@@ -166,6 +168,7 @@ def new_work(n_slots, n_cells):
         seen=cell(np.int64),
         heap_key=np.zeros(2 * n_slots + 64),
         heap_bond=np.zeros(2 * n_slots + 64, np.int64),
+        heaped=np.full(n_slots, -1.0),
     )
 
 
@@ -476,23 +479,29 @@ def _dual_moves(h, lo, hi, tol, forest, graph, work, marked, n_queue):
     broken first.
 
     Each move keeps the multipliers' signs (:func:`_bring_to_bound`); the bonds next to every cell a move
-    changed are looked at again and, where broken, join the others by how far they break their band then (a
-    bond may stand in the heap more than once, and its amount is taken again when it comes up). The most broken
+    changed are looked at again and, where broken, join the others by how far they break their band then. A
+    bond already heaped is heaped again only when it breaks its band by more than it did then
+    (``work.heaped``), and the older entry is passed over; its amount is taken again when it comes up. The most broken
     first takes a third fewer moves than first come, first served in the DEM bucket at 75° (docs/performance.md).
     Returns 1 when that ended with every changed cell recorded and every broken bond heaped (the Karush–Kuhn–Tucker
     conditions hold), 0 when ``marked`` or the heap overflowed (a fresh round is needed), -1 when a bond cannot be
     brought to its bound.
     """
-    key, bond = work.heap_key, work.heap_bond
+    key, bond, heaped = work.heap_key, work.heap_bond, work.heaped
     n = 0
     for k in range(n_queue):
         b = work.queue[k % work.queue.shape[0]]
         work.queued[b] = False
-        n = _push(key, bond, n, _excess(h, lo, hi, graph, b)[0], b)
+        heaped[b] = _excess(h, lo, hi, graph, b)[0]
+        n = _push(key, bond, n, heaped[b], b)
     complete = True  # every cell a move changed was recorded, and its broken bonds heaped
     while n > 0:
+        top = key[0]
         b = _pop(key, bond, n)
         n -= 1
+        if top < heaped[b]:
+            continue  # heaped again since, by a larger amount: that entry stands for it
+        heaped[b] = -1.0
         if forest.side[b] != 0:
             continue
         amount, sgn = _excess(h, lo, hi, graph, b)
@@ -508,8 +517,9 @@ def _dual_moves(h, lo, hi, tol, forest, graph, work, marked, n_queue):
                 s = graph.cell_bonds[v, q]
                 if forest.side[s] == 0:
                     amount = _excess(h, lo, hi, graph, s)[0]
-                    if amount > tol:
+                    if amount > tol and amount > heaped[s]:  # not heaped, or heaped by a smaller amount
                         if n < key.shape[0]:
+                            heaped[s] = amount
                             n = _push(key, bond, n, amount, s)
                         else:
                             complete = False
