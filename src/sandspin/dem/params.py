@@ -103,6 +103,12 @@ class DEMMaterial:
         return 0.2 * rayleigh
 
 
+def _require_type(name, value, kind, allowed):
+    """Refuse ``value`` for parameter ``name`` unless it is a ``kind``, naming what is ``allowed``."""
+    if not isinstance(value, kind):
+        raise ParameterError(f"{name} = {value!r} is not allowed: give {allowed}", name, value, allowed)
+
+
 @dataclass(frozen=True)
 class DEMRun:
     """The tilted spinning bucket, grain by grain.
@@ -148,13 +154,7 @@ class DEMRun:
 
     def __post_init__(self):
         set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
-        if not isinstance(self.frictionless_side_wall, bool):
-            raise ParameterError(
-                f"frictionless_side_wall = {self.frictionless_side_wall!r} is not allowed: give True or False",
-                "frictionless_side_wall",
-                self.frictionless_side_wall,
-                "True or False",
-            )
+        _require_type("frictionless_side_wall", self.frictionless_side_wall, bool, "True or False")
         set_("alpha", check_number("alpha", self.alpha, 0.0, 90.0, high_open=True, unit="degrees"))
         set_("rpm", check_number("rpm", self.rpm, 0.0, math.inf, low_open=True, unit="rev/min"))
         set_("radius_cm", check_number("radius_cm", self.radius_cm, 0.0, math.inf, low_open=True, unit="cm"))
@@ -164,13 +164,7 @@ class DEMRun:
         for name in ("settle_s", "tilt_s", "spinup_s"):
             set_(name, check_number(name, getattr(self, name), 0.0, math.inf, unit="s"))
         set_("seed", check_int("seed", self.seed, 1, SEED_MAX))
-        if not isinstance(self.material, DEMMaterial):
-            raise ParameterError(
-                f"material = {self.material!r} is not allowed: give a DEMMaterial",
-                "material",
-                self.material,
-                "a DEMMaterial",
-            )
+        _require_type("material", self.material, DEMMaterial, "a DEMMaterial")
         if self.radius_m < 4 * self.material.grain_m:
             allowed = f"at least 4 grain diameters ({0.4 * self.material.grain_mm:g} cm)"
             raise ParameterError(
