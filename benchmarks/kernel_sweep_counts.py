@@ -20,7 +20,6 @@ import scipy.sparse
 from _common import machine
 from _sweep_case import steps
 from kernel_sweep import ALPHAS, GRIDS
-from numba import njit
 from scipy.sparse.csgraph import connected_components, shortest_path
 
 from sandspin.models.surface.grid import Grid, initial_surface
@@ -28,41 +27,6 @@ from sandspin.models.surface.projection import _kernel_dual as dual
 from sandspin.models.surface.projection import _kernel_sweep
 from sandspin.models.surface.projection import rule as projection
 from sandspin.params import SurfaceParams
-
-
-@njit
-def _counted_moves(h, lo, hi, tol, forest, graph, work, marked, n_queue, counts):
-    """``_kernel_dual._dual_moves`` (the most broken bond first), counting the moves (``counts[0]``) and the cells
-    they change (``counts[1]``)."""
-    key, bond, heaped = work.heap_key, work.heap_bond, work.heaped
-    n = 0
-    for k in range(n_queue):
-        b = work.queue[k]
-        work.queued[b] = False
-        heaped[b] = dual._excess(h, lo, hi, graph, b)[0]
-        n = dual._push(key, bond, n, heaped[b], b)
-    while n > 0:
-        top = key[0]
-        b = dual._pop(key, bond, n)
-        n -= 1
-        if top < heaped[b]:
-            continue
-        heaped[b] = -1.0
-        if forest.side[b] != 0:
-            continue
-        amount, sgn = dual._excess(h, lo, hi, graph, b)
-        if amount <= tol:
-            continue
-        n_marked = dual._bring_to_bound(b, sgn, h, lo, hi, forest, graph, work, marked)
-        counts[0] += 1
-        counts[1] += n_marked
-        for k in range(n_marked):
-            for q in range(graph.cell_nb[marked[k]]):
-                s = graph.cell_bonds[marked[k], q]
-                amount = dual._excess(h, lo, hi, graph, s)[0]
-                if forest.side[s] == 0 and amount > tol and amount > heaped[s] and n < key.shape[0]:
-                    heaped[s] = amount
-                    n = dual._push(key, bond, n, amount, s)
 
 
 def count(grid_name, alpha, warm, n):
@@ -75,7 +39,8 @@ def count(grid_name, alpha, warm, n):
     lo, hi = state.work.lo, state.work.hi
     marked = np.empty(4 * state.lines.n_cells, np.int64)
     none = np.empty(0, np.int64)
-    counts = np.zeros(2, np.int64)
+    counts = work.moves  # the kernel's own count of its moves and the cells they change
+    counts[:] = 0
     broken = held = cut_at_solve = cut_in_moves = 0
     for phase, tilt in zip(*steps(alpha, 600 * warm + 1, n), strict=True):
         _kernel_sweep.all_bands(state.lines, 1.0, phase, tilt, rule, lo, hi)
@@ -88,7 +53,7 @@ def count(grid_name, alpha, warm, n):
         n_queue = dual._broken_bonds(flat, lo, hi, rule.tol, forest, graph, work.queue, work.queued)
         broken += n_queue
         before, moves = forest.count[0], counts[0]
-        _counted_moves(flat, lo, hi, rule.tol, forest, graph, work, marked, n_queue, counts)
+        dual._dual_moves(flat, lo, hi, rule.tol, forest, graph, work, marked, n_queue)
         cut_in_moves += counts[0] - moves - (forest.count[0] - before)  # each move links one bond
         held += forest.count[0]
     return {

@@ -64,7 +64,8 @@ class Work(NamedTuple):
     ``solved`` lists the cells :func:`project_again` solves again; ``seen`` holds the clock at which a cell
     was last listed (there, or among the cells one :func:`_bring_to_bound` moved); ``heap_key``/``heap_bond``
     are the heap of broken bonds of :func:`_dual_moves`, ``heaped`` the amount each bond was last heaped by (-1:
-    not heaped).
+    not heaped); ``moves`` counts the moves of :func:`_dual_moves` and the cells they changed, which no result
+    reads (``benchmarks/kernel_sweep_counts.py`` does).
     """
 
     h0: np.ndarray
@@ -87,6 +88,7 @@ class Work(NamedTuple):
     heap_key: np.ndarray
     heap_bond: np.ndarray
     heaped: np.ndarray
+    moves: np.ndarray
 
 
 class Graph(NamedTuple):
@@ -169,6 +171,7 @@ def new_work(n_slots, n_cells):
         heap_key=np.zeros(2 * n_slots + 64),
         heap_bond=np.zeros(2 * n_slots + 64, np.int64),
         heaped=np.full(n_slots, -1.0),
+        moves=np.zeros(2, np.int64),
     )
 
 
@@ -509,7 +512,10 @@ def _dual_moves(h, lo, hi, tol, forest, graph, work, marked, n_queue):
             continue
         n_marked = _bring_to_bound(b, sgn, h, lo, hi, forest, graph, work, marked)
         if n_marked < 0:
+            heaped[bond[:n]] = -1.0  # the next projection starts with no bond heaped
             return -1
+        work.moves[0] += 1
+        work.moves[1] += n_marked
         complete &= n_marked < marked.shape[0]
         for k in range(n_marked):
             v = marked[k]
