@@ -37,7 +37,7 @@ def angles_of(folder):
 def collect(root):
     """Each seed's angles, their mean and standard error, and the slower tilt's angles."""
     runs = {seed: angles_of(folder_of(root, seed, RATE)) for seed in SEEDS}
-    out = {"machine": machine(), "repose": REPOSE, "rules": {k: list(v) for k, v in BED_ANGLES.items()}}
+    out = {"machine": machine(), "repose": REPOSE, "levels": BED_ANGLES}
     for name in BED_ANGLES:
         values = np.array([r[name] for r in runs.values()])
         out[name] = {

@@ -346,7 +346,7 @@ def analyse(ds, step_threshold=0.5, speed_threshold=0.1, n_az=24, inertial_thres
     height = np.full((len(snaps), nr), np.nan)
     speed = np.full((len(snaps), nr), np.nan)
     flowing = np.full((len(snaps), nr), np.nan)
-    bin_rings, instant_rings = [], []
+    mean_flow_pairs, instant_pairs = [], []
     for k, (s, surf) in enumerate(zip(snaps, surfaces, strict=True)):
         ring = surf["cell"] // n_az
         counts = np.bincount(ring, minlength=nr).astype(float)
@@ -356,7 +356,7 @@ def analyse(ds, step_threshold=0.5, speed_threshold=0.1, n_az=24, inertial_thres
         )
         height[k] = np.bincount(ring, weights=surf["top"], minlength=nr) / counts
         speed[k] = np.bincount(ring, weights=surf["speed"], minlength=nr) / counts / math.sqrt(G * d)
-        instant_rings.append(inertial_numbers(ds, s, n_az))
+        instant_pairs.append(inertial_numbers(ds, s, n_az))
         if s - per < 0:
             continue
         bin_ring, bin_i = inertial_numbers(ds, s, n_az, over=s - per)  # the mean flow over the rotation
@@ -364,7 +364,7 @@ def analyse(ds, step_threshold=0.5, speed_threshold=0.1, n_az=24, inertial_thres
             flowing[k] = np.bincount(bin_ring, weights=bin_i > inertial_threshold, minlength=nr) / np.bincount(
                 bin_ring, minlength=nr
             )
-        bin_rings.append((bin_ring, bin_i))
+        mean_flow_pairs.append((bin_ring, bin_i))
     with warnings.catch_warnings():  # rings that no grain reaches, and snapshots without a rotation before, stay nan
         warnings.simplefilter("ignore", RuntimeWarning)
         mean = {t: np.nanmean(share, axis=0) for t, share in shares.items()}
@@ -372,7 +372,7 @@ def analyse(ds, step_threshold=0.5, speed_threshold=0.1, n_az=24, inertial_thres
         now = np.nanmean(moving_now, axis=0)
         surface_speed = np.nanmean(speed, axis=0)
         flow = np.nanmean(flowing, axis=0)
-    inertial_median, instant_median = (_ring_medians(pairs, nr) for pairs in (bin_rings, instant_rings))
+    inertial_median, instant_median = (_ring_medians(pairs, nr) for pairs in (mean_flow_pairs, instant_pairs))
     r_k_flow = _border(r_mid, flow)
     fluid = mean[step_threshold]
     r_k = _border(r_mid, fluid)

@@ -167,12 +167,6 @@ def dem_experiment(
     spread = [float(theory.critical_radius(run.alpha, theta_f + s)) for s in (-theta_f_err, theta_f_err)]
     write_figure(plot_dem_topview(snapshots, result), result, folder, "dem_topview", _table(result))
     write_figure(plot_dem_profile(result, auto), result, folder, "dem_profile", _table(result))
-    path_ds, path_summary = _paths(snapshots, result, folder)
-    swirl = (
-        paths.swirl_rates(path_ds.ring_r.values, path_ds.circulation.values, float(result.r_k))
-        if path_ds is not None
-        else (None, None)
-    )
     summary = {
         "alpha": run.alpha,
         "rpm": run.rpm,
@@ -216,13 +210,7 @@ def dem_experiment(
             json_number(float(f"{v:.3g}")) for v in result.inertial_median_instant.values.tolist()
         ],
         "surface_speed_sqrt_gd_last": [json_number(round(v, 5)) for v in result.surface_speed.values.tolist()],
-        # the grains' paths over the last rotation, by band against the kink (dem.paths)
-        "paths_last_rotation": path_summary,
-        "circulation_cm2_s": None
-        if path_ds is None
-        else [json_number(round(1e4 * v, 5)) for v in path_ds.circulation.values.tolist()],
-        "swirl_rate_inside_rad_s": json_number(swirl[0]),
-        "swirl_rate_outside_rad_s": json_number(swirl[1]),
+        **_paths(snapshots, result, folder),
         **{f"cost_{k}": v for k, v in cost(folder, run.grains).items()},
         "parameters": run.as_attrs(),
         "folder": os.path.abspath(folder),
@@ -374,14 +362,15 @@ def check_experiment(run, folder, theta_f, theta_f_err=0.0, ranks=1, checkpoint_
 
 
 def _paths(snapshots, result, folder):
-    """The surface grains' paths and the swirl's circulation over the last rotation (:mod:`sandspin.dem.paths`),
-    their figure ``dem_paths`` and its data; returns the paths' Dataset and their summary by band (None, None
-    when the run has not one whole rotation of snapshots)."""
+    """The summary's keys for the surface grains' paths and the swirl over the last rotation, by band against the
+    kink (:mod:`sandspin.dem.paths`), after writing their figure ``dem_paths`` and its data; None for each when the
+    run has not one whole rotation of snapshots."""
     from ..figures import write_figure
     from ..figures.dem import plot_dem_paths
 
+    keys = ("paths_last_rotation", "circulation_cm2_s", "swirl_rate_inside_rad_s", "swirl_rate_outside_rad_s")
     if snapshots.sizes["snapshot"] < int(snapshots.attrs["snapshots_per_rotation"]) + 1:
-        return None, None
+        return dict.fromkeys(keys)
     path_ds = paths.paths(snapshots, float(result.r_k))
     ring_r, gamma = paths.circulation(snapshots)
     path_ds = path_ds.assign_coords(ring_r=("ring_r", ring_r, {"units": "m"})).assign(
@@ -391,7 +380,9 @@ def _paths(snapshots, result, folder):
     table = pd.DataFrame([{"band": band, **values} for band, values in found.items()])
     radius_cm = float(snapshots.attrs["radius_cm"])
     write_figure(plot_dem_paths(path_ds, ring_r, gamma, radius_cm), path_ds, folder, "dem_paths", table)
-    return path_ds, found
+    inside, outside = paths.swirl_rates(ring_r, gamma, float(result.r_k))
+    circulation = [json_number(round(1e4 * v, 5)) for v in gamma.tolist()]
+    return dict(zip(keys, (found, circulation, json_number(inside), json_number(outside)), strict=True))
 
 
 def _table(result):

@@ -199,36 +199,32 @@ run {tilt}
 #: (issue 11's level), full flow 10⁴× (speeds 100× the jitter: about √(g d) / 2 in the standard bed, the speed
 #: scale of a dense flow). "Stays" passes over the kick that the tilt's start gives the bed (one seed's energy
 #: jumps 94× there and falls back by 18°). Fixed on 2026-12-24, before issue 31's 50°, 55° and 65° kinks were known.
-BED_ANGLES = {"creep": (10.0, True), "failure": (100.0, True), "full_flow": (1.0e4, True)}
+BED_ANGLES = {"creep": 10.0, "failure": 100.0, "full_flow": 1.0e4}
 
 
-def failure_angle(tilt_deg, kinetic, factor=100.0, stays=False):
-    """The tilt at which the bed's kinetic energy first exceeds ``factor`` times its early level (with ``stays``:
-    the first tilt from which it never falls back below that). The default is the angle at which the bed fails.
+def failure_angle(tilt_deg, kinetic, factor=100.0):
+    """The first tilt from which the bed's kinetic energy stays above ``factor`` times its early level (nan if it
+    never does). The default factor gives the angle at which the bed fails.
 
     Examples
     --------
     >>> t = np.linspace(20, 60, 81)
     >>> round(failure_angle(t, np.where(t < 41, 1e-9, 1e-5)), 1)
     41.0
-    >>> jitter = np.where((t > 30) & (t < 31), 1e-7, np.where(t < 38, 1e-9, 1e-6))
-    >>> failure_angle(t, jitter, 10.0), failure_angle(t, jitter, 10.0, stays=True)
-    (30.5, 38.0)
+    >>> kick = np.where((t > 30) & (t < 31), 1e-7, np.where(t < 38, 1e-9, 1e-6))  # a kick at 30.5°, passed over
+    >>> failure_angle(t, kick, 10.0)
+    38.0
     """
     tilt_deg, kinetic = np.asarray(tilt_deg, dtype=float), np.asarray(kinetic, dtype=float)
     early = np.median(kinetic[: max(3, kinetic.size // 10)])
-    over = kinetic > factor * max(early, 1e-30)
-    if stays:
-        below = np.nonzero(~over)[0]
-        first = 0 if below.size == 0 else below[-1] + 1
-        return float(tilt_deg[first]) if first < over.size else float("nan")
-    hits = np.nonzero(over)[0]
-    return float(tilt_deg[hits[0]]) if hits.size else float("nan")
+    below = np.nonzero(kinetic <= factor * max(early, 1e-30))[0]
+    first = 0 if below.size == 0 else below[-1] + 1
+    return float(tilt_deg[first]) if first < kinetic.size else float("nan")
 
 
 def bed_angles(tilt_deg, kinetic):
     """The tilted bed's creep, failure and full-flow angles (:data:`BED_ANGLES`), degrees."""
-    return {name: failure_angle(tilt_deg, kinetic, factor, stays) for name, (factor, stays) in BED_ANGLES.items()}
+    return {name: failure_angle(tilt_deg, kinetic, factor) for name, factor in BED_ANGLES.items()}
 
 
 def measure_failure(folder, material=None, grains=1500, width_cm=3.0, seed=999, settle_s=0.3, rate_deg_s=20.0, ranks=1):
