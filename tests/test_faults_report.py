@@ -277,7 +277,7 @@ DAMAGE = {
     ),
     "null for a number": (
         _json_edit("summary.json", _put(None, *FIG, "figure1", "numbers", "R_k")),
-        "summary.json: figures.figure1.numbers.R_k = None is of the wrong kind for claim 18",
+        "summary.json: figures.figure1.numbers.R_k = None is of the wrong kind for claim 9",
     ),
     "an object for a number": (
         _json_edit("summary.json", _put({}, *FIG, "figure5", "numbers", "R_c")),

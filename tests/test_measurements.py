@@ -94,6 +94,17 @@ def test_alpha_jump_40_to_65():
     assert len(after) == 1
     old = out["border_before_cm"]
     assert not [k for k in out["kinks_after"] if abs(k["r_cm"] - old) <= 2 * DR_CM]
+    assert not out["old_kink_survives"] and out["tolerance_cm"] == pytest.approx(2 * DR_CM)
+
+
+def test_alpha_jump_65_to_40_gives_the_smaller_kink_of_the_lower_tilt():
+    """The reading of the paper's α jump consistent with its rising R_k(α): down, 65° → 40°. The new border is the
+    40° run's own (the law of Figure 3: R_k(40°) < R_k(65°)), within the two borders' grid spacings."""
+    out = measurements.alpha_jump(BEAKER, 65.0, 40.0, 230.0)
+    assert out["border_after_cm"] < out["border_before_cm"]
+    assert abs(out["border_after_cm"] - out["single_tilt_border_cm"]) <= 2 * DR_CM
+    near_old = [k for k in out["kinks_after"] if abs(k["r_cm"] - out["border_before_cm"]) <= 2 * DR_CM]
+    assert out["old_kink_survives"] == bool(near_old)
 
 
 def test_silica_gel_against_sand():
@@ -101,6 +112,21 @@ def test_silica_gel_against_sand():
     out = measurements.materials_ratio(BEAKER, 45.0, 230.0)
     assert out["theta_f"] == {"silica-gel": 30.0, "sand": 34.0}
     assert 1.1 < out["ratio"] < 1.3
+
+
+def test_materials_at_the_ends_of_their_angles_of_friction():
+    """θ_f ± 1° moves each material's own angle, not the sand's onto the gel."""
+    out = measurements.materials_ratio(BEAKER, 45.0, 230.0, theta_shift=-1.0)
+    assert out["theta_f"] == {"silica-gel": 29.0, "sand": 33.0}
+
+
+def test_below_30_degrees_the_surface_keeps_its_preparation_and_stands_still():
+    """Paper: for α ≤ 30° the shape depends on the initial condition but does not change with time; Eq. 7: for
+    α ≤ θ_f every slope that holds at one phase holds at all, so after the spin-up nothing moves."""
+    out = measurements.low_tilt(RunParams(R_max=1.5, dR=0.05, dphi_deg=6.0), alpha=30.0)
+    assert max(out["height_range"].values()) <= out["static_tol"]
+    assert out["borders"] == {"tilt": 0, "spin-then-tilt": 0}
+    assert out["profiles_differ"] > out["height_step"]
 
 
 def test_kink_independent_of_the_container_and_flagged_when_outside():

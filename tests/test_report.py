@@ -70,7 +70,8 @@ def _parse(path):
 def test_the_page_shows_every_figure_and_one_row_per_claim_with_a_verdict(folder):
     page = _parse(folder / "index.html")
     assert page.rows == [c.number for c in verdicts.CLAIMS]
-    assert len(page.verdicts) == len(verdicts.CLAIMS) and set(page.verdicts) <= set(verdicts.VERDICTS)
+    classes = {v.replace(" ", "-") for v in verdicts.VERDICTS}  # a verdict's CSS class
+    assert len(page.verdicts) == len(verdicts.CLAIMS) and set(page.verdicts) <= classes
     summary = json.loads((folder / "summary.json").read_text())
     for name, figure in summary["figures"].items():
         assert f"{name}.png" in page.images
@@ -112,14 +113,43 @@ def test_the_page_and_the_markdown_come_from_one_source(folder, tmp_path):
     assert re.search(r"\| 15 \|.*\| agrees: ", markdown.read_text())
 
 
-@pytest.mark.parametrize("x, verdict", [(0.0, "agrees"), (0.1, "agrees"), (0.15, "finding"), (-0.25, "finding")])
-def test_a_verdict_follows_its_rule(folder, x, verdict):
-    """Claim 11's rule, −0.2 ≤ x ≤ 0.1 at every tilt, read from Figure 2's numbers."""
+@pytest.mark.parametrize("excess, verdict", [(0.0, "agrees"), (0.999, "agrees"), (1.001, "finding"), (-1.5, "finding")])
+def test_a_verdict_follows_its_rule(folder, excess, verdict):
+    """Claim 5's rule, |R_k − 1.2| ≤ 0.05 + ΔR (the paper's last digit and the grid spacing), read from Figure 5's
+    numbers; ``excess`` is the distance from 1.2 in units of that tolerance."""
     numbers = load(folder)
-    for fit in numbers.figure("figure2").values():
-        fit["x"] = x
-    row = next(r for r in verdicts.rows(numbers) if r.number == 11)
-    assert row.verdict == verdict and f"x = {x:+.3f}" in row.ours
+    tol = 0.05 + numbers.dR
+    numbers.figure("figure5")["R_k"]["tilt"] = 1.2 + excess * tol
+    row = next(r for r in verdicts.rows(numbers) if r.number == 5)
+    assert row.verdict == verdict and "1.2 ± " in row.why
+
+
+def test_each_rule_is_judged_again_at_the_ends_of_theta_f(folder):
+    """The θ_f ± 1° column reads the numbers measured there: a change at one end shows at that end alone."""
+    numbers = load(folder)
+    assert numbers.shifts() == ["-1", "+1"]
+    at = numbers.claims["theta_f_range"]
+    assert [at[k]["theta_f"] for k in ("-1", "+1")] == [numbers.theta_f - 1, numbers.theta_f + 1]
+    at["-1"]["figure5"]["R_k"]["tilt"] = 1.2
+    at["+1"]["figure5"]["R_k"]["tilt"] = 0.5
+    row = next(r for r in verdicts.rows(numbers) if r.number == 5)
+    assert row.theta_range == f"agrees at {numbers.theta_f - 1:g}°; finding at {numbers.theta_f + 1:g}°"
+    at["+1"]["figure5"]["R_k"]["tilt"] = numbers.figure("figure5")["R_k"]["tilt"] = 1.2
+    row = next(r for r in verdicts.rows(numbers) if r.number == 5)
+    assert row.verdict == "agrees"
+    assert row.theta_range == f"holds at {numbers.theta_f - 1:g}° and {numbers.theta_f + 1:g}°"
+    by_construction = [r for r in verdicts.rows(numbers) if r.verdict == "by construction"]
+    assert by_construction and all(r.theta_range == "" for r in by_construction)
+
+
+def test_rows_that_hold_by_construction_are_not_counted_as_agreement(folder):
+    page = (folder / "index.html").read_text()
+    rows = verdicts.rows(load(folder))
+    counted = {v: sum(r.verdict == v for r in rows) for v in verdicts.VERDICTS}
+    assert counted["by construction"] >= 4 and "by construction" not in verdicts.COUNTED
+    assert f'<span class="by-construction">{counted["by construction"]} by construction</span>' in page
+    for row in rows:
+        assert row.tolerance, f"claim {row.number} names no source for its tolerance"
 
 
 def test_report_of_a_folder_that_is_no_reproduction_is_refused(tmp_path, capsys):

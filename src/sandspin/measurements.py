@@ -15,8 +15,10 @@ True
 
 import math
 
+import numpy as np
+
 from . import protocols
-from .params import ExperimentParams, SurfaceParams
+from .params import ExperimentParams, RunParams, SurfaceParams
 from .simulate import kink_list, run
 
 #: The hysteresis experiments at α = 45°: rates in rpm.
@@ -34,6 +36,17 @@ def single_rate(experiment, alpha, rpm):
     return border_cm(run(experiment, protocols.tilt_then_spin(alpha, rpm)))
 
 
+def kinks_near(kinks, radius, tol):
+    """The kinks of ``kinks`` (:func:`~sandspin.simulate.kink_list`) with a side within ``tol`` of ``radius`` (cm)."""
+    return [k for k in kinks if any(abs(r - radius) <= tol for r in (k["r_left_cm"], k["r_right_cm"]) if r)]
+
+
+def old_kink_tolerance(experiment):
+    """How near (cm) a kink after a change must lie to the old border to be the old kink: two grid spacings,
+    one for each border's placement on the grid."""
+    return 2.0 * experiment.dr_mm / 10.0
+
+
 def omega_change(experiment=None, rpm_from=OMEGA_LOW, rpm_to=OMEGA_HIGH, alpha=45.0):
     """ω stepped from ``rpm_from`` to ``rpm_to``: the kinks before and after, and each rate on its own."""
     experiment = experiment or ExperimentParams()
@@ -41,11 +54,8 @@ def omega_change(experiment=None, rpm_from=OMEGA_LOW, rpm_to=OMEGA_HIGH, alpha=4
     before, after = kink_list(ds, 1), kink_list(ds, 2)
     old = single_rate(experiment, alpha, rpm_from)
     new = single_rate(experiment, alpha, rpm_to)
-    tol = 2.0 * experiment.dr_mm / 10.0
-
-    def near(radius):
-        return [k for k in after if any(abs(r - radius) <= tol for r in (k["r_left_cm"], k["r_right_cm"]) if r)]
-
+    tol = old_kink_tolerance(experiment)
+    near = kinks_near(after, old, tol)
     return {
         "rpm_from": rpm_from,
         "rpm_to": rpm_to,
@@ -54,8 +64,8 @@ def omega_change(experiment=None, rpm_from=OMEGA_LOW, rpm_to=OMEGA_HIGH, alpha=4
         "kinks_before": before,
         "kinks_after": after,
         "new_border_cm": border_cm(ds, 2),
-        "old_kink_survives": bool(near(old)),
-        "kinks_at_old_radius": near(old),
+        "old_kink_survives": bool(near),
+        "kinks_at_old_radius": near,
         "tolerance_cm": tol,
     }
 
@@ -85,29 +95,38 @@ def path_independence(experiment=None, rpm_final=OMEGA_FINAL, alpha=45.0, seed=0
 
 
 def alpha_jump(experiment=None, alpha_from=40.0, alpha_to=65.0, rpm=230.0):
-    """A steady kink at ``alpha_from``, then α jumps to ``alpha_to`` at fixed ω: the kinks before and after."""
+    """A steady kink at ``alpha_from``, then α jumps to ``alpha_to`` at fixed ω: the kinks before and after, and
+    whether a kink stays at the old border (within :func:`old_kink_tolerance`)."""
     experiment = experiment or ExperimentParams()
     ds = run(experiment, protocols.alpha_jump(alpha_from, alpha_to, rpm))
+    before, after = border_cm(ds, 1), kink_list(ds, 2)
+    tol = old_kink_tolerance(experiment)
+    near = kinks_near(after, before, tol) if before is not None else []
     return {
         "alpha_from": alpha_from,
         "alpha_to": alpha_to,
         "rpm": rpm,
         "kinks_before": kink_list(ds, 1),
-        "kinks_after": kink_list(ds, 2),
-        "border_before_cm": border_cm(ds, 1),
+        "kinks_after": after,
+        "border_before_cm": before,
         "border_after_cm": border_cm(ds, 2),
         "single_tilt_border_cm": single_rate(experiment, alpha_to, rpm),
+        "old_kink_survives": bool(near),
+        "kinks_at_old_radius": near,
+        "tolerance_cm": tol,
     }
 
 
-def materials_ratio(experiment=None, alpha=45.0, rpm=230.0, material="silica-gel", reference="sand"):
+def materials_ratio(experiment=None, alpha=45.0, rpm=230.0, material="silica-gel", reference="sand", theta_shift=0.0):
     """``R_k`` of ``material`` over that of ``reference`` at the same α and ω (paper: about 0.8).
 
     Either may be a name or a :class:`~sandspin.materials.Material`; results are keyed by its name, the
-    material first.
+    material first. ``theta_shift`` (degrees) is added to each material's own θ_f (the paper's ± 1°).
     """
     experiment = experiment or ExperimentParams()
     buckets = [experiment.replace(material=m) for m in (material, reference)]
+    if theta_shift:
+        buckets = [b.replace(theta_f=b.theta_f + theta_shift) for b in buckets]
     radii = {b.material.name: single_rate(b, alpha, rpm) for b in buckets}
     thetas = {b.material.name: b.theta_f for b in buckets}
     material, reference = (b.material.name for b in buckets)
@@ -142,24 +161,59 @@ def container_independence(experiment=None, radii_cm=(4.0, 5.25, 8.0), small_cm=
     }
 
 
+def low_tilt(params=None, alpha=30.0):
+    """Both preparations at a tilt below θ_f (paper: α ≤ 30°, a surface that depends on the initial condition and
+    does not change with time), in the dimensionless model of ``params`` (default ``RunParams()``).
+
+    Returns, for each preparation, how far any height moved over the last rotation, the rotations, whether the run
+    was steady and its live borders (a static surface may keep frozen slope breaks from its preparation); and how
+    far apart the two final profiles are (the most, over the diameter, after removing each profile's mean), beside
+    one grid spacing's height step ``ΔR·tan θ_f`` and the automaton's own tolerance for a height that holds
+    (``slope_tol·ΔR``).
+    """
+    params = (params or RunParams()).replace(alpha=float(alpha))
+    runs = {init: run(params.replace(init=init)) for init in ("tilt", "spin-then-tilt")}
+    last = {init: ds.h.values[-1] - ds.h.values[-1].mean() for init, ds in runs.items()}
+    return {
+        "alpha": float(alpha),
+        "theta_f": params.theta_f,
+        "height_range": {init: float(ds.height_range.max()) for init, ds in runs.items()},
+        "rotations": {init: int(ds.attrs["rotations"]) for init, ds in runs.items()},
+        "steady": {init: bool(ds.attrs["steady"]) for init, ds in runs.items()},
+        "borders": {init: sum(k["kind"] == "border" for k in kink_list(ds)) for init, ds in runs.items()},
+        "profiles_differ": float(np.max(np.abs(last["tilt"] - last["spin-then-tilt"]))),
+        "height_step": params.dR * math.tan(math.radians(params.theta_f)),
+        "static_tol": params.slope_tol * params.dR,
+    }
+
+
 def _circle(ds, dR):
     return {
         "R_k": float(ds.R_k),
         "centre_cells": math.hypot(float(ds.kink_x0), float(ds.kink_y0)) / dR,
         "residual": float(ds.kink_residual),
+        "steady": bool(ds.attrs["steady"]),
+        "rotations": int(ds.attrs["rotations"]),
     }
 
 
-def surface_shapes(surface=None, disk_radii=(3.0, 3.5, 4.0, 5.0), square=7.0, box=(3.5, 7.0)):
-    """The whole surface's kink in a box spun about a side wall, and in disks and a square of several sizes.
+def surface_shapes(
+    surface=None, disk_radii=(3.0, 3.5, 4.0, 5.0), square=7.0, box=(3.5, 7.0), off_centre=(4.0, (1.5, 0.0))
+):
+    """The whole surface's kink in a box spun about a side wall, in a disk spun about a point off its centre, and
+    in disks and a square of several sizes.
 
     The box (``box`` = width along x, length along y) turns about the middle of its wall at ``x = -width/2``
-    (paper: a semicircular kink on that wall); the disks of ``disk_radii`` and the square of side ``square``
-    turn about their centre (paper: the kink does not depend on the container). ``surface`` sets the rest
-    (default: ``SurfaceParams(dR=0.07)``, the grid of docs/model.md's container study). Radii in ``g/ω²``.
+    (paper: a semicircular kink on that wall); the disk of ``off_centre = (radius, (x, y))`` about the point
+    ``(x, y)`` from its centre (paper: the axis need not be the container's); the disks of ``disk_radii`` and the
+    square of side ``square`` about their centre (paper: the kink does not depend on the container). ``surface``
+    sets the rest (default: ``SurfaceParams(dR=0.07)``, the grid of docs/model.md's container study). Radii in
+    ``g/ω²``; the kink's centre is measured from the axis. Each run says whether it ended steady.
     """
     surface = surface or SurfaceParams(dR=0.07)
     half = run(surface.replace(box=tuple(box), axis=(-box[0] / 2.0, 0.0)))
+    radius, axis = off_centre
+    shifted = run(surface.replace(R_max=radius, axis=tuple(axis)))
     containers = {f"disk {r:g}": run(surface.replace(R_max=r)) for r in disk_radii}
     containers[f"square {square:g}"] = run(surface.replace(box=(square, square)))
     radii = {name: float(ds.R_k) for name, ds in containers.items()}
@@ -167,19 +221,32 @@ def surface_shapes(surface=None, disk_radii=(3.0, 3.5, 4.0, 5.0), square=7.0, bo
         "alpha": surface.alpha,
         "dR": surface.dR,
         "half_disc": _circle(half, surface.dR) | {"box": list(box)},
+        "off_centre": _circle(shifted, surface.dR) | {"radius": radius, "axis": list(axis)},
         "R_k_by_container": radii,
+        "steady_by_container": {name: bool(ds.attrs["steady"]) for name, ds in containers.items()},
+        "rotations_by_container": {name: int(ds.attrs["rotations"]) for name, ds in containers.items()},
         "spread_cells": (max(radii.values()) - min(radii.values())) / surface.dR,
     }
 
 
-def all_claims(experiment=None):
-    """Every claim above with its default settings (what ``sandspin reproduce`` records)."""
-    experiment = experiment or ExperimentParams()
+#: The α jumps of the paper's hysteresis runs: as printed (up), and the reading consistent with its R_k(α) (down).
+ALPHA_JUMPS = {"alpha_jump": (40.0, 65.0), "alpha_jump_down": (65.0, 40.0)}
+
+
+def all_claims(experiment=None, theta_shift=0.0):
+    """Every claim above in the paper's beaker with its default settings (what ``sandspin reproduce`` records).
+
+    ``theta_shift`` (degrees) is added to every material's θ_f: the claims at the ends of the paper's θ_f ± 1°.
+    """
+    base = experiment or ExperimentParams()
+    experiment = base.replace(theta_f=base.theta_f + theta_shift) if theta_shift else base
+    jumps = {name: alpha_jump(experiment, a, b) for name, (a, b) in ALPHA_JUMPS.items()}
     return {
+        "theta_f": experiment.theta_f,
         "omega_up": omega_change(experiment, OMEGA_LOW, OMEGA_HIGH),
         "omega_down": omega_change(experiment, OMEGA_HIGH, OMEGA_LOW),
         "path_independence": path_independence(experiment),
-        "alpha_jump": alpha_jump(experiment),
-        "silica_gel_vs_sand": materials_ratio(experiment),
+        **jumps,
+        "silica_gel_vs_sand": materials_ratio(base, theta_shift=theta_shift),
         "container_independence": container_independence(experiment),
     }

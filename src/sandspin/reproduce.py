@@ -22,11 +22,12 @@ import time
 
 import numpy as np
 
-from . import figures, measurements, protocols
+from . import figures, measurements, protocols, theory
 from ._io import atomic_path, remove_stale_parts
 from ._version import __version__
 from .figures import FIGURE2_RPMS, FIGURE3_ALPHAS
 from .figures.fig3 import PAIR_GAP_DEG
+from .figures.fig5 import INTERIOR
 from .params import ExperimentParams, RunParams, SurfaceParams
 from .report import build, provenance
 from .simulate import kink_list, run, summary
@@ -92,14 +93,7 @@ def make_figure(
     elif number == 5:
         ds = figures.figure5_data(params=params)
         paths = figures.write_figure(figures.plot_figure5(ds), ds, folder, "figure5", figures.figure5_table(ds))
-        per_init = {k: {str(i): float(ds[k].sel(init=i)) for i in ds.init.values} for k in _FIGURE5_NUMBERS}
-        solid = np.abs(ds.R.values) > float(ds.R_k.max())
-        first = ds.h.isel(step=0).values  # the half rotation's first profile of each preparation, about its mean
-        first = first - first.mean(axis=1, keepdims=True)
-        numbers = per_init | {
-            "R_c": float(ds.R_c),
-            "solid_profiles_differ": float(np.ptp(first[:, solid], axis=0).max()),
-        }
+        numbers = figure5_numbers(ds)
     else:
         raise ValueError(f"figure = {number!r} is not allowed: choose one of 1, 2, 3, 5")
     return {"paths": paths, "numbers": numbers}
@@ -125,6 +119,63 @@ def make_hysteresis(schedule, folder, experiment=None, progress=False):
         for i in ds.segment.values
     ]
     return {"name": name, "protocol": schedule.as_dict(), "paths": paths, "segments": segments}
+
+
+def figure5_numbers(ds):
+    """The numbers the claim table reads from Figure 5's data (:func:`sandspin.figures.figure5_data`).
+
+    Per preparation: the kink, how far heights move inside and outside it over the last rotation, and how far the
+    half rotation's first profile is from its mirror image, ``max |h(R) - h(-R)|``, in the solid region (``|R|``
+    beyond the larger kink, within the figure's interior: the grains piled on the wall left out) and inside the
+    kink, and the solid region's relief (its highest less its lowest). Then how far the two preparations' solid
+    profiles are apart (each about its mean), and one grid spacing's height step ``ΔR·tan θ_f``, which the
+    symmetry is judged against.
+    """
+    per_init = {k: {str(i): float(ds[k].sel(init=i)) for i in ds.init.values} for k in _FIGURE5_NUMBERS}
+    R = ds.R.values
+    solid = (np.abs(R) > float(ds.R_k.max())) & (np.abs(R) <= INTERIOR * np.abs(R).max())
+    first = ds.h.isel(step=0).values  # the half rotation's first profile of each preparation, about its mean
+    mirror = np.abs(first - first[:, ::-1])  # R runs from -R_max to R_max in equal steps
+    asymmetry = {}
+    for region, inside in (("solid", lambda i: solid), ("inner", lambda i: np.abs(R) < float(ds.R_k.sel(init=i)))):
+        asymmetry[f"{region}_asymmetry"] = {
+            str(i): float(mirror[k, inside(i)].max(initial=0.0)) for k, i in enumerate(ds.init.values)
+        }
+    asymmetry["solid_relief"] = {str(i): float(np.ptp(first[k, solid])) for k, i in enumerate(ds.init.values)}
+    first = first - first.mean(axis=1, keepdims=True)
+    return (
+        per_init
+        | asymmetry
+        | {
+            "R_c": float(ds.R_c),
+            "solid_profiles_differ": float(np.ptp(first[:, solid], axis=0).max()),
+            "height_step": float(ds.attrs["dR"]) * float(np.tan(np.radians(float(ds.attrs["theta_f"])))),
+        }
+    )
+
+
+#: The ends of the paper's θ_f = 34 ± 1° at which the table judges its verdicts again, as shifts in degrees.
+THETA_F_SHIFTS = (-1.0, 1.0)
+
+
+def shifted_numbers(shift, params, experiment, alphas):
+    """What the claim table reads at θ_f + ``shift`` for the diameter: Figure 3 from the closed-form law (which
+    the automaton meets to a grid spacing, docs/physics.md), Figure 5 and the α below 30° run again, and every
+    claim in the paper's beaker (:func:`sandspin.measurements.all_claims`)."""
+    theta = params.theta_f + shift
+    alphas = [float(a) for a in alphas]
+    return {
+        "theta_f": theta,
+        "figure3": {
+            "alpha": alphas,
+            "R_k": theory.kink_radius(alphas, theta).tolist(),
+            "R_c": theory.critical_radius(alphas, theta).tolist(),
+            "source": "theory.kink_radius",
+        },
+        "figure5": figure5_numbers(figures.figure5_data(params=params.replace(theta_f=theta))),
+        "low_tilt": measurements.low_tilt(params.replace(theta_f=theta)),
+        "claims": measurements.all_claims(experiment, theta_shift=shift),
+    }
 
 
 #: The command that rebuilds each figure of a reproduction on its own.
@@ -189,8 +240,16 @@ def reproduce(
         wall[made["name"]] = seconds
         result["figures"][made["name"]] = made | {"command": f"sandspin hysteresis --protocol {protocol} --out DIR"}
     start = time.perf_counter()
-    measured = measurements.all_claims(experiment) | {"surface_shapes": measurements.surface_shapes(shapes)}
+    measured = measurements.all_claims(experiment) | {
+        "low_tilt": measurements.low_tilt(params),
+        "surface_shapes": measurements.surface_shapes(shapes),
+    }
     wall["claims"] = round(time.perf_counter() - start, 2)
+    start = time.perf_counter()
+    measured["theta_f_range"] = {
+        f"{shift:+g}": shifted_numbers(shift, params, experiment, alphas) for shift in THETA_F_SHIFTS
+    }
+    wall["claims_theta_f_range"] = round(time.perf_counter() - start, 2)
     result["claims_path"] = _write_json(os.path.join(folder, "claims.json"), measured)
     _write_json(os.path.join(folder, "summary.json"), result)
     if report:

@@ -1,21 +1,28 @@
 """The paper's claims, one by one, judged from the numbers of a reproduction: the one source of the claim table.
 
-Each :class:`Claim` holds what the paper says and its value, and a judge that reads a reproduction's
-numbers (``summary.json`` and ``claims.json`` of ``sandspin reproduce``, as :class:`Numbers`) and returns
-what we measured, a verdict and why. :func:`rows` gives the table that both the report page
-(:mod:`sandspin.report`) and docs/reproduction.md are written from, so that the two cannot disagree.
+Each :class:`Claim` quotes the paper and holds its value, the source of the tolerance its rule allows, and a
+judge that reads a reproduction's numbers (``summary.json`` and ``claims.json`` of ``sandspin reproduce``, as
+:class:`Numbers`) and returns what we measured, a verdict and why. :func:`rows` gives the table that both the
+report page (:mod:`sandspin.report`) and docs/reproduction.md are written from, so that the two cannot disagree.
 
-A verdict is ``"agrees"`` (the measured value meets the paper's, by the rule the row states),
-``"finding"`` (the model disagrees with the paper: written down with the numbers, not tuned away) or
-``"open"`` (the run does not measure it).
+A verdict is ``"agrees"`` (the measured value meets the paper's, by the rule the row states), ``"finding"`` (the
+model disagrees with the paper: written down with the numbers, not tuned away), ``"by construction"`` (it holds
+in any model built as this one is, so it says nothing about the model and is not counted as agreement) or
+``"open"`` (the run does not measure it). Every rule is fixed before its run, and its tolerance comes from a
+stated uncertainty: a grid spacing, the paper's own errors (θ_f = 34 ± 1°, radii ± 1 mm, a value read to its
+last digit) or the model's settling. A row that can be measured at the ends of the paper's θ_f ± 1° is judged
+again there (``Row.theta_range``).
 
 Examples
 --------
 >>> [c.number for c in CLAIMS][:3], len(CLAIMS)
-([1, 2, 3], 22)
+([1, 2, 3], 33)
+>>> COUNTED
+('agrees', 'finding')
 """
 
 import math
+from collections import ChainMap
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -24,7 +31,13 @@ from . import theory
 from .params import omega_squared_over_g
 
 #: The verdicts a row can have.
-VERDICTS = ("agrees", "finding", "open")
+VERDICTS = ("agrees", "finding", "by construction", "open")
+
+#: The verdicts that count as a test of the model against the paper.
+COUNTED = ("agrees", "finding")
+
+#: The paper's errors on its radii (cm): "errors of measurements are about 1 mm".
+PAPER_RADIUS_ERROR_CM = 0.1
 
 
 class Numbers(NamedTuple):
@@ -37,13 +50,47 @@ class Numbers(NamedTuple):
         """The numbers of figure ``name`` (``"figure3"``, …)."""
         return self.summary["figures"][name]["numbers"]
 
+    def parameter(self, group, name):
+        """Parameter ``name`` of ``group`` (``"params"``, ``"experiment"``, ``"surface"``, ``"shapes"``)."""
+        return self.summary["provenance"]["parameters"][group][name]
+
     @property
     def theta_f(self):
-        return float(self.summary["provenance"]["parameters"]["params"]["theta_f"])
+        return float(self.parameter("params", "theta_f"))
+
+    @property
+    def dR(self):
+        """The dimensionless model's grid spacing."""
+        return float(self.parameter("params", "dR"))
+
+    def shifts(self):
+        """The θ_f shifts (as their keys, ``"-1"``, ``"+1"``) at which this reproduction measured the diameter."""
+        return list(self.claims["theta_f_range"])
+
+    def shifted(self, key):
+        """The numbers at θ_f shifted by ``key`` (one of :meth:`shifts`): the diameter's only.
+
+        Figures 3 and 5 and the beaker's claims are replaced by those measured at that θ_f, and the
+        dimensionless model's θ_f with them; the whole surface (Figure 1, the container runs) is left out.
+        """
+        at = self.claims["theta_f_range"][key]
+        # Layered over the originals, not copied: a key missing below is still refused by the report's tables.
+        provenance = self.summary["provenance"]
+        params = ChainMap({"theta_f": at["theta_f"]}, provenance["parameters"]["params"])
+        parameters = ChainMap({"params": params}, provenance["parameters"])
+        figures = {name: {"numbers": at[name]} for name in ("figure3", "figure5")}
+        summary = ChainMap(
+            {"provenance": ChainMap({"parameters": parameters}, provenance), "figures": figures}, self.summary
+        )
+        return Numbers(summary, ChainMap({"low_tilt": at["low_tilt"]}, at["claims"]))
 
 
 class Row(NamedTuple):
-    """One line of the claim table."""
+    """One line of the claim table.
+
+    ``tolerance`` names the uncertainty its rule allows; ``theta_range`` gives the verdict again at the ends of
+    θ_f ± 1° (empty where the row is not judged again there).
+    """
 
     number: int
     paper_says: str
@@ -51,6 +98,8 @@ class Row(NamedTuple):
     ours: str
     verdict: str
     why: str
+    tolerance: str
+    theta_range: str
     figure: str | None
     command: str
     whole_surface: bool
@@ -60,8 +109,9 @@ class Row(NamedTuple):
 class Claim:
     """A claim of the paper and how a reproduction's numbers judge it.
 
-    ``judge(numbers)`` returns ``(ours, verdict, why)``; ``figure`` names the figure (file stem) that shows
-    it, if any; ``command`` rebuilds what it rests on.
+    ``judge(numbers)`` returns ``(ours, verdict, why)``; ``tolerance`` names the source of the tolerance of its
+    rule; ``shifts`` says whether it is judged again at θ_f ± 1° (the diameter's claims); ``figure`` names the
+    figure (file stem) that shows it, if any; ``command`` rebuilds what it rests on.
     """
 
     number: int
@@ -70,7 +120,13 @@ class Claim:
     judge: Callable[[Numbers], tuple[str, str, str]]
     figure: str | None
     command: str
+    tolerance: str
     whole_surface: bool = False
+    shifts: bool = False
+
+
+def _verdict(ok):
+    return "agrees" if ok else "finding"
 
 
 def _kinked(fig3):
@@ -81,7 +137,17 @@ def _rc_from_eq7(n):
     fig3, theta = n.figure("figure3"), n.theta_f
     worst = max(abs(rc - theory.critical_radius(a, theta)) for a, _, rc in _kinked(fig3))
     ours = f"R_c(45°) = {theory.critical_radius(45.0, theta):.4f}; Figure 3's R_c meets Eq. 7 to {worst:.1e}"
-    return ours, "agrees" if worst < 1e-9 else "finding", "a brute force over the phase agrees (tests/test_theory.py)"
+    why = "Figure 3's line is Eq. 7 itself; tests/test_theory.py checks Eq. 7 against a brute force over the phase"
+    return ours, "by construction", why
+
+
+def _critical_rises(n):
+    theta = n.theta_f
+    alphas = [a for a in range(int(math.floor(theta)) + 1, 90)]
+    rc = theory.critical_radius(alphas, theta)
+    top = alphas[int(rc.argmax())]
+    ours = f"R_c rises from {rc[0]:.3f} ({alphas[0]}°) to {rc.max():.3f} at {top}°, then falls to {rc[-1]:.3f} (89°)"
+    return ours, "by construction", "Eq. 7 has no ω in units of g/ω², and rises up to α = θ_f + 45°"
 
 
 def _stable_below_threshold(n):
@@ -89,81 +155,98 @@ def _stable_below_threshold(n):
     below = [(a, rk) for a, rk in zip(fig3["alpha"], fig3["R_k"], strict=True) if a <= n.theta_f]
     kinked = [a for a, rk in below if rk and rk > 0]
     ours = f"no kink at any of the {len(below)} tilts α ≤ {n.theta_f:g}°" if not kinked else f"kinks at α = {kinked}"
-    return ours, "agrees" if not kinked else "finding", "the surface ends static (tests/test_simulate.py)"
+    return ours, _verdict(not kinked), "rule: no kink at any tilt up to θ_f; the surface ends static"
 
 
 def _threshold(n):
     kinked = _kinked(n.figure("figure3"))
     first, rk, _ = kinked[0]
     ours = f"first kink at α = {first:g}° (R_k = {rk:.3f}), kinks at every tilt from there to {kinked[-1][0]:g}°"
-    return ours, "agrees" if n.theta_f < first <= n.theta_f + 1.0 else "finding", "Figure 3 steps α by 1°"
+    return ours, _verdict(n.theta_f < first <= n.theta_f + 1.0), "rule: the first kink within 1° above θ_f"
 
 
 def _beyond_critical(n):
     kinked = _kinked(n.figure("figure3"))
-    short = [a for a, rk, rc in kinked if rk <= rc]
+    short = [a for a, rk, rc in kinked if rk - rc <= n.dR]
     at45 = next(((rk, rc) for a, rk, rc in kinked if a == 45.0), None)
     example = f" (e.g. {at45[0]:.3f} against {at45[1]:.3f} at 45°)" if at45 else ""
-    ours = f"R_k > R_c at every kinked α{example}" if not short else f"R_k ≤ R_c at α = {short}"
-    return ours, "agrees" if not short else "finding", "backward propagation carries the kink past R_c"
+    ours = f"R_k > R_c + ΔR at every kinked α{example}" if not short else f"R_k ≤ R_c + ΔR at α = {short}"
+    return ours, _verdict(not short), "rule: R_k beyond R_c by more than a grid spacing at every kinked α"
 
 
 def _figure5_border(n):
     rk = n.figure("figure5")["R_k"]["tilt"]
+    tol = 0.05 + n.dR
     ours = f"R_k = {rk:.3f} (preparation (a)), {100 * (rk / 1.2 - 1):+.0f} % from 1.2"
-    return ours, "agrees" if abs(rk - 1.2) <= 0.2 else "finding", "rule: within 1.2 ± 0.2 (read off the figure)"
+    return ours, _verdict(abs(rk - 1.2) <= tol), f"rule: within 1.2 ± {tol:.2f}"
 
 
 def _preparations(n):
     f5 = n.figure("figure5")
     a, b = f5["R_k"]["tilt"], f5["R_k"]["spin-then-tilt"]
-    step = float(n.summary["provenance"]["parameters"]["params"]["dR"])
     differ = f5["solid_profiles_differ"]
     ours = f"R_k = {a:.3f} (a) and {b:.3f} (b); the solid-region profiles differ by up to {differ:.2f} g/ω²"
-    ok = abs(a - b) <= step and differ > step
-    return ours, "agrees" if ok else "finding", "rule: the radii within one site, the profiles apart by more"
+    ok = abs(a - b) <= n.dR and differ > f5["height_step"]
+    return ours, _verdict(ok), "rule: the radii within one site, the profiles apart by more than a site's step"
 
 
 def _solid_and_fluid(n):
     f5 = n.figure("figure5")
     inside, outside = f5["range_inside"]["tilt"], f5["range_outside"]["tilt"]
     ours = f"over the last rotation, heights move by up to {inside:.3g} inside the kink and {outside:.2g} outside"
-    ok = outside < 0.01 * inside
-    return ours, "agrees" if ok else "finding", "rule: the outside moves by under 1 % of the inside"
+    why = "the kink is placed where the heights stop moving (under 1 % of the inside, kinks.py): still outside it"
+    return ours, "by construction", why
+
+
+#: The tilts the paper measured (35° ≤ α ≤ 70°).
+PAPER_ALPHAS = (35.0, 70.0)
 
 
 def _rises_with_alpha(n):
-    kinked = _kinked(n.figure("figure3"))
-    (a0, r0, _), (a1, r1, _) = kinked[0], kinked[-1]
-    top_alpha, top, _ = max(kinked, key=lambda k: k[1])
-    ours = f"R_k rises from {r0:.3f} ({a0:g}°) to {top:.3f} at {top_alpha:g}°, and is {r1:.3f} at {a1:g}°"
-    if top_alpha >= a1:
-        return ours, "agrees", "it rises at every tilt"
-    return ours, "finding", f"it rises up to {top_alpha:g}° as measured, then falls, following R_c"
+    lo, hi = PAPER_ALPHAS
+    kinked = [(a, rk) for a, rk, _ in _kinked(n.figure("figure3")) if lo <= a <= hi]
+    alphas, radii = [a for a, _ in kinked], [rk for _, rk in kinked]
+    mean_a, mean_r = sum(alphas) / len(alphas), sum(radii) / len(radii)
+    slope = sum((a - mean_a) * (r - mean_r) for a, r in kinked) / sum((a - mean_a) ** 2 for a in alphas)
+    top_alpha, top = max(kinked, key=lambda k: k[1])
+    rise = radii[-1] - radii[0]
+    ours = (
+        f"over {alphas[0]:g}–{alphas[-1]:g}°: R_k from {radii[0]:.3f} to {radii[-1]:.3f} (highest {top:.3f} at "
+        f"{top_alpha:g}°), least-squares slope {slope:+.4f} per degree"
+    )
+    return ours, _verdict(slope > 0 and rise > n.dR), "rule: “tends to increase”: a rising fit, and a rise over ΔR"
 
 
 def _azimuthal(n):
     theta = n.theta_f
-    gap = {a: theory.azimuthal_critical_radius(a, theta) - theory.critical_radius(a, theta) for a in (35.0, 70.0)}
-    ours = f"R_c^φ − R_c = {gap[35.0]:.2f} (35°) … {gap[70.0]:.2f} (70°), growing"
-    if gap[70.0] <= 0.1 * theory.critical_radius(70.0, theta):
-        return ours, "agrees", "larger, growing and under 10 % of R_c at 70°"
-    return ours, "finding", "larger and growing, as said; not small (over 10 % of R_c at 70°)"
+    gap = {a: theory.azimuthal_critical_radius(a, theta) - theory.critical_radius(a, theta) for a in PAPER_ALPHAS}
+    diameter = n.figure("figure5")["R_k"]["tilt"]
+    surface = n.figure("figure1")["R_k"]
+    law = [float(theory.kink_radius(45.0, theta + d)) for d in (-1.0, 1.0)]
+    tol = abs(law[0] - law[1]) / 2.0 + float(n.parameter("surface", "dR"))
+    ours = (
+        f"R_c^φ − R_c = {gap[35.0]:.2f} (35°) … {gap[70.0]:.2f} (70°), growing; at 45° the whole surface, which has "
+        f"the azimuthal condition, R_k = {surface:.3f}, the diameter {diameter:.3f}"
+    )
+    ok = abs(surface - diameter) <= tol
+    why = (
+        f"rule: “little effect on the formation of kinks”: the two within {tol:.3f}; the whole surface also moves "
+        "grains sideways, so the difference bounds the azimuthal effect from above"
+    )
+    return ours, _verdict(ok), why
 
 
 def _scale_free(n):
     f2 = n.figure("figure2")
     spreads = {a: v["R_k_spread"] / v["R_k_mean"] for a, v in f2.items()}
     ours = "; ".join(f"{a}°: R_k = {v['R_k_mean']:.3f}, spread {100 * spreads[a]:.1f} %" for a, v in f2.items())
-    ok = max(spreads.values()) < 0.02
-    return ours, "agrees" if ok else "finding", "exact in the equations; rule on a grid in cm: spread under 2 %"
+    return ours, "by construction", "the model's only length is g/ω²: R_k is exactly constant but for the grid in cm"
 
 
 def _exponent(n):
     f2 = n.figure("figure2")
     ours = "; ".join(f"x = {v['x']:+.3f} ± {v['x_err']:.3f} at {a}°" for a, v in f2.items())
-    ok = all(-0.2 <= v["x"] <= 0.1 for v in f2.values())
-    return ours, "agrees" if ok else "finding", "rule: −0.2 ≤ x ≤ 0.1 at every tilt"
+    return ours, "by construction", "x = 0 in a model whose only length is g/ω²: the fit measures the grid in cm"
 
 
 def _omega_change(c):
@@ -188,7 +271,7 @@ def _omega_up(n):
 def _omega_down(n):
     c = n.claims["omega_down"]
     ok = c["new_border_cm"] > c["single_rate_border_cm"]["from"] and not c["old_kink_survives"]
-    return _omega_change(c), "agrees" if ok else "finding", "one kink, outside the old one"
+    return _omega_change(c), _verdict(ok), "rule: one kink, outside the old one"
 
 
 def _path_independence(n):
@@ -198,16 +281,17 @@ def _path_independence(n):
         + ", ".join(f"{k} {v:.3f} cm" for k, v in c["border_cm"].items())
         + f"; spread {c['spread_cm']:.3f} cm"
     )
-    ok = c["spread_cm"] is not None and c["spread_cm"] <= 2 * c["grid_spacing_cm"]
-    return ours, "agrees" if ok else "finding", f"rule: spread ≤ 2Δr = {2 * c['grid_spacing_cm']:.3f} cm"
+    ok = c["spread_cm"] is not None and c["spread_cm"] <= c["grid_spacing_cm"]
+    return ours, _verdict(ok), f"rule: spread ≤ Δr = {c['grid_spacing_cm']:.3f} cm"
 
 
 def _silica_gel(n):
     c = n.claims["silica_gel_vs_sand"]
     (gel, r_gel), (sand, r_sand) = c["r_k_cm"].items()  # the material, then the reference
-    ours = f"{gel.replace('-', ' ')} {r_gel:.3f} cm, {sand} {r_sand:.3f} cm: ratio {c['ratio']:.2f}"
-    if abs(c["ratio"] - c["paper_ratio"]) <= 0.1:
-        return ours, "agrees", f"rule: within 0.1 of the paper's {c['paper_ratio']:g}"
+    thetas = ", ".join(f"{k.replace('-', ' ')} {v:g}°" for k, v in c["theta_f"].items())
+    ours = f"{gel.replace('-', ' ')} {r_gel:.3f} cm, {sand} {r_sand:.3f} cm: ratio {c['ratio']:.2f} (θ_f: {thetas})"
+    if abs(c["ratio"] - c["paper_ratio"]) <= 0.05:
+        return ours, "agrees", f"rule: within 0.05 of the paper's {c['paper_ratio']:g}"
     return ours, "finding", "in the model only θ_f differs, and a smaller θ_f gives a larger unstable region"
 
 
@@ -221,20 +305,31 @@ def _containers(n):
         + f"; spread {c['spread_cm']:.3f} cm; in {c['small_radius_cm']:g} cm the fluid region reaches the wall"
         * bool(small["kink_outside_container"])
     )
-    ok = c["spread_cm"] is not None and c["spread_cm"] <= 2 * c["grid_spacing_cm"] and small["kink_outside_container"]
-    return ours, "agrees" if ok else "finding", "rule: spread ≤ 2Δr, and no radius where the kink cannot fit"
+    ok = c["spread_cm"] is not None and c["spread_cm"] <= c["grid_spacing_cm"] and small["kink_outside_container"]
+    return ours, _verdict(ok), "rule: spread ≤ Δr, and no radius in the container too small for the kink"
+
+
+def _jump(c):
+    before, after = c["border_before_cm"], c["border_after_cm"]
+    fate = "a kink stays at the old border" if c["old_kink_survives"] else "nothing within 2Δr of the old border"
+    return (
+        f"border {before:.3f} cm at {c['alpha_from']:g}°, then {after:.3f} cm at {c['alpha_to']:g}° "
+        f"(the {c['alpha_to']:g}° run alone: {c['single_tilt_border_cm']:.3f} cm); {fate}"
+    )
 
 
 def _alpha_jump(n):
     c = n.claims["alpha_jump"]
-    before, after = c["border_before_cm"], c["border_after_cm"]
-    ours = (
-        f"border {before:.3f} cm at {c['alpha_from']:g}°, then {after:.3f} cm at {c['alpha_to']:g}° "
-        f"(the {c['alpha_to']:g}° run alone: {c['single_tilt_border_cm']:.3f} cm)"
-    )
-    if after < before:
-        return ours, "agrees", "the new kink is the smaller"
-    return ours, "finding", "the model's R_k grows from 40° to 65° (Figure 3), so a jump to 65° gives a larger kink"
+    ok = c["border_after_cm"] < c["border_before_cm"] and c["old_kink_survives"]
+    if ok:
+        return _jump(c), "agrees", "the new kink is the smaller, the old one kept"
+    return _jump(c), "finding", "rule: a smaller new kink and the old one kept; the model's R_k grows from 40° to 65°"
+
+
+def _alpha_jump_down(n):
+    c = n.claims["alpha_jump_down"]
+    ok = c["border_after_cm"] < c["border_before_cm"] and c["old_kink_survives"]
+    return _jump(c), _verdict(ok), "rule: a smaller new kink, and a kink kept at the old border"
 
 
 def _photo(n):
@@ -242,17 +337,34 @@ def _photo(n):
     g_over_w2_cm = 100.0 / omega_squared_over_g(230.0)
     r2d = surface["R_k"] * g_over_w2_cm
     r1d = n.claims["silica_gel_vs_sand"]["r_k_cm"]["sand"]
+    dr_2d = float(n.parameter("surface", "dR")) * g_over_w2_cm
+    dr_1d = float(n.parameter("experiment", "dr_mm")) / 10.0
+    tol_2d, tol_1d = PAPER_RADIUS_ERROR_CM + dr_2d, PAPER_RADIUS_ERROR_CM + dr_1d
+    ok_2d, ok_1d = abs(r2d - 2.0) <= tol_2d, abs(r1d - 2.0) <= tol_1d
     ours = f"whole surface {r2d:.3f} cm (R_k = {surface['R_k']:.3f}); the diameter (1D) {r1d:.3f} cm"
-    why = f"rule: within 0.2 cm; the 1D kink is {100 * (1 - r1d / 2.0):.0f} % below"
-    return ours, "agrees" if abs(r2d - 2.0) <= 0.2 else "finding", why
+    why = (
+        f"rule: within 2.0 ± {tol_2d:.2f} cm (whole surface) and ± {tol_1d:.2f} cm (diameter); judged on the whole "
+        f"surface; the diameter, by its own rule: {_verdict(ok_1d)}, {100 * (1 - r1d / 2.0):.0f} % below"
+    )
+    return ours, _verdict(ok_2d), why
+
+
+def _circle_rule(c, dR):
+    """Whether a fitted kink circle is one: centred within a cell of the axis, its points within a cell of it."""
+    return c["centre_cells"] < 1.0 and c["residual"] * c["R_k"] <= dR
+
+
+def _circle_text(c, what):
+    return (
+        f"{what}R_k = {c['R_k']:.3f}, centred {c['centre_cells']:.1f} cells from the axis, residual "
+        f"{100 * c['residual']:.1f} % of R_k"
+    )
 
 
 def _circle(n):
     s = n.figure("figure1")
-    off = math.hypot(*s["kink_centre"]) / s["dR"]
-    ours = f"R_k = {s['R_k']:.3f}, centred {off:.1f} cells from the axis, residual {100 * s['kink_residual']:.1f} %"
-    ok = off < 1.0 and s["kink_residual"] < 0.05
-    return ours, "agrees" if ok else "finding", "rule: residual under 5 %, centre within one cell"
+    c = {"R_k": s["R_k"], "centre_cells": math.hypot(*s["kink_centre"]) / s["dR"], "residual": s["kink_residual"]}
+    return _circle_text(c, ""), _verdict(_circle_rule(c, s["dR"])), "rule: centre and rms residual within one cell"
 
 
 def _whirlpool(n):
@@ -266,12 +378,19 @@ def _whirlpool(n):
 
 def _half_disc(n):
     c = n.claims["surface_shapes"]["half_disc"]
-    ours = (
-        f"a fluid half disc on that wall: R_k = {c['R_k']:.3f}, centred {c['centre_cells']:.1f} "
-        f"cells from the axis, residual {100 * c['residual']:.1f} %"
+    dR = n.claims["surface_shapes"]["dR"]
+    return (
+        _circle_text(c, "a fluid half disc on that wall: "),
+        _verdict(_circle_rule(c, dR)),
+        "rule: centre and rms residual within one cell",
     )
-    ok = c["centre_cells"] < 1.0 and c["residual"] < 0.05
-    return ours, "agrees" if ok else "finding", "rule: residual under 5 %, centre within one cell"
+
+
+def _off_centre(n):
+    c = n.claims["surface_shapes"]["off_centre"]
+    dR = n.claims["surface_shapes"]["dR"]
+    where = f"disk of radius {c['radius']:g} turned about ({c['axis'][0]:g}, {c['axis'][1]:g}) from its centre: "
+    return _circle_text(c, where), _verdict(_circle_rule(c, dR)), "rule: centre and rms residual within one cell"
 
 
 def _shape_free(n):
@@ -280,10 +399,84 @@ def _shape_free(n):
         ", ".join(f"{k}: {v:.3f}" for k, v in c["R_k_by_container"].items())
         + f" (spread {c['spread_cells']:.1f} cells)"
     )
-    return ours, "agrees" if c["spread_cells"] <= 2.0 else "finding", "rule: within 2 cells"
+    unsettled = [k for k, steady in c.get("steady_by_container", {}).items() if not steady]
+    if unsettled:
+        return ours, "open", f"not settled when the run ended: {', '.join(unsettled)}"
+    return ours, _verdict(c["spread_cells"] <= 1.0), "rule: within one cell, every run steady"
 
 
-#: Every claim, in the order of docs/reproduction.md.
+def _symmetric_when_spun_first(n):
+    f5 = n.figure("figure5")
+    b, a, step = f5["solid_asymmetry"]["spin-then-tilt"], f5["solid_asymmetry"]["tilt"], f5["height_step"]
+    relief = f5["solid_relief"]
+    ours = (
+        f"solid region, max |h(R) − h(−R)|: {b:.3g} spun first (its relief {relief['spin-then-tilt']:.3g}), "
+        f"{a:.3g} tilted first (relief {relief['tilt']:.3g}); a site's step {step:.3g}"
+    )
+    return ours, _verdict(b <= step), "rule: spun first, symmetric to within one site's height step"
+
+
+def _solid_asymmetric(n):
+    f5 = n.figure("figure5")
+    a, differ, step = f5["solid_asymmetry"]["tilt"], f5["solid_profiles_differ"], f5["height_step"]
+    ours = (
+        f"tilted first, the solid region's max |h(R) − h(−R)| = {a:.3g}; the two preparations' differ by {differ:.3g}"
+    )
+    return ours, _verdict(a > step and differ > step), "rule: both beyond one site's height step"
+
+
+def _inner_asymmetric(n):
+    f5 = n.figure("figure5")
+    inner, step = f5["inner_asymmetry"], f5["height_step"]
+    ours = "inside the kink, max |h(R) − h(−R)|: " + ", ".join(f"{v:.3g} ({k})" for k, v in inner.items())
+    return ours, _verdict(min(inner.values()) > step), "rule: beyond one site's height step in both preparations"
+
+
+def _low_tilt(n):
+    c = n.claims["low_tilt"]
+    moved = max(c["height_range"].values())
+    kinks = sum(c["borders"].values())
+    ours = (
+        f"at {c['alpha']:g}°: heights move by at most {moved:.2g} over the last rotation, {kinks} live borders; "
+        f"the two preparations' profiles differ by {c['profiles_differ']:.3g}"
+    )
+    ok = moved <= c["static_tol"] and c["profiles_differ"] > c["height_step"] and kinks == 0
+    return (
+        ours,
+        _verdict(ok),
+        "rule: static to the automaton's tolerance, no kink, profiles apart by over a site's step",
+    )
+
+
+def _free_flight(n):
+    why = "no inertia in the automaton (the paper's second assumption); the particle bucket has it: docs/validation.md"
+    return "not in the automaton", "open", why
+
+
+def _circular_paths(n):
+    return (
+        "not measured",
+        "open",
+        "the automaton moves heights, not grains; the particle bucket's paths: docs/validation.md",
+    )
+
+
+def _sugar(n):
+    return "not measured", "open", "the paper gives no angle of friction for sugar: the model needs one"
+
+
+def _figure3_values(n):
+    why = "the measured R_k are in the paper's Figure 3, which our copy does not have"
+    return "not compared", "open", why
+
+
+#: Where a tolerance comes from, as the rows name it.
+_GRID = "the grid spacing"
+_SITE_STEP = "one site's height step ΔR·tan θ_f"
+_BORDERS = "each border placed to a grid spacing (2Δr)"
+_EXACT = "none: it holds exactly"
+
+#: Every claim, in the order of docs/reproduction.md: claims 1–22 as numbered before, then the ones added.
 CLAIMS = (
     Claim(
         1,
@@ -292,6 +485,7 @@ CLAIMS = (
         _rc_from_eq7,
         "figure3",
         "sandspin critical-radius --alpha 45 --json",
+        _EXACT,
     ),
     Claim(
         2,
@@ -300,9 +494,18 @@ CLAIMS = (
         _stable_below_threshold,
         "figure3",
         "sandspin figure 3 --out DIR",
+        _EXACT,
+        shifts=True,
     ),
     Claim(
-        3, "kinks form when α exceeds θ_f", "threshold at α = θ_f", _threshold, "figure3", "sandspin figure 3 --out DIR"
+        3,
+        "“circular kinks form … when the axis of rotation is tilted more than the angle of internal friction”",
+        "threshold at α = θ_f",
+        _threshold,
+        "figure3",
+        "sandspin figure 3 --out DIR",
+        "Figure 3's step in α (1°)",
+        shifts=True,
     ),
     Claim(
         4,
@@ -311,14 +514,18 @@ CLAIMS = (
         _beyond_critical,
         "figure3",
         "sandspin figure 3 --out DIR",
+        _GRID + " ΔR",
+        shifts=True,
     ),
     Claim(
         5,
-        "Fig. 5: the border at |R| ≈ 1.2 at α = 45°",
+        "Fig. 5: “There is a discontinuity in the slope at the border of the two regions (|R| ≃ 1.2)”",
         "1.2",
         _figure5_border,
         "figure5",
         "sandspin figure 5 --out DIR",
+        "the paper's value to its last digit (± 0.05) and the grid spacing ΔR",
+        shifts=True,
     ),
     Claim(
         6,
@@ -328,38 +535,47 @@ CLAIMS = (
         _preparations,
         "figure5",
         "sandspin figure 5 --out DIR",
+        _GRID + " ΔR; " + _SITE_STEP,
+        shifts=True,
     ),
     Claim(
         7,
-        "the outer region is solid-like, the inner fluid-like",
+        "“the region with large |R| is solid-like; the profile does not change with time. On the other hand, the "
+        "inner region is fluid-like”",
         "—",
         _solid_and_fluid,
         "figure5",
         "sandspin run --alpha 45 --json",
+        "the kink's own definition (kinks.py)",
     ),
     Claim(
         8,
-        "R_k increases with α, and the simulation agrees with the overall shape",
+        "“As α increases, the R_k tends to increase” (measured for 35° ≤ α ≤ 70°)",
         "increasing over 35–70°",
         _rises_with_alpha,
         "figure3",
         "sandspin figure 3 --out DIR",
+        "the paper's range of α; " + _GRID + " ΔR",
+        shifts=True,
     ),
     Claim(
         9,
-        "R_c^φ > R_c, the difference grows with α and is “small” for 35–70°",
-        "—",
+        "“R_c^φ … is always larger than R_c, and their difference increases … the difference is small and the "
+        "angular instability is expected to have little effect on the formation of kinks”",
+        "little effect",
         _azimuthal,
-        None,
+        "figure1",
         "sandspin critical-radius --alpha 60 --json",
+        "θ_f ± 1° (half the change of the closed-form R_k over it) and the whole surface's grid spacing",
     ),
     Claim(
         10,
-        "the kink radius does not depend on ω in units of g/ω²",
+        "“a dimensionless radius R_k = r_k ω²/g, which is roughly constant”",
         "R_k constant",
         _scale_free,
         "figure2",
         "sandspin figure 2 --out DIR",
+        _EXACT,
     ),
     Claim(
         11,
@@ -368,6 +584,7 @@ CLAIMS = (
         _exponent,
         "figure2",
         "sandspin figure 2 --out DIR",
+        _EXACT,
     ),
     Claim(
         12,
@@ -377,6 +594,8 @@ CLAIMS = (
         _omega_up,
         "hysteresis_omega-up",
         "sandspin hysteresis --protocol omega-up --out DIR",
+        _BORDERS,
+        shifts=True,
     ),
     Claim(
         13,
@@ -385,6 +604,8 @@ CLAIMS = (
         _omega_down,
         "hysteresis_omega-down",
         "sandspin hysteresis --protocol omega-down --out DIR",
+        _BORDERS,
+        shifts=True,
     ),
     Claim(
         14,
@@ -393,6 +614,8 @@ CLAIMS = (
         _path_independence,
         "hysteresis_omega-random",
         "sandspin hysteresis --protocol omega-random --out DIR",
+        _GRID + " Δr",
+        shifts=True,
     ),
     Claim(
         15,
@@ -401,6 +624,8 @@ CLAIMS = (
         _silica_gel,
         None,
         "sandspin reproduce --out DIR (claims.json)",
+        "the paper's “about 20 %” to its last digit (± 0.05); both θ_f ± 1° in the θ_f column",
+        shifts=True,
     ),
     Claim(
         16,
@@ -410,6 +635,8 @@ CLAIMS = (
         _containers,
         None,
         "sandspin reproduce --out DIR (claims.json)",
+        _GRID + " Δr",
+        shifts=True,
     ),
     Claim(
         17,
@@ -419,14 +646,17 @@ CLAIMS = (
         _alpha_jump,
         "hysteresis_alpha-jump",
         "sandspin hysteresis --protocol alpha-jump --out DIR",
+        _BORDERS,
+        shifts=True,
     ),
     Claim(
         18,
-        "Fig. 1(b): a kink of radius 2.0 cm at 230 rpm, α = 45°",
+        "Fig. 1(b): a kink “of radius 2.0 cm” at 230 rpm, α = 45°",
         "r_k = 2.0 cm",
         _photo,
         "figure1",
         "sandspin run --model 2d --rpm 230 --alpha 45 --json",
+        "the paper's ± 1 mm and each model's grid spacing",
     ),
     Claim(
         19,
@@ -435,36 +665,168 @@ CLAIMS = (
         _circle,
         "figure1",
         "sandspin run2d --out DIR",
+        _GRID,
         True,
     ),
     Claim(
         20,
-        "inside the kink the grains swirl “like a whirlpool”",
+        "“Inside the kink, most of the grains on the surface avalanche during the rotation and we can see a complex "
+        "motion like a whirlpool”",
         "—",
         _whirlpool,
         "figure1",
         "sandspin run2d --out DIR",
+        "—",
         True,
     ),
     Claim(
         21,
-        "a rectangular box spun about an axis on a side wall gives a semicircular kink",
+        "“When we rotate a rectangular box around an axis which is fixed on one of the side-walls, there appears a "
+        "semicircular kink”",
         "a half disc",
         _half_disc,
         None,
         "sandspin run2d --box 3.5 7 --axis -1.75 0 --out DIR",
+        _GRID,
         True,
     ),
     Claim(
         22,
-        "the kink does not depend on the container's size or shape",
+        "“the radius of the kink does not depend on the size or shape of the container”",
         "independent",
         _shape_free,
         None,
         "sandspin run2d --R-max R --out DIR",
+        _GRID + "; each run settled",
         True,
     ),
+    Claim(
+        23,
+        "the α jump read the way the rest of the paper allows (R_k rises with α): a jump down, 65° → 40°, “a new "
+        "kink with smaller radius, leaving the old one stable”",
+        "new kink smaller, old kept",
+        _alpha_jump_down,
+        None,
+        "sandspin hysteresis --protocol alpha-jump --alpha-from 65 --alpha-to 40 --out DIR",
+        _BORDERS,
+        shifts=True,
+    ),
+    Claim(
+        24,
+        "“when we first rotate the bucket vertically with an initially conical surface and then tilt slowly, the "
+        "surface shape remains nearly symmetric”",
+        "nearly symmetric",
+        _symmetric_when_spun_first,
+        "figure5",
+        "sandspin figure 5 --out DIR",
+        _SITE_STEP,
+        shifts=True,
+    ),
+    Claim(
+        25,
+        "“The surface shape of the solid-like region is in general asymmetric and depends on the initial surface”",
+        "asymmetric, history-dependent",
+        _solid_asymmetric,
+        "figure5",
+        "sandspin figure 5 --out DIR",
+        _SITE_STEP,
+        shifts=True,
+    ),
+    Claim(
+        26,
+        "“The surface shape of the inner region is asymmetric about the rotation axis”",
+        "asymmetric",
+        _inner_asymmetric,
+        "figure5",
+        "sandspin figure 5 --out DIR",
+        _SITE_STEP,
+        shifts=True,
+    ),
+    Claim(
+        27,
+        "“When α ≤ 30°, there forms a paraboloid-like granular surface whose shape depends on the initial condition "
+        "but does not change with time”",
+        "static, history-dependent",
+        _low_tilt,
+        None,
+        "sandspin run --alpha 30 --init spin-then-tilt --json",
+        "the automaton's tolerance slope_tol·ΔR; " + _SITE_STEP,
+        shifts=True,
+    ),
+    Claim(
+        28,
+        "“For α > 70°, a new type of instability appears; some sand grains are separated from the surface and fall "
+        "freely during the rotation”",
+        "free flight above 70°",
+        _free_flight,
+        None,
+        "sandspin dem run --alpha 75 --out DIR",
+        "—",
+    ),
+    Claim(
+        29,
+        "“grains just inside the kink show nearly circular trajectories without relative movement in the "
+        "azimuthal direction”",
+        "circular paths",
+        _circular_paths,
+        None,
+        "sandspin dem run --alpha 60 --out DIR",
+        "—",
+    ),
+    Claim(
+        30,
+        "“it is not necessary for the rotational axis to coincide with the axis of symmetry of a container”",
+        "a kink about the axis",
+        _off_centre,
+        None,
+        "sandspin run2d --R-max 4 --axis 1.5 0 --out DIR",
+        _GRID,
+        True,
+    ),
+    Claim(
+        31,
+        "“We try sugar powder … and observe kinks too”",
+        "kinks",
+        _sugar,
+        None,
+        "sandspin run --material sugar --theta-f THETA --json",
+        "—",
+    ),
+    Claim(
+        32,
+        "“The critical radii calculated by Eq. (7) … increase with the inclination angle and do not depend on the "
+        "angular velocity”",
+        "R_c rises, ω-free",
+        _critical_rises,
+        None,
+        "sandspin critical-radius --alpha 60 --json",
+        _EXACT,
+    ),
+    Claim(
+        33,
+        "“not only the qualitative features … but also their numerical values are in good agreement with the "
+        "measured ones” (Fig. 3)",
+        "R_k as measured",
+        _figure3_values,
+        "figure3",
+        "sandspin figure 3 --out DIR",
+        "—",
+    ),
 )
+
+
+def theta_range(claim, numbers, verdict):
+    """The verdict of ``claim`` again at each θ_f shift ``numbers`` measured: ``"holds at 33° and 35°"`` where it
+    is the same at both, else each shift's verdict; ``""`` where the row is not judged again."""
+    if not claim.shifts or verdict not in COUNTED or not numbers.shifts():
+        return ""
+    at = {}
+    for key in numbers.shifts():
+        shifted = numbers.shifted(key)
+        at[f"{shifted.theta_f:g}°"] = claim.judge(shifted)[1]
+    if set(at.values()) == {verdict}:
+        return "holds at " + " and ".join(at)
+    return "; ".join(f"{v} at {k}" for k, v in at.items())
 
 
 def rows(numbers):
@@ -480,6 +842,8 @@ def rows(numbers):
                 ours,
                 verdict,
                 why,
+                claim.tolerance,
+                theta_range(claim, numbers, verdict),
                 claim.figure,
                 claim.command,
                 claim.whole_surface,

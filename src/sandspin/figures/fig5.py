@@ -71,7 +71,12 @@ def plot_figure5(ds, lines=6):
     return fig
 
 
-def _clip_to_interior(ax, R, h, fraction=0.9):
+#: The share of the radius that Figure 5 calls the interior: beyond it the grains piled on the wall (the 1D model
+#: holds its grains in at the wall, and they pile there) go off the plot's scale and out of its numbers.
+INTERIOR = 0.9
+
+
+def _clip_to_interior(ax, R, h, fraction=INTERIOR):
     """Scale the y axis to ``|R| <= fraction R_max``; grains piled on the walls go off scale."""
     inner = np.abs(R) <= fraction * np.abs(R).max()
     low, high = h[:, inner].min(), h[:, inner].max()
