@@ -88,9 +88,8 @@ def is_steady(history, n, tol):
 def schedule_for(params):
     """The dimensionless schedule of a run: its preparation (``init``), then ``max_rotations`` at the tilt.
 
-    A 1D run ends as soon as its kink is steady; a 2D run turns all
-    ``max_rotations`` (one rotation's fluid-like region is too ragged to tell
-    when the kink is steady, docs/model.md).
+    The run ends as soon as its kink is steady (:func:`is_steady`, both models), unless its model cannot tell
+    (``until_steady`` false), which then turns all ``max_rotations``.
     """
     schedule = protocols.for_params(params)
     if model_class(params).until_steady:

@@ -354,16 +354,27 @@ def _circle_rule(c, dR):
     return c["centre_cells"] < 1.0 and c["residual"] * c["R_k"] <= dR
 
 
+def _settled(c):
+    """How long a 2D run turned, and whether its kink settled."""
+    return f"{c['rotations']} rotations, " + ("steady" if c["steady"] else "not steady")
+
+
 def _circle_text(c, what):
     return (
         f"{what}R_k = {c['R_k']:.3f}, centred {c['centre_cells']:.1f} cells from the axis, residual "
-        f"{100 * c['residual']:.1f} % of R_k"
+        f"{100 * c['residual']:.1f} % of R_k ({_settled(c)})"
     )
 
 
 def _circle(n):
     s = n.figure("figure1")
-    c = {"R_k": s["R_k"], "centre_cells": math.hypot(*s["kink_centre"]) / s["dR"], "residual": s["kink_residual"]}
+    c = {
+        "R_k": s["R_k"],
+        "centre_cells": math.hypot(*s["kink_centre"]) / s["dR"],
+        "residual": s["kink_residual"],
+        "rotations": s["rotations"],
+        "steady": s["steady"],
+    }
     return _circle_text(c, ""), _verdict(_circle_rule(c, s["dR"])), "rule: centre and rms residual within one cell"
 
 
@@ -395,11 +406,12 @@ def _off_centre(n):
 
 def _shape_free(n):
     c = n.claims["surface_shapes"]
+    turned = c["rotations_by_container"]
     ours = (
-        ", ".join(f"{k}: {v:.3f}" for k, v in c["R_k_by_container"].items())
-        + f" (spread {c['spread_cells']:.1f} cells)"
+        ", ".join(f"{k}: {v:.3f} ({turned[k]} rotations)" for k, v in c["R_k_by_container"].items())
+        + f"; spread {c['spread_cells']:.1f} cells"
     )
-    unsettled = [k for k, steady in c.get("steady_by_container", {}).items() if not steady]
+    unsettled = [k for k, steady in c["steady_by_container"].items() if not steady]
     if unsettled:
         return ours, "open", f"not settled when the run ended: {', '.join(unsettled)}"
     return ours, _verdict(c["spread_cells"] <= 1.0), "rule: within one cell, every run steady"

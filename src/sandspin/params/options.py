@@ -297,6 +297,11 @@ class SurfaceOptions:
         fluid-like (docs/model.md).
     max_rounds : int
         Bound on the rounds of row and column relaxation in one step.
+    steady_rotations : int
+        As in :class:`ModelOptions`, with its own default: a 2D segment is steady when its kink has moved by less
+        than ``steady_tol`` (one cell) over the last 20 rotations. The kink shrinks slowly for tens of rotations,
+        by less than a cell a rotation; over 20 rotations the test stops Figure 1's run at rotation 55, 0.07 cells
+        from its radius after 200 (docs/model.md, "It takes long to settle").
     """
 
     dimensions: ClassVar[int] = 2
@@ -332,6 +337,10 @@ class SurfaceOptions:
     max_rounds: int = field(
         default=10_000,
         metadata={"help": "2D: most rounds of row and column relaxation in one step", "sweep_only": True},
+    )
+    steady_rotations: int = field(
+        default=20,
+        metadata={"help": "rotations over which the kink radius must stay within steady_tol", "sweep_only": True},
     )
 
     def _check_surface(self, radius, line_map=None, stop_margin_deg=None):

@@ -86,7 +86,6 @@ class RunParams(ModelOptions):
         default=60,
         metadata={
             "help": "most rotations until steady",
-            "default_help": "default {default}; a dimensionless 2D run turns them all",
             "flag": ("--rotations", "--max-rotations"),  # --max-rotations: the parameter's name, as a sweep gives it
             "min": 1,
             "schedule": True,
@@ -248,10 +247,11 @@ class SurfaceParams(SurfaceOptions, RunParams):
         Radius of the disk (default 3.5, wide enough for the 2D kink at 45°,
         which lies near R = 1.16); with ``box`` the rectangle replaces it.
     max_rotations : int
-        Rotations at the tilt (default 50: with the projection rule the
-        kink's radius shrinks for a long time, from 1.25 after 30 rotations
-        to 1.16 after 50 at α = 45°; docs/model.md). A dimensionless 2D run
-        turns them all.
+        Most rotations at the tilt (default 200). The run ends sooner once
+        its kink has moved by less than a cell over ``steady_rotations`` (20)
+        rotations: with the projection rule the kink's radius shrinks for a
+        long time, from 1.25 after 30 rotations to 1.16 after 50 at α = 45°,
+        and the test stops that run after 55 (docs/model.md).
     min_rotations : int
         Fewest rotations of a segment that waits for a steady kink (default 1;
         the 2D model waits at least ``kink_rotations`` anyway).
@@ -262,7 +262,7 @@ class SurfaceParams(SurfaceOptions, RunParams):
 
     dR: float = 0.05
     R_max: float = 3.5
-    max_rotations: int = 50
+    max_rotations: int = 200
     min_rotations: int = 1
     fill: float = 2.0
 
@@ -283,16 +283,15 @@ class SurfaceExperimentParams(SurfaceOptions, ExperimentParams):
     ``box`` and ``axis`` are in cm, like ``radius_cm`` (the disk's radius).
     The default grid is 1 mm, about ``ΔR = 0.06`` at 230 rpm: the paper's
     beaker is then 105 cells across (the 1D default of 0.3 mm would make
-    351² cells). A segment that waits for a steady kink turns at least
-    ``min_rotations = 50``: the kink shrinks for that long, by less than a
-    cell a rotation, which the steady test alone takes for steady (at 45°
-    and 230 rpm it stopped after 11 rotations at R_k = 1.48 against 1.16;
-    docs/model.md).
+    351² cells). A segment that waits for a steady kink ends when its kink
+    has moved by less than a cell over ``steady_rotations`` (20) rotations:
+    the kink shrinks for tens of rotations, by less than a cell a rotation,
+    which a test over 3 rotations took for steady (at 45° and 230 rpm it
+    stopped after 11 rotations at R_k = 1.48 against 1.16; docs/model.md).
     """
 
     box_unit = CM
     dr_mm: float = 1.0
-    min_rotations: int = 50
 
     def __post_init__(self, line_map=None, stop_margin_deg=None):
         super().__post_init__()

@@ -128,9 +128,9 @@ class RasterModel:
     OUTPUTS = OUTPUTS
     #: What a summary calls it (``"model"``).
     key = "2d"
-    #: One rotation's fluid-like region is too ragged to tell when the kink is steady: a segment turns all
-    #: its rotations (docs/model.md).
-    until_steady = False
+    #: A segment ends when its kink (that of the last ``kink_rotations`` rotations) has moved by less than a cell
+    #: over ``steady_rotations`` (20) rotations, the one driver's test (docs/model.md).
+    until_steady = True
     #: A sweep stores no surfaces (``sandspin run`` keeps them).
     sweep_profiles = False
 
