@@ -69,7 +69,10 @@ def _parse(path):
 
 def test_the_page_shows_every_figure_and_one_row_per_claim_with_a_verdict(folder):
     page = _parse(folder / "index.html")
-    assert page.rows == [c.number for c in verdicts.CLAIMS]
+    judged = verdicts.rows(load(folder))
+    construction = [r.number for r in judged if r.verdict == "by construction"]
+    # The rows that hold by construction come last, in a table of their own (they are not counted as agreement).
+    assert page.rows == [r.number for r in judged if r.number not in construction] + construction
     classes = {v.replace(" ", "-") for v in verdicts.VERDICTS}  # a verdict's CSS class
     assert len(page.verdicts) == len(verdicts.CLAIMS) and set(page.verdicts) <= classes
     summary = json.loads((folder / "summary.json").read_text())
@@ -203,8 +206,14 @@ def test_the_page_in_a_real_browser(folder):
             "return Array.from(document.querySelectorAll('table.claims tbody tr')).map("
             "r => [r.id, r.querySelector('.verdict') ? r.querySelector('.verdict').textContent : null]);"
         )
-        assert [r for r, _ in rows] == [f"claim-{c.number}" for c in verdicts.CLAIMS]
+        assert sorted(r for r, _ in rows) == sorted(f"claim-{c.number}" for c in verdicts.CLAIMS)
         assert all(v in verdicts.VERDICTS for _, v in rows)
+        apart = driver.execute_script(
+            "return Array.from(document.querySelectorAll('#construction-table .verdict')).map(v => v.textContent);"
+        )
+        assert apart and set(apart) == {"by construction"}
+        lead = driver.execute_script("return document.querySelector('#intro img').naturalWidth;")
+        assert lead > 0  # the leading picture: Figure 1's top view
         driver.save_screenshot(str(shots / "report_desktop.png"))
         driver.set_window_size(390, 844)
         driver.get((folder / "index.html").as_uri())

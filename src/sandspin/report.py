@@ -513,7 +513,8 @@ def _render(folder, numbers):
                 version=__version__,
                 provenance=provenance,
                 figures=figures,
-                rows=table,
+                rows=[r for r in table if r.verdict != "by construction"],
+                construction=[r for r in table if r.verdict == "by construction"],
                 counts={v: sum(r.verdict == v for r in table) for v in verdicts.VERDICTS},
                 parameters_json=json.dumps(parameters._data, indent=1),
             )
