@@ -423,7 +423,8 @@ def _whole_files(folder):
 @pytest.mark.slow
 def test_reproduce_stopped_at_random_moments_reruns_to_the_same_numbers(tmp_path):
     """kill -9 twice and SIGTERM once, at moments drawn over the reproduction's length: what it had written
-    is whole, and the same command again gives the same claims and figures (and tidies the .part files)."""
+    is whole, and the same command again continues where it stopped (the parts it had finished are taken as
+    they are) and gives the same claims and figures (and tidies the .part files)."""
     script = tmp_path / "reproduce.py"
     script.write_text(REPRODUCE)
     begun = time.monotonic()
@@ -448,9 +449,15 @@ def test_reproduce_stopped_at_random_moments_reruns_to_the_same_numbers(tmp_path
         left = _whole_files(folder)
         if signum == signal.SIGTERM and proc.returncode == 1:
             assert left == [] and "_Interrupted" in err
+        finished = sorted(p.stem for p in (folder / ".parts").glob("*.json"))
+        made = {n: (folder / f"{n}.png").stat().st_mtime_ns for n in finished if (folder / f"{n}.png").exists()}
         subprocess.run([sys.executable, str(script), str(folder)], check=True, timeout=900)
         assert _whole_files(folder) == []
         assert _reproduction(folder) == whole
+        # It went on where it stopped: each part finished before the signal was taken, not made again.
+        resumed = json.loads((folder / "summary.json").read_text())["provenance"]["resumed"]
+        assert sorted(resumed) == finished and not (folder / ".parts").exists()
+        assert all((folder / f"{n}.png").stat().st_mtime_ns == t for n, t in made.items())
 
 
 @pytest.mark.slow

@@ -18,6 +18,7 @@ Examples
 import json
 import os
 import re
+import shutil
 import time
 
 import numpy as np
@@ -207,6 +208,9 @@ def reproduce(
     units) Figure 2, the hysteresis protocols and the claims of
     :mod:`sandspin.measurements`. ``summary.json`` records every number, the parameters, the machine and the wall
     time of each part; ``index.html`` (:func:`sandspin.report.build`, unless ``report`` is false) shows them.
+    A reproduction killed and run again into the same folder continues where it stopped: the parts it had
+    finished (each figure, each group of claims) are taken as they are (``summary.json``'s ``resumed``).
+    ``progress`` shows a bar over the parts, and each run's own.
     """
     experiment = experiment or ExperimentParams()
     params = params or RunParams()
@@ -221,40 +225,101 @@ def reproduce(
         rpms=[float(r) for r in rpms],
     )
     wall = result["provenance"]["wall_s"]
-
-    def timed(make, *args, **kwargs):
-        start = time.perf_counter()
-        made = make(*args, **kwargs)
-        return made, round(time.perf_counter() - start, 2)
-
-    for number in (1, 2, 3, 5):
-        name = f"figure{number}"
+    done = _Finished(folder, result["provenance"])
+    result["provenance"]["resumed"] = done.resumed
+    parts = [(f"figure{n}", make_figure, (n, folder, params, alphas, progress, experiment, rpms)) for n in (1, 2, 3, 5)]
+    parts += [
+        (f"hysteresis_{p}", make_hysteresis, (protocols.ready_made(p), folder, experiment, progress))
+        for p in HYSTERESIS_PROTOCOLS
+    ]
+    claims = [
+        ("claims_beaker", measurements.all_claims, (experiment,)),
+        ("claims_low_tilt", measurements.low_tilt, (params,)),
+        ("claims_surface_shapes", measurements.surface_shapes, (shapes,)),
+        ("claims_theta_f_range", _theta_f_range, (params, experiment, alphas)),
+    ]
+    bar = _parts_bar(len(parts) + len(claims), progress)
+    for name, make, args in parts:
         # Figure 3 without the whole surface's series: 11 runs of it belong to `sandspin figure 3 --surface-dR`.
-        only_1 = surface if number == 1 else None
-        made, wall[name] = timed(
-            make_figure, number, folder, params, alphas, progress, experiment, rpms, surface=only_1
+        kwargs = {"surface": surface if name == "figure1" else None} if make is make_figure else {}
+        made, wall[name] = done.get(name, make, *args, **kwargs)
+        command = (
+            FIGURE_COMMANDS.get(name) or f"sandspin hysteresis --protocol {name.removeprefix('hysteresis_')} --out DIR"
         )
-        result["figures"][name] = made | {"command": FIGURE_COMMANDS[name]}
-    for protocol in HYSTERESIS_PROTOCOLS:
-        made, seconds = timed(make_hysteresis, protocols.ready_made(protocol), folder, experiment, progress)
-        wall[made["name"]] = seconds
-        result["figures"][made["name"]] = made | {"command": f"sandspin hysteresis --protocol {protocol} --out DIR"}
-    start = time.perf_counter()
-    measured = measurements.all_claims(experiment) | {
-        "low_tilt": measurements.low_tilt(params),
-        "surface_shapes": measurements.surface_shapes(shapes),
-    }
-    wall["claims"] = round(time.perf_counter() - start, 2)
-    start = time.perf_counter()
-    measured["theta_f_range"] = {
-        f"{shift:+g}": shifted_numbers(shift, params, experiment, alphas) for shift in THETA_F_SHIFTS
-    }
-    wall["claims_theta_f_range"] = round(time.perf_counter() - start, 2)
+        result["figures"][name] = made | {"command": command}
+        bar.update(1)
+    measured = {}
+    for name, make, args in claims:
+        made, wall[name] = done.get(name, make, *args)
+        measured |= {"low_tilt": made} if name == "claims_low_tilt" else {name.removeprefix("claims_"): made}
+        bar.update(1)
+    bar.close()
+    measured |= measured.pop("beaker")
     result["claims_path"] = _write_json(os.path.join(folder, "claims.json"), measured)
     _write_json(os.path.join(folder, "summary.json"), result)
+    done.clear()
     if report:
         result["report"] = build(folder)
     return result
+
+
+def _theta_f_range(params, experiment, alphas):
+    """:func:`shifted_numbers` at each of :data:`THETA_F_SHIFTS`, keyed ``"-1"``, ``"+1"``."""
+    return {f"{shift:+g}": shifted_numbers(shift, params, experiment, alphas) for shift in THETA_F_SHIFTS}
+
+
+def _parts_bar(total, enabled):
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc="reproduce", unit="part", disable=not enabled, leave=False)
+
+
+class _Finished:
+    """The parts of a reproduction already made in ``folder`` by a run with the same ``provenance``'s inputs.
+
+    Each part, once made, is written to ``folder/.parts/NAME.json`` with what it returned, its wall time and a
+    fingerprint of the run (sandspin's version and commit, the parameters, the tilts and rates). A reproduction
+    killed and run again into the same folder takes each part whose record matches and whose files are all
+    there, and makes the others: it continues where it stopped. The records go once the reproduction is whole.
+    """
+
+    def __init__(self, folder, provenance):
+        self.folder = os.path.join(folder, ".parts")
+        keys = ("sandspin_version", "git_commit", "parameters")
+        self.fingerprint = json.loads(json.dumps({k: provenance[k] for k in keys}))
+        self.resumed = []
+        os.makedirs(self.folder, exist_ok=True)
+        remove_stale_parts(self.folder)
+
+    def get(self, name, make, *args, **kwargs):
+        """``(what make returned, its wall time)``: from the record of ``name``, or made now and recorded."""
+        path = os.path.join(self.folder, f"{name}.json")
+        record = _read_json(path)
+        if record is not None and record.get("fingerprint") == self.fingerprint and _files_there(record["made"]):
+            self.resumed.append(name)
+            return record["made"], record["wall_s"]
+        start = time.perf_counter()
+        made = json.loads(json.dumps(make(*args, **kwargs)))  # as the record will give it back
+        seconds = round(time.perf_counter() - start, 2)
+        _write_json(path, {"fingerprint": self.fingerprint, "made": made, "wall_s": seconds})
+        return made, seconds
+
+    def clear(self):
+        shutil.rmtree(self.folder, ignore_errors=True)
+
+
+def _read_json(path):
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except (OSError, ValueError):
+        return None
+
+
+def _files_there(made):
+    """Whether every file a part wrote (its ``paths``, if any) is still there."""
+    paths = made.get("paths", {}) if isinstance(made, dict) else {}
+    return all(os.path.isfile(p) for p in paths.values())
 
 
 def _write_json(path, data):
