@@ -206,6 +206,12 @@ def _rises_with_alpha(n):
     lo, hi = PAPER_ALPHAS
     kinked = [(a, rk) for a, rk, _ in _kinked(n.figure("figure3")) if lo <= a <= hi]
     alphas, radii = [a for a, _ in kinked], [rk for _, rk in kinked]
+    if len(kinked) < 2:
+        return (
+            f"kinks at {len(kinked)} of Figure 3's tilts in {lo:g}–{hi:g}°",
+            "open",
+            "a trend needs two tilts or more",
+        )
     mean_a, mean_r = sum(alphas) / len(alphas), sum(radii) / len(radii)
     slope = sum((a - mean_a) * (r - mean_r) for a, r in kinked) / sum((a - mean_a) ** 2 for a in alphas)
     top_alpha, top = max(kinked, key=lambda k: k[1])
