@@ -251,7 +251,7 @@ def reproduce(
     measured = {}
     for name, make, args in claims:
         made, wall[name] = done.get(name, make, *args)
-        measured |= {"low_tilt": made} if name == "claims_low_tilt" else {name.removeprefix("claims_"): made}
+        measured[name.removeprefix("claims_")] = made
         bar.update(1)
     bar.close()
     measured |= measured.pop("beaker")
