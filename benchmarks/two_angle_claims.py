@@ -18,7 +18,7 @@ import time
 
 from _common import ROOT, machine, save_json, table_asked, write_section
 
-from sandspin import claims, figures, theory, verdicts
+from sandspin import claims, figures, measurements, theory, verdicts
 from sandspin.materials import MATERIALS, Material
 from sandspin.params import ExperimentParams, RunParams, SurfaceParams
 from sandspin.simulate import run
@@ -116,9 +116,23 @@ def _verdict(judge, numbers):
         return "finding (no kink)"
 
 
+def _numbers(pair):
+    """The pair's :class:`~sandspin.verdicts.Numbers`. Its kept α jump predates the jump's ``old_kink_survives``:
+    that is found from its kinks as ``measurements.alpha_jump`` finds it, within the ω steps' tolerance (2Δr)."""
+    claims_ = pair["claims"]
+    jump = claims_["alpha_jump"]
+    if "old_kink_survives" not in jump:
+        tol = claims_["omega_up"]["tolerance_cm"]
+        old = jump["border_before_cm"]
+        near = [] if old is None else measurements.kinks_near(jump["kinks_after"], old, tol)
+        jump = jump | {"old_kink_survives": bool(near), "kinks_at_old_radius": near, "tolerance_cm": tol}
+        claims_ = claims_ | {"alpha_jump": jump}
+    return verdicts.Numbers(pair["summary"], claims_)
+
+
 def _cells(pair):
     """The claims of the table: the judge of ``sandspin.verdicts`` that decides each, and a short cell."""
-    n = verdicts.Numbers(pair["summary"], pair["claims"])
+    n = _numbers(pair)
     fig3 = n.figure("figure3")
     rk = dict(zip(fig3["alpha"], fig3["R_k"], strict=True))
     kinked = [a for a, r in rk.items() if r and r > 0]
@@ -174,8 +188,7 @@ def table(data):
         claim = by_judge[judge]
         cells = []
         for label, pair in zip(labels, data["pairs"], strict=True):
-            n = verdicts.Numbers(pair["summary"], pair["claims"])
-            verdict = _verdict(judge, n)
+            verdict = _verdict(judge, _numbers(pair))
             cells.append(f"{judged[label][row][1]} — **{verdict}**")
         lines.append(f"| {claim.number}. {claim.paper_says} | {claim.paper_value} | " + " | ".join(cells) + " |")
     lines.append(

@@ -27,7 +27,7 @@ sandspin._validate.ParameterError: alpha = 95 is out of range: allowed 0 <= alph
 ('sand', 34.0, 351)
 >>> s = SurfaceParams()
 >>> s.geometry.shape, s.geometry.radius, s.dR, s.max_rotations
-('disk', 3.5, 0.05, 50)
+('disk', 3.5, 0.05, 200)
 """
 
 import math
