@@ -24,7 +24,7 @@ import time
 import numpy as np
 
 from . import figures, measurements, protocols, theory
-from ._io import atomic_path, remove_stale_parts
+from ._io import atomic_path, read_json, remove_stale_parts
 from ._version import __version__
 from .figures import FIGURE2_RPMS, FIGURE3_ALPHAS
 from .figures.fig3 import PAIR_GAP_DEG
@@ -137,12 +137,13 @@ def figure5_numbers(ds):
     solid = (np.abs(R) > float(ds.R_k.max())) & (np.abs(R) <= INTERIOR * np.abs(R).max())
     first = ds.h.isel(step=0).values  # the half rotation's first profile of each preparation, about its mean
     mirror = np.abs(first - first[:, ::-1])  # R runs from -R_max to R_max in equal steps
-    asymmetry = {}
-    for region, inside in (("solid", lambda i: solid), ("inner", lambda i: np.abs(R) < float(ds.R_k.sel(init=i)))):
-        asymmetry[f"{region}_asymmetry"] = {
-            str(i): float(mirror[k, inside(i)].max(initial=0.0)) for k, i in enumerate(ds.init.values)
-        }
-    asymmetry["solid_relief"] = {str(i): float(np.ptp(first[k, solid])) for k, i in enumerate(ds.init.values)}
+    inits = [str(i) for i in ds.init.values]
+    inner = [np.abs(R) < float(ds.R_k.sel(init=i)) for i in inits]
+    asymmetry = {
+        "solid_asymmetry": {i: float(mirror[k, solid].max(initial=0.0)) for k, i in enumerate(inits)},
+        "inner_asymmetry": {i: float(mirror[k, inner[k]].max(initial=0.0)) for k, i in enumerate(inits)},
+        "solid_relief": {i: float(np.ptp(first[k, solid])) for k, i in enumerate(inits)},
+    }
     first = first - first.mean(axis=1, keepdims=True)
     return (
         per_init
@@ -294,8 +295,11 @@ class _Finished:
     def get(self, name, make, *args, **kwargs):
         """``(what make returned, its wall time)``: from the record of ``name``, or made now and recorded."""
         path = os.path.join(self.folder, f"{name}.json")
-        record = _read_json(path)
-        if record is not None and record.get("fingerprint") == self.fingerprint and _files_there(record["made"]):
+        try:
+            record = read_json(path)
+        except (OSError, ValueError):  # a record damaged from outside: make the part again
+            record = {}
+        if record.get("fingerprint") == self.fingerprint and _files_there(record["made"]):
             self.resumed.append(name)
             return record["made"], record["wall_s"]
         start = time.perf_counter()
@@ -306,14 +310,6 @@ class _Finished:
 
     def clear(self):
         shutil.rmtree(self.folder, ignore_errors=True)
-
-
-def _read_json(path):
-    try:
-        with open(path) as f:
-            return json.load(f)
-    except (OSError, ValueError):
-        return None
 
 
 def _files_there(made):

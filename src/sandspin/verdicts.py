@@ -324,18 +324,21 @@ def _jump(c):
     )
 
 
+def _smaller_and_old_kept(c):
+    """The paper's α jump: a new kink with smaller radius, the old one left stable."""
+    return c["border_after_cm"] < c["border_before_cm"] and c["old_kink_survives"]
+
+
 def _alpha_jump(n):
     c = n.claims["alpha_jump"]
-    ok = c["border_after_cm"] < c["border_before_cm"] and c["old_kink_survives"]
-    if ok:
+    if _smaller_and_old_kept(c):
         return _jump(c), "agrees", "the new kink is the smaller, the old one kept"
     return _jump(c), "finding", "rule: a smaller new kink and the old one kept; the model's R_k grows from 40° to 65°"
 
 
 def _alpha_jump_down(n):
     c = n.claims["alpha_jump_down"]
-    ok = c["border_after_cm"] < c["border_before_cm"] and c["old_kink_survives"]
-    return _jump(c), _verdict(ok), "rule: a smaller new kink, and a kink kept at the old border"
+    return _jump(c), _verdict(_smaller_and_old_kept(c)), "rule: a smaller new kink, and a kink kept at the old border"
 
 
 def _photo(n):
@@ -355,21 +358,19 @@ def _photo(n):
     return ours, _verdict(ok_2d), why
 
 
-def _circle_rule(c, dR):
-    """Whether a fitted kink circle is one: centred within a cell of the axis, its points within a cell of it."""
-    return c["centre_cells"] < 1.0 and c["residual"] * c["R_k"] <= dR
-
-
 def _settled(c):
     """How long a 2D run turned, and whether its kink settled."""
     return f"{c['rotations']} rotations, " + ("steady" if c["steady"] else "not steady")
 
 
-def _circle_text(c, what):
-    return (
+def _judge_circle(c, dR, what=""):
+    """A fitted kink circle judged: one when centred within a cell of the axis, its points within a cell of it."""
+    ours = (
         f"{what}R_k = {c['R_k']:.3f}, centred {c['centre_cells']:.1f} cells from the axis, residual "
         f"{100 * c['residual']:.1f} % of R_k ({_settled(c)})"
     )
+    ok = c["centre_cells"] < 1.0 and c["residual"] * c["R_k"] <= dR
+    return ours, _verdict(ok), "rule: centre and rms residual within one cell"
 
 
 def _circle(n):
@@ -381,7 +382,7 @@ def _circle(n):
         "rotations": s["rotations"],
         "steady": s["steady"],
     }
-    return _circle_text(c, ""), _verdict(_circle_rule(c, s["dR"])), "rule: centre and rms residual within one cell"
+    return _judge_circle(c, s["dR"])
 
 
 def _whirlpool(n):
@@ -394,20 +395,15 @@ def _whirlpool(n):
 
 
 def _half_disc(n):
-    c = n.claims["surface_shapes"]["half_disc"]
-    dR = n.claims["surface_shapes"]["dR"]
-    return (
-        _circle_text(c, "a fluid half disc on that wall: "),
-        _verdict(_circle_rule(c, dR)),
-        "rule: centre and rms residual within one cell",
-    )
+    shapes = n.claims["surface_shapes"]
+    return _judge_circle(shapes["half_disc"], shapes["dR"], "a fluid half disc on that wall: ")
 
 
 def _off_centre(n):
-    c = n.claims["surface_shapes"]["off_centre"]
-    dR = n.claims["surface_shapes"]["dR"]
+    shapes = n.claims["surface_shapes"]
+    c = shapes["off_centre"]
     where = f"disk of radius {c['radius']:g} turned about ({c['axis'][0]:g}, {c['axis'][1]:g}) from its centre: "
-    return _circle_text(c, where), _verdict(_circle_rule(c, dR)), "rule: centre and rms residual within one cell"
+    return _judge_circle(c, shapes["dR"], where)
 
 
 def _shape_free(n):
