@@ -15,19 +15,8 @@ import time
 
 from _common import ROOT, machine, save_json
 
-from sandspin import measurements, protocols
+from sandspin import measurements
 from sandspin.params import SurfaceExperimentParams
-
-
-def _containers(bucket, radii_cm=(4.0, 5.25, 8.0, 1.5), alpha=45.0, rpm=200.0):
-    """The runs of ``measurements.container_independence``, read by ``r_k`` alone: that function also reads the
-    diameter's two sides (``r_k_left``, ``r_k_right``), which the whole surface has not."""
-    radii = {}
-    for radius in radii_cm:
-        ds = measurements.run(bucket.replace(radius_cm=radius), protocols.tilt_then_spin(alpha, rpm))
-        radii[f"{radius:g}"] = None if ds.r_k.isnull() else 100.0 * float(ds.r_k)
-    return {"alpha": alpha, "rpm": rpm, "r_k_cm_by_radius_cm": radii}
-
 
 #: The parts of ``measurements.all_claims``, each a function of the bucket.
 PARTS = {
@@ -35,8 +24,9 @@ PARTS = {
     "omega_down": lambda b: measurements.omega_change(b, measurements.OMEGA_HIGH, measurements.OMEGA_LOW),
     "path_independence": measurements.path_independence,
     "alpha_jump": measurements.alpha_jump,
+    "alpha_jump_down": lambda b: measurements.alpha_jump(b, *measurements.ALPHA_JUMPS["alpha_jump_down"]),
     "silica_gel_vs_sand": measurements.materials_ratio,
-    "container_independence": _containers,
+    "container_independence": measurements.container_independence,
 }
 
 

@@ -1,7 +1,7 @@
 """The small reproduction the report tests and the fault tests share: every figure and claim of
-``sandspin reproduce`` on coarse grids (most of a minute on two cores)."""
+``sandspin reproduce`` on coarse grids (a minute or two on two cores)."""
 
-from sandspin.params import ExperimentParams, RunParams, SurfaceParams
+from sandspin.params import ExperimentParams, RunParams, SurfaceExperimentParams, SurfaceParams
 from sandspin.reproduce import reproduce
 
 
@@ -16,4 +16,5 @@ def reproduce_small(folder):
         rpms=[200, 250, 300],
         surface=surface,
         shapes=surface.replace(dR=0.35),
+        surface_experiment=SurfaceExperimentParams(dr_mm=3.5, dphi_deg=12.0, steady_rotations=2),
     )

@@ -164,3 +164,27 @@ def test_schedule_must_match_the_kind_of_run():
         sandspin.run(BEAKER, protocols.tilt_then_spin(45.0))
     with pytest.raises(ValueError, match="needs a schedule without rpm"):
         sandspin.run(RunParams(), protocols.tilt_then_spin(45.0, 200.0))
+
+
+def _circle_at(r_cm, kind="frozen"):
+    return {"r_cm": r_cm, "kind": kind, "r_left_cm": r_cm, "r_right_cm": r_cm}
+
+
+@pytest.mark.parametrize(
+    "old, new, found, survives",
+    [
+        (4.0, 1.5, [_circle_at(4.05)], True),  # a frozen circle within 2Δr of the old border
+        (4.0, 1.5, [_circle_at(3.5)], False),  # one further: not the old kink
+        (1.5, 4.0, [], False),  # the old border inside the new fluid region: gone on any grid
+        (4.6, 1.5, [], None),  # 0.65 cm from the wall: nearer than 11 cells of 1 mm
+        (2.5, 1.5, [], None),  # 1.0 cm outside the new border: as near
+    ],
+)
+def test_the_old_kinks_fate_is_told_only_where_the_grid_can_place_it(old, new, found, survives):
+    """A frozen kink is placed 2·5 + 1 grid spacings from the live border and the wall or further
+    (kinks.frozen_margin): nearer, the grid cannot tell whether it survives (None), which is not 'washed out'."""
+    bucket = ExperimentParams(dr_mm=1.0)
+    fate = measurements.old_kink(bucket, found + [_circle_at(new, "border")], old, new)
+    assert fate["old_kink_survives"] is survives
+    lo, hi = fate["frozen_range_cm"]
+    assert (lo, hi) == pytest.approx((new + 1.1, bucket.radius_cm - 1.1))

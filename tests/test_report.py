@@ -70,11 +70,11 @@ def _parse(path):
 def test_the_page_shows_every_figure_and_one_row_per_claim_with_a_verdict(folder):
     page = _parse(folder / "index.html")
     judged = verdicts.rows(load(folder))
-    construction = [r.number for r in judged if r.verdict == "by construction"]
+    construction = [r.number for r in judged if r.by_construction]
     # The rows that hold by construction come last, in a table of their own (they are not counted as agreement).
     assert page.rows == [r.number for r in judged if r.number not in construction] + construction
     classes = {v.replace(" ", "-") for v in verdicts.VERDICTS}  # a verdict's CSS class
-    assert len(page.verdicts) == len(verdicts.CLAIMS) and set(page.verdicts) <= classes
+    assert len(page.verdicts) == sum(len(r.judged) for r in judged) and set(page.verdicts) <= classes
     summary = json.loads((folder / "summary.json").read_text())
     for name, figure in summary["figures"].items():
         assert f"{name}.png" in page.images
@@ -112,8 +112,10 @@ def test_the_page_and_the_markdown_come_from_one_source(folder, tmp_path):
     for text in ((copy / "index.html").read_text(), markdown.read_text(), (copy / "reproduction.md").read_text()):
         assert "ratio 0.80" in text and before not in text
     row = next(r for r in verdicts.rows(load(copy)) if r.number == 15)
-    assert row.verdict == "agrees"
-    assert re.search(r"\| 15 \|.*\| agrees: ", markdown.read_text())
+    assert row.diameter.verdict == "agrees"
+    line = next(x for x in markdown.read_text().splitlines() if x.startswith("| 15 |"))
+    cells = re.split(r"(?<!\\)\|", line)  # a cell's own | is escaped
+    assert "; agrees: " in cells[4]  # the diameter's column
 
 
 @pytest.mark.parametrize("excess, verdict", [(0.0, "agrees"), (0.999, "agrees"), (1.001, "finding"), (-1.5, "finding")])
@@ -124,7 +126,7 @@ def test_a_verdict_follows_its_rule(folder, excess, verdict):
     tol = 0.05 + numbers.dR
     numbers.figure("figure5")["R_k"]["tilt"] = 1.2 + excess * tol
     row = next(r for r in verdicts.rows(numbers) if r.number == 5)
-    assert row.verdict == verdict and "1.2 ± " in row.why
+    assert row.diameter.verdict == verdict and "1.2 ± " in row.diameter.why and row.surface is None
 
 
 def test_each_rule_is_judged_again_at_the_ends_of_theta_f(folder):
@@ -135,20 +137,42 @@ def test_each_rule_is_judged_again_at_the_ends_of_theta_f(folder):
     assert [at[k]["theta_f"] for k in ("-1", "+1")] == [numbers.theta_f - 1, numbers.theta_f + 1]
     at["-1"]["figure5"]["R_k"]["tilt"] = 1.2
     at["+1"]["figure5"]["R_k"]["tilt"] = 0.5
-    row = next(r for r in verdicts.rows(numbers) if r.number == 5)
+    row = next(r for r in verdicts.rows(numbers) if r.number == 5).diameter
     assert row.theta_range == f"agrees at {numbers.theta_f - 1:g}°; finding at {numbers.theta_f + 1:g}°"
     at["+1"]["figure5"]["R_k"]["tilt"] = numbers.figure("figure5")["R_k"]["tilt"] = 1.2
-    row = next(r for r in verdicts.rows(numbers) if r.number == 5)
+    row = next(r for r in verdicts.rows(numbers) if r.number == 5).diameter
     assert row.verdict == "agrees"
     assert row.theta_range == f"holds at {numbers.theta_f - 1:g}° and {numbers.theta_f + 1:g}°"
-    by_construction = [r for r in verdicts.rows(numbers) if r.verdict == "by construction"]
-    assert by_construction and all(r.theta_range == "" for r in by_construction)
+    by_construction = [r for r in verdicts.rows(numbers) if r.by_construction]
+    assert by_construction and all(j.theta_range == "" for r in by_construction for j in r.judged)
+
+
+def test_the_whole_surface_judges_the_beakers_claims_from_its_own_runs(folder):
+    """The whole-surface column reads claims.json's "surface" (and its own θ_f ± 1°), the diameter's column the
+    top level: a number changed in one changes that column alone."""
+    numbers = load(folder)
+    surface = numbers.claims["surface"]["silica_gel_vs_sand"]
+    diameter_before = next(r for r in verdicts.rows(numbers) if r.number == 15).diameter
+    surface["r_k_cm"]["silica-gel"] = 0.8 * surface["r_k_cm"]["sand"]
+    surface["ratio"] = 0.8
+    for key in ("-1", "+1"):
+        shifted = numbers.claims["surface_theta_f_range"][key]["claims"]["silica_gel_vs_sand"]
+        shifted["ratio"] = 0.8 if key == "-1" else 1.5
+    row = next(r for r in verdicts.rows(numbers) if r.number == 15)
+    assert row.diameter == diameter_before
+    assert row.surface.verdict == "agrees" and "ratio 0.80" in row.surface.ours
+    theta = numbers.theta_f
+    assert row.surface.theta_range == f"agrees at {theta - 1:g}°; finding at {theta + 1:g}°"
+    both = [r.number for r in verdicts.rows(numbers) if r.diameter and r.surface]
+    assert both == [12, 13, 14, 15, 16, 17, 18, 23]
+    only_surface = [r.number for r in verdicts.rows(numbers) if r.surface and not r.diameter]
+    assert only_surface == [19, 20, 21, 22, 30]
 
 
 def test_rows_that_hold_by_construction_are_not_counted_as_agreement(folder):
     page = (folder / "index.html").read_text()
     rows = verdicts.rows(load(folder))
-    counted = {v: sum(r.verdict == v for r in rows) for v in verdicts.VERDICTS}
+    counted = verdicts.counts(rows)["diameter"]
     assert counted["by construction"] >= 4 and "by construction" not in verdicts.COUNTED
     assert f'<span class="by-construction">{counted["by construction"]} by construction</span>' in page
     for row in rows:

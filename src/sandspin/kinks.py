@@ -162,6 +162,23 @@ KINK_ANGLE_THRESHOLD = 5.0
 
 KINK_KINDS = ("border", "frozen")
 
+#: Sites on each side of a site over which :func:`angle_jumps` takes its median slopes (both models' detectors).
+ANGLE_REACH = 5
+
+
+def frozen_margin(spacing, reach=ANGLE_REACH):
+    """How near (run's length unit) to the live border or to the wall a frozen kink can still be placed:
+    ``2 reach + 1`` grid spacings. Nearer the border the break is the border's own change of slope
+    (:func:`solid_start`); nearer the wall its run of strong jumps reaches the wall's unmeasured ``reach`` sites
+    before it ends (a sharp break is some ``reach`` sites wide). The same margin serves both models.
+
+    Examples
+    --------
+    >>> round(frozen_margin(0.1), 6)
+    1.1
+    """
+    return (2 * reach + 1) * spacing
+
 
 @dataclass(frozen=True)
 class Kink:
@@ -179,7 +196,7 @@ class Kink:
     jump_deg: float
 
 
-def angle_jumps(r, h, reach=5):
+def angle_jumps(r, h, reach=ANGLE_REACH):
     """Change of the outward surface angle at each site, degrees, on each side.
 
     At site ``i`` on the ``R > 0`` side it is ``atan(s_out) - atan(s_in)``,
@@ -204,7 +221,7 @@ def angle_jumps(r, h, reach=5):
     return outward(h[::-1])[::-1], outward(h)
 
 
-def find_kinks(r, record, fluid_threshold=0.01, angle_threshold=KINK_ANGLE_THRESHOLD, reach=5):
+def find_kinks(r, record, fluid_threshold=0.01, angle_threshold=KINK_ANGLE_THRESHOLD, reach=ANGLE_REACH):
     """Every kink of a recorded rotation, outermost first.
 
     The live border of the fluid-like region on each side (:func:`border_radii`),
@@ -235,19 +252,34 @@ def find_kinks(r, record, fluid_threshold=0.01, angle_threshold=KINK_ANGLE_THRES
         if not np.isfinite(border):
             continue  # the fluid region reaches the wall: nothing here is solid
         outward = jump[centre:] if side > 0 else jump[centre::-1]
-        start = reach  # nearer the axis the inner slopes would be the other side's
+        start = solid_start(border, dr, reach)
         if border > 0:
-            last_fluid = int(round(border / dr - 0.5))
-            start = last_fluid + 1 + 2 * reach
+            last_fluid = start - 1 - 2 * reach
             near = np.nan_to_num(outward[max(last_fluid - reach, 0) : start], nan=0.0)
             size = float(near[np.argmax(np.abs(near))]) if near.size else float("nan")
             found.append(Kink(float(border), side, "border", size))
-        for site, size in _breaks(outward, angle_threshold, start, reach):
+        for site, size in angle_breaks(outward, angle_threshold, start, reach):
             found.append(Kink(float(site * dr), side, "frozen", size))
     return sorted(found, key=lambda k: (-k.radius, k.side))
 
 
-def _breaks(jump, threshold, start, reach):
+def solid_start(border, dr, reach):
+    """The first site, counted outwards from the axis in steps of ``dr``, where a slope break is a frozen kink.
+
+    ``2 * reach`` sites beyond the live ``border`` (nearer, the break is the border's own change of slope), or
+    ``reach`` sites from the axis where there is no border (nearer, the inner slopes would be the other side's).
+
+    Examples
+    --------
+    >>> solid_start(1.05, 0.1, 5), solid_start(0.0, 0.1, 5)   # the border after site 10
+    (21, 5)
+    """
+    if border > 0:
+        return int(round(border / dr - 0.5)) + 1 + 2 * reach
+    return reach
+
+
+def angle_breaks(jump, threshold, start, reach):
     """``(site, jump)`` of each run of sites ``>= start`` whose ``|jump|`` exceeds ``threshold`` with one sign.
 
     A sharp break shows as a plateau of the median jump ``reach`` sites wide;

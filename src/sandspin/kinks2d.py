@@ -1,4 +1,5 @@
-"""The kink of the 2D surface: the fluid-like region around the axis, its border, a fitted circle.
+"""The kinks of the 2D surface: the fluid-like region around the axis, its border, a fitted circle; and the
+circles of slope break a change leaves frozen in the solid-like region outside it.
 
 Examples
 --------
@@ -17,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage, optimize
 
-from .kinks import fluid_between
+from .kinks import ANGLE_REACH, KINK_ANGLE_THRESHOLD, angle_breaks, angle_jumps, fluid_between, solid_start
 
 
 def axis_region(fluid, x, y, mask=None):
@@ -111,3 +112,125 @@ def persistent_region(regions, x, y, mask):
     """
     every = np.logical_and.reduce(np.asarray(regions, dtype=bool), axis=0)
     return axis_region(every, x, y, mask)
+
+
+#: Rays from the axis along which :func:`frozen_circles` reads the surface.
+FROZEN_RAYS = 72
+
+#: The share of the rays long enough to reach a radius on which a break must be seen there to be a circle.
+FROZEN_SHARE = 0.5
+
+
+def ray_profiles(h, mask, x, y, n_rays=FROZEN_RAYS):
+    """The surface along ``n_rays`` rays from the axis, read every grid spacing by bilinear interpolation.
+
+    Returns ``(r, profiles)``: the radii ``r`` (0, Δ, 2Δ, …) and one profile per ray (its azimuth
+    ``2π k / n_rays``, from +x towards +y), from where the ray enters the container (nan before: an axis on a
+    wall) to where it leaves it, read only where all four cells around the point are in the container (a wall's
+    missing neighbours would read as a slope). A ray that never enters it is empty.
+
+    Examples
+    --------
+    >>> x = y = np.arange(-10, 11) * 0.1
+    >>> X, Y = np.meshgrid(x, y)
+    >>> r, profiles = ray_profiles(np.hypot(X, Y), np.hypot(X, Y) <= 0.95, x, y, n_rays=4)
+    >>> [len(p) for p in profiles], np.allclose(profiles[1], r[: len(profiles[1])])
+    ([10, 10, 10, 10], True)
+    """
+    spacing = float(x[1] - x[0])
+    reach = int(np.hypot(np.abs(x).max(), np.abs(y).max()) / spacing) + 1
+    r = np.arange(reach) * spacing
+    phi = 2.0 * np.pi * np.arange(n_rays) / n_rays
+    cols = (np.outer(np.cos(phi), r) - x[0]) / spacing  # index coordinates of every point, (rays, radii)
+    rows = (np.outer(np.sin(phi), r) - y[0]) / spacing
+    points = np.stack((rows.ravel(), cols.ravel()))
+    inside = ndimage.map_coordinates(mask.astype(float), points, order=1, cval=0.0).reshape(rows.shape)
+    heights = ndimage.map_coordinates(np.where(mask, h, 0.0), points, order=1, cval=0.0).reshape(rows.shape)
+    profiles = []
+    for k in range(n_rays):
+        valid = inside[k] >= 1.0 - 1e-9
+        first = int(np.argmax(valid)) if valid.any() else reach  # never in: an empty profile
+        out = np.nonzero(~valid[first:])[0]
+        end = first + out[0] if out.size else reach
+        profiles.append(np.concatenate((np.full(first, np.nan), heights[k, first:end])) if end > first else r[:0])
+    return r, profiles
+
+
+@dataclass(frozen=True)
+class FrozenCircle:
+    """A circle of slope break in the solid-like region: its ``radius`` from the axis, the median change of the
+    outward surface angle across it (``jump_deg``) and the ``share`` of the rays that reach it on which it is seen."""
+
+    radius: float
+    jump_deg: float
+    share: float
+
+
+def frozen_circles(
+    h, mask, x, y, border, threshold=KINK_ANGLE_THRESHOLD, reach=ANGLE_REACH, n_rays=FROZEN_RAYS, min_share=FROZEN_SHARE
+):
+    """The circles of slope break, centred on the axis, in the solid-like region outside ``border``.
+
+    The 2D twin of the diameter's frozen kinks (:func:`sandspin.kinks.find_kinks`): along each ray of
+    :func:`ray_profiles` the outward surface angle's breaks beyond ``2 reach`` grid spacings outside the live
+    ``border`` (0: none) are found as on the diameter (:func:`~sandspin.kinks.angle_jumps`,
+    :func:`~sandspin.kinks.angle_breaks`, ``threshold`` degrees). A circle is a radius at which breaks of one
+    sign lie within two grid spacings (each break is placed to one) on at least ``min_share`` of the rays that
+    reach that far; the most widely seen is taken first, and its breaks are not counted again. A slope break
+    that only some rays cross (a facet, a corner of the container) is no circle. ``border`` nan (the fluid region
+    reaches the wall) leaves no solid region: no circles. Outermost first.
+
+    Examples
+    --------
+    >>> x = y = np.arange(-40, 41) * 0.05
+    >>> r = np.hypot(*np.meshgrid(x, y))
+    >>> h = 0.2 * r + 0.8 * np.maximum(r - 1.2, 0.0)   # a cone whose slope steepens at r = 1.2
+    >>> [(round(c.radius, 2), round(c.jump_deg), c.share) for c in frozen_circles(h, r <= 1.95, x, y, 0.5)]
+    [(1.2, 34, 1.0)]
+    """
+    if not np.isfinite(border):
+        return []
+    r, profiles = ray_profiles(h, mask, x, y, n_rays)
+    spacing = float(r[1])
+    start = solid_start(border, spacing, reach)
+    breaks = [_closed_breaks(r[: len(p)], p, threshold, start, reach) for p in profiles]
+    lengths = np.array([len(p) for p in profiles])
+    circles = []
+    while True:
+        best = None
+        for site, jump in {b for ray in breaks for b in ray}:
+            matched = [(k, b) for k, ray in enumerate(breaks) for b in ray if _same_circle(b, site, jump)]
+            rays = {k for k, _ in matched}
+            reaching = int(np.sum(lengths > site + reach))
+            share = len(rays) / reaching if reaching else 0.0
+            if best is None or share > best[0]:
+                best = (share, matched)
+        if best is None or best[0] < min_share:
+            break
+        share, matched = best
+        sites = np.array([b[0] for _, b in matched])
+        jumps = np.array([b[1] for _, b in matched])
+        circles.append(FrozenCircle(float(np.median(sites)) * spacing, float(np.median(jumps)), float(share)))
+        for k, b in matched:
+            breaks[k].remove(b)
+    return sorted(circles, key=lambda c: -c.radius)
+
+
+def _closed_breaks(r, profile, threshold, start, reach):
+    """The breaks of one ray's ``profile`` (:func:`~sandspin.kinks.angle_breaks`) whose run of strong jumps ends
+    before the wall: a run cut off by the wall's unmeasured sites has no place (it would pile up at the last one)."""
+    if np.isfinite(profile).sum() <= 2 * reach:
+        return []
+    jump = angle_jumps(r, profile, reach)[1]
+    closed = []
+    for site, size in angle_breaks(jump, threshold, start, reach):
+        beyond = jump[site:]
+        weak = np.nonzero(~(np.abs(beyond) > threshold))[0]  # the first weak or unmeasured site after it
+        if weak.size and np.isfinite(beyond[weak[0]]):
+            closed.append((site, size))
+    return closed
+
+
+def _same_circle(b, site, jump):
+    """Whether break ``b`` ``(site, jump)`` lies within two sites of ``site`` with the sign of ``jump``."""
+    return abs(b[0] - site) <= 2 and np.sign(b[1]) == np.sign(jump)

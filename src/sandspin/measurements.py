@@ -18,8 +18,9 @@ import math
 import numpy as np
 
 from . import protocols
+from .kinks import frozen_margin
 from .params import ExperimentParams, RunParams, SurfaceParams
-from .simulate import kink_list, run
+from .simulate import kink_list, kink_outside_container, run
 
 #: The hysteresis experiments at α = 45°: rates in rpm.
 OMEGA_LOW, OMEGA_HIGH, OMEGA_FINAL = 150.0, 250.0, 200.0
@@ -47,15 +48,42 @@ def old_kink_tolerance(experiment):
     return 2.0 * experiment.dr_mm / 10.0
 
 
+def old_kink(experiment, kinks_after, old, new):
+    """What became of the kink at the old border ``old`` (cm) once the live border is at ``new`` (cm).
+
+    Returns ``old_kink_survives``: whether a kink of ``kinks_after`` lies within :func:`old_kink_tolerance` of
+    the old radius, or ``None`` where the grid cannot tell: a frozen kink is placed only
+    :func:`~sandspin.kinks.frozen_margin` from the live border and from the beaker's wall
+    (``frozen_range_cm``), and an old border inside the new fluid region is gone whatever the grid. Also the
+    kinks found there and the tolerance.
+    """
+    tol = old_kink_tolerance(experiment)
+    margin = frozen_margin(experiment.dr_mm / 10.0)
+    near = kinks_near(kinks_after, old, tol) if old is not None else []
+    lo = None if new is None else new + margin
+    hi = experiment.radius_cm - margin
+    if old is None:
+        measurable = False
+    elif new is None or old < new:  # the fluid region reaches the old border: nothing can be frozen there
+        measurable = True
+    else:
+        measurable = lo <= old <= hi
+    return {
+        "old_kink_survives": bool(near) if measurable else None,
+        "kinks_at_old_radius": near,
+        "tolerance_cm": tol,
+        "frozen_range_cm": [lo, hi],
+    }
+
+
 def omega_change(experiment=None, rpm_from=OMEGA_LOW, rpm_to=OMEGA_HIGH, alpha=45.0):
-    """ω stepped from ``rpm_from`` to ``rpm_to``: the kinks before and after, and each rate on its own."""
+    """ω stepped from ``rpm_from`` to ``rpm_to``: the kinks before and after, each rate on its own, and the old
+    kink's fate (:func:`old_kink`)."""
     experiment = experiment or ExperimentParams()
     ds = run(experiment, protocols.omega_steps([rpm_from, rpm_to], alpha))
     before, after = kink_list(ds, 1), kink_list(ds, 2)
     old = single_rate(experiment, alpha, rpm_from)
     new = single_rate(experiment, alpha, rpm_to)
-    tol = old_kink_tolerance(experiment)
-    near = kinks_near(after, old, tol)
     return {
         "rpm_from": rpm_from,
         "rpm_to": rpm_to,
@@ -64,10 +92,7 @@ def omega_change(experiment=None, rpm_from=OMEGA_LOW, rpm_to=OMEGA_HIGH, alpha=4
         "kinks_before": before,
         "kinks_after": after,
         "new_border_cm": border_cm(ds, 2),
-        "old_kink_survives": bool(near),
-        "kinks_at_old_radius": near,
-        "tolerance_cm": tol,
-    }
+    } | old_kink(experiment, after, old, border_cm(ds, 2))
 
 
 def path_independence(experiment=None, rpm_final=OMEGA_FINAL, alpha=45.0, seed=0):
@@ -96,12 +121,10 @@ def path_independence(experiment=None, rpm_final=OMEGA_FINAL, alpha=45.0, seed=0
 
 def alpha_jump(experiment=None, alpha_from=40.0, alpha_to=65.0, rpm=230.0):
     """A steady kink at ``alpha_from``, then α jumps to ``alpha_to`` at fixed ω: the kinks before and after, and
-    whether a kink stays at the old border (within :func:`old_kink_tolerance`)."""
+    whether a kink stays at the old border (:func:`old_kink`)."""
     experiment = experiment or ExperimentParams()
     ds = run(experiment, protocols.alpha_jump(alpha_from, alpha_to, rpm))
     before, after = border_cm(ds, 1), kink_list(ds, 2)
-    tol = old_kink_tolerance(experiment)
-    near = kinks_near(after, before, tol) if before is not None else []
     return {
         "alpha_from": alpha_from,
         "alpha_to": alpha_to,
@@ -111,10 +134,7 @@ def alpha_jump(experiment=None, alpha_from=40.0, alpha_to=65.0, rpm=230.0):
         "border_before_cm": before,
         "border_after_cm": border_cm(ds, 2),
         "single_tilt_border_cm": single_rate(experiment, alpha_to, rpm),
-        "old_kink_survives": bool(near),
-        "kinks_at_old_radius": near,
-        "tolerance_cm": tol,
-    }
+    } | old_kink(experiment, after, before, border_cm(ds, 2))
 
 
 def materials_ratio(experiment=None, alpha=45.0, rpm=230.0, material="silica-gel", reference="sand", theta_shift=0.0):
@@ -148,7 +168,7 @@ def container_independence(experiment=None, radii_cm=(4.0, 5.25, 8.0), small_cm=
         ds = run(experiment.replace(radius_cm=radius), protocols.tilt_then_spin(alpha, rpm))
         borders[radius] = {
             "r_k_cm": None if ds.r_k.isnull() else 100.0 * float(ds.r_k),
-            "kink_outside_container": bool(ds.r_k_left.isnull() or ds.r_k_right.isnull()),
+            "kink_outside_container": kink_outside_container(ds),
         }
     values = [borders[r]["r_k_cm"] for r in radii_cm]
     return {
@@ -234,7 +254,9 @@ ALPHA_JUMPS = {"alpha_jump": (40.0, 65.0), "alpha_jump_down": (65.0, 40.0)}
 
 
 def all_claims(experiment=None, theta_shift=0.0):
-    """Every claim above in the paper's beaker with its default settings (what ``sandspin reproduce`` records).
+    """Every claim above in the paper's beaker with its default settings (what ``sandspin reproduce`` records),
+    on the model of ``experiment`` (``ExperimentParams``: the diameter; ``SurfaceExperimentParams``: the whole
+    surface).
 
     ``theta_shift`` (degrees) is added to every material's θ_f: the claims at the ends of the paper's θ_f ± 1°.
     """
@@ -243,6 +265,7 @@ def all_claims(experiment=None, theta_shift=0.0):
     jumps = {name: alpha_jump(experiment, a, b) for name, (a, b) in ALPHA_JUMPS.items()}
     return {
         "theta_f": experiment.theta_f,
+        "dr_cm": experiment.dr_mm / 10.0,
         "omega_up": omega_change(experiment, OMEGA_LOW, OMEGA_HIGH),
         "omega_down": omega_change(experiment, OMEGA_HIGH, OMEGA_LOW),
         "path_independence": path_independence(experiment),

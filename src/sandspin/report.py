@@ -445,7 +445,7 @@ def _claim_rows(numbers, log):
     except _FAULTS:
         for claim in verdicts.CLAIMS:
             with _part(log, f"claim {claim.number}"):
-                claim.judge(numbers)
+                verdicts.row(claim, numbers)
         raise
 
 
@@ -486,8 +486,9 @@ def render_markdown(table, provenance):
         _environment(markdown=True)
         .get_template("reproduction.md.j2")
         .render(
-            diameter=[r for r in table if not r.whole_surface],
-            surface=[r for r in table if r.whole_surface],
+            rows=[r for r in table if not r.by_construction],
+            construction=[r for r in table if r.by_construction],
+            counts=verdicts.counts(table),
             provenance=provenance,
         )
     )
@@ -513,9 +514,9 @@ def _render(folder, numbers):
                 version=__version__,
                 provenance=provenance,
                 figures=figures,
-                rows=[r for r in table if r.verdict != "by construction"],
-                construction=[r for r in table if r.verdict == "by construction"],
-                counts={v: sum(r.verdict == v for r in table) for v in verdicts.VERDICTS},
+                rows=[r for r in table if not r.by_construction],
+                construction=[r for r in table if r.by_construction],
+                counts=verdicts.counts(table),
                 parameters_json=json.dumps(parameters._data, indent=1),
             )
         )

@@ -3,12 +3,15 @@
 Examples
 --------
 >>> import tempfile
->>> from sandspin.params import ExperimentParams, RunParams, SurfaceParams
+>>> from sandspin.params import ExperimentParams, RunParams, SurfaceExperimentParams, SurfaceParams
 >>> quick = RunParams(R_max=1.5, dR=0.05, dphi_deg=6.0)
 >>> bucket = ExperimentParams(dr_mm=1.5, dphi_deg=6.0)
 >>> surface = SurfaceParams(dR=0.25, R_max=2.0, max_rotations=2, dphi_deg=6.0)
+>>> beaker = SurfaceExperimentParams(dr_mm=3.5, dphi_deg=12.0, steady_rotations=2)
 >>> with tempfile.TemporaryDirectory() as d:
-...     result = reproduce(d, quick, bucket, [0, 45], [200, 250, 300], surface=surface, shapes=surface)
+...     result = reproduce(
+...         d, quick, bucket, [0, 45], [200, 250, 300], surface=surface, shapes=surface, surface_experiment=beaker
+...     )
 ...     names = sorted(result["figures"])
 ...     page = os.path.basename(result["report"]["path"])
 >>> names[:4], len(names), page
@@ -29,7 +32,7 @@ from ._version import __version__
 from .figures import FIGURE2_RPMS, FIGURE3_ALPHAS
 from .figures.fig3 import PAIR_GAP_DEG
 from .figures.fig5 import INTERIOR
-from .params import ExperimentParams, RunParams, SurfaceParams
+from .params import ExperimentParams, RunParams, SurfaceExperimentParams, SurfaceParams
 from .report import build, provenance
 from .simulate import kink_list, run, summary
 
@@ -199,11 +202,16 @@ def reproduce(
     surface=None,
     shapes=None,
     report=True,
+    surface_experiment=None,
 ):
     """Write Figures 1, 2, 3, 5, the hysteresis figures, ``claims.json``, ``summary.json`` and ``index.html``.
 
     ``surface`` drives the 2D run of Figure 1 (default ``SurfaceParams()``) and ``shapes`` the whole
     surface's container claims (:func:`sandspin.measurements.surface_shapes`, default ``SurfaceParams(dR=0.07)``).
+    ``surface_experiment`` is the whole surface in the paper's beaker (default ``SurfaceExperimentParams()``
+    with ``experiment``'s material, θ_f, radius, δφ and backward rule): it runs the beaker's claims again, at θ_f
+    and at θ_f ± 1°, for the table's whole-surface column (``claims.json``'s ``surface`` and
+    ``surface_theta_f_range``).
 
     ``params`` (dimensionless) drives Figures 3 and 5, ``experiment`` (physical
     units) Figure 2, the hysteresis protocols and the claims of
@@ -217,11 +225,18 @@ def reproduce(
     params = params or RunParams()
     surface = surface or SurfaceParams()
     shapes = shapes or SurfaceParams(dR=0.07)
+    surface_experiment = surface_experiment or surface_beaker(experiment)
     os.makedirs(folder, exist_ok=True)
     remove_stale_parts(folder)  # of a reproduction killed before in this folder
     result = {"sandspin_version": __version__, "folder": os.path.abspath(folder), "figures": {}}
     result["provenance"] = provenance(
-        {"params": params, "experiment": experiment, "surface": surface, "shapes": shapes},
+        {
+            "params": params,
+            "experiment": experiment,
+            "surface": surface,
+            "shapes": shapes,
+            "surface_experiment": surface_experiment,
+        },
         alphas=[float(a) for a in alphas],
         rpms=[float(r) for r in rpms],
     )
@@ -238,6 +253,8 @@ def reproduce(
         ("claims_low_tilt", measurements.low_tilt, (params,)),
         ("claims_surface_shapes", measurements.surface_shapes, (shapes,)),
         ("claims_theta_f_range", _theta_f_range, (params, experiment, alphas)),
+        ("claims_surface", measurements.all_claims, (surface_experiment,)),
+        ("claims_surface_theta_f_range", _surface_theta_f_range, (surface_experiment,)),
     ]
     bar = _parts_bar(len(parts) + len(claims), progress)
     for name, make, args in parts:
@@ -267,6 +284,24 @@ def reproduce(
 def _theta_f_range(params, experiment, alphas):
     """:func:`shifted_numbers` at each of :data:`THETA_F_SHIFTS`, keyed ``"-1"``, ``"+1"``."""
     return {f"{shift:+g}": shifted_numbers(shift, params, experiment, alphas) for shift in THETA_F_SHIFTS}
+
+
+def _surface_theta_f_range(surface_experiment):
+    """The whole surface's beaker claims at each of :data:`THETA_F_SHIFTS`, keyed as :func:`_theta_f_range`."""
+    return {
+        f"{shift:+g}": {
+            "theta_f": surface_experiment.theta_f + shift,
+            "claims": measurements.all_claims(surface_experiment, theta_shift=shift),
+        }
+        for shift in THETA_F_SHIFTS
+    }
+
+
+def surface_beaker(experiment):
+    """The whole surface in ``experiment``'s beaker: its material, θ_f, radius, δφ and backward rule, on the
+    whole surface's own grid (``SurfaceExperimentParams().dr_mm``)."""
+    same = ("material", "theta_f", "radius_cm", "fill_cm", "dphi_deg", "backward", "theta_start", "theta_stop")
+    return SurfaceExperimentParams(**{name: getattr(experiment, name) for name in same})
 
 
 def _parts_bar(total, enabled):

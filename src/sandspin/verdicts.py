@@ -28,7 +28,6 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from . import theory
-from .params import omega_squared_over_g
 
 #: The verdicts a row can have.
 VERDICTS = ("agrees", "finding", "by construction", "open")
@@ -41,10 +40,21 @@ PAPER_RADIUS_ERROR_CM = 0.1
 
 
 class Numbers(NamedTuple):
-    """A reproduction's numbers: ``summary`` (``summary.json``) and ``claims`` (``claims.json``)."""
+    """A reproduction's numbers: ``summary`` (``summary.json``) and ``claims`` (``claims.json``).
+
+    ``model`` says whose claims ``claims`` holds: the diameter's (the paper's automaton, as ``claims.json`` has
+    them at its top) or the whole surface's (:meth:`on_surface`).
+    """
 
     summary: dict
     claims: dict
+    model: str = "diameter"
+
+    def on_surface(self):
+        """The numbers the whole surface measured in the paper's beaker (``claims.json``'s ``"surface"``, and
+        its ``"surface_theta_f_range"`` as the θ_f shifts), for the claims both models judge."""
+        claims = ChainMap({"theta_f_range": self.claims["surface_theta_f_range"]}, self.claims["surface"])
+        return Numbers(self.summary, claims, "surface")
 
     def figure(self, name):
         """The numbers of figure ``name`` (``"figure3"``, …)."""
@@ -68,41 +78,64 @@ class Numbers(NamedTuple):
         return list(self.claims["theta_f_range"])
 
     def shifted(self, key):
-        """The numbers at θ_f shifted by ``key`` (one of :meth:`shifts`): the diameter's only.
+        """The numbers at θ_f shifted by ``key`` (one of :meth:`shifts`), of this :attr:`model`.
 
-        Figures 3 and 5 and the beaker's claims are replaced by those measured at that θ_f, and the
-        dimensionless model's θ_f with them; the whole surface (Figure 1, the container runs) is left out.
+        The beaker's claims are replaced by those measured at that θ_f, and the dimensionless model's θ_f with
+        them; for the diameter Figures 3 and 5 and the low tilt too. The runs of the whole surface in
+        dimensionless units (Figure 1, the container shapes) are not run again.
         """
         at = self.claims["theta_f_range"][key]
         # Layered over the originals, not copied: a key missing below is still refused by the report's tables.
         provenance = self.summary["provenance"]
         params = ChainMap({"theta_f": at["theta_f"]}, provenance["parameters"]["params"])
         parameters = ChainMap({"params": params}, provenance["parameters"])
-        figures = {name: {"numbers": at[name]} for name in ("figure3", "figure5")}
+        figures = {name: {"numbers": at[name]} for name in ("figure3", "figure5") if name in at}
         summary = ChainMap(
-            {"provenance": ChainMap({"parameters": parameters}, provenance), "figures": figures}, self.summary
+            {
+                "provenance": ChainMap({"parameters": parameters}, provenance),
+                "figures": ChainMap(figures, self.summary["figures"]),
+            },
+            self.summary,
         )
-        return Numbers(summary, ChainMap({"low_tilt": at["low_tilt"]}, at["claims"]))
+        low_tilt = {"low_tilt": at["low_tilt"]} if "low_tilt" in at else {}
+        return Numbers(summary, ChainMap(low_tilt, at["claims"]), self.model)
+
+
+class Judged(NamedTuple):
+    """One model's judgement of a claim: what it measured, the verdict and why, and ``theta_range``, the verdict
+    again at the ends of θ_f ± 1° (empty where the claim is not judged again there)."""
+
+    ours: str
+    verdict: str
+    why: str
+    theta_range: str
 
 
 class Row(NamedTuple):
-    """One line of the claim table.
+    """One line of the claim table: the claim, and the judgement of each model that measures it.
 
-    ``tolerance`` names the uncertainty its rule allows; ``theta_range`` gives the verdict again at the ends of
-    θ_f ± 1° (empty where the row is not judged again there).
+    ``diameter`` is the paper's automaton's (:class:`Judged`, ``None`` where it cannot measure the claim),
+    ``surface`` the whole surface's; ``tolerance`` names the uncertainty the rule allows.
     """
 
     number: int
     paper_says: str
     paper_value: str
-    ours: str
-    verdict: str
-    why: str
+    diameter: Judged | None
+    surface: Judged | None
     tolerance: str
-    theta_range: str
     figure: str | None
     command: str
-    whole_surface: bool
+
+    @property
+    def judged(self):
+        """The judgements this row has, the diameter's first."""
+        return [j for j in (self.diameter, self.surface) if j is not None]
+
+    @property
+    def by_construction(self):
+        """Whether every judgement of the row holds by construction (the row is then not counted)."""
+        return all(j.verdict == "by construction" for j in self.judged)
 
 
 @dataclass(frozen=True)
@@ -110,8 +143,10 @@ class Claim:
     """A claim of the paper and how a reproduction's numbers judge it.
 
     ``judge(numbers)`` returns ``(ours, verdict, why)``; ``tolerance`` names the source of the tolerance of its
-    rule; ``shifts`` says whether it is judged again at θ_f ± 1° (the diameter's claims); ``figure`` names the
-    figure (file stem) that shows it, if any; ``command`` rebuilds what it rests on.
+    rule; ``models`` the models that judge it (:data:`DIAMETER`, :data:`SURFACE` or :data:`BOTH`: the whole
+    surface judges a claim of both with the numbers of :meth:`Numbers.on_surface`); ``shifts`` says whether it is
+    judged again at θ_f ± 1°; ``figure`` names the figure (file stem) that shows it, if any; ``command``
+    rebuilds what it rests on.
     """
 
     number: int
@@ -121,8 +156,12 @@ class Claim:
     figure: str | None
     command: str
     tolerance: str
-    whole_surface: bool = False
+    models: tuple[str, ...] = ("diameter",)
     shifts: bool = False
+
+
+#: Who judges a claim: the paper's automaton of the diameter, the whole surface, or both.
+DIAMETER, SURFACE, BOTH = ("diameter",), ("surface",), ("diameter", "surface")
 
 
 def _verdict(ok):
@@ -255,28 +294,51 @@ def _exponent(n):
     return ours, "by construction", "x = 0 in a model whose only length is g/ω²: the fit measures the grid in cm"
 
 
+def _survives(c):
+    """``c["old_kink_survives"]``: true, false or None (the grid cannot tell); any other value is refused."""
+    value = c["old_kink_survives"]
+    if value is not None and not isinstance(value, bool):
+        raise TypeError(f"old_kink_survives = {value!r} is not true, false or null")
+    return value
+
+
+def _fate(c, what):
+    """The old kink's fate in words: kept, gone, or where this grid cannot tell (``old_kink_survives`` None)."""
+    if _survives(c) is None:
+        lo, hi = c["frozen_range_cm"]
+        where = f"{lo:.2f}–{hi:.2f} cm" if lo is not None and lo <= hi else "nowhere"
+        return f"the old {what} lies where this grid cannot place a frozen kink (only at {where})"
+    return "the old kink survives" if _survives(c) else f"nothing within 2Δr of the old {what}"
+
+
+#: Why an old kink's fate is open: the grid's reach (sandspin.kinks.frozen_margin).
+_UNMEASURED = "a frozen kink is placed only 2·5 + 1 grid spacings from the live border and from the wall"
+
+
 def _omega_change(c):
     """What an ω step did: the new border against the run at the new rate alone, and the old kink's fate."""
     new, single = c["new_border_cm"], c["single_rate_border_cm"]
     where = "inside" if new < single["from"] else "outside"
     return (
         f"{c['rpm_from']:g} → {c['rpm_to']:g} rpm: new border {new:.3f} cm (the {c['rpm_to']:g} rpm run alone: "
-        f"{single['to']:.3f} cm), {where} the old {single['from']:.3f} cm; "
-        + ("the old kink survives" if c["old_kink_survives"] else "nothing within 2Δr of the old radius")
+        f"{single['to']:.3f} cm), {where} the old {single['from']:.3f} cm; " + _fate(c, "radius")
     )
 
 
 def _omega_up(n):
     c = n.claims["omega_up"]
-    if c["old_kink_survives"]:
+    if _survives(c) is None:
+        return _omega_change(c), "open", _UNMEASURED
+    if _survives(c):
         return _omega_change(c), "agrees", "both: the new kink inside, the old one kept"
-    why = "the new kink yes; the old one is washed out: the solid region sat at the lower bound of its band"
-    return _omega_change(c), "finding", why
+    return _omega_change(c), "finding", "rule: the new kink inside and the old one kept; the old one is washed out"
 
 
 def _omega_down(n):
     c = n.claims["omega_down"]
-    ok = c["new_border_cm"] > c["single_rate_border_cm"]["from"] and not c["old_kink_survives"]
+    if _survives(c) is None:
+        return _omega_change(c), "open", _UNMEASURED
+    ok = c["new_border_cm"] > c["single_rate_border_cm"]["from"] and not _survives(c)
     return _omega_change(c), _verdict(ok), "rule: one kink, outside the old one"
 
 
@@ -317,45 +379,43 @@ def _containers(n):
 
 def _jump(c):
     before, after = c["border_before_cm"], c["border_after_cm"]
-    fate = "a kink stays at the old border" if c["old_kink_survives"] else "nothing within 2Δr of the old border"
     return (
         f"border {before:.3f} cm at {c['alpha_from']:g}°, then {after:.3f} cm at {c['alpha_to']:g}° "
-        f"(the {c['alpha_to']:g}° run alone: {c['single_tilt_border_cm']:.3f} cm); {fate}"
+        f"(the {c['alpha_to']:g}° run alone: {c['single_tilt_border_cm']:.3f} cm); " + _fate(c, "border")
     )
 
 
 def _smaller_and_old_kept(c):
-    """The paper's α jump: a new kink with smaller radius, the old one left stable."""
-    return c["border_after_cm"] < c["border_before_cm"] and c["old_kink_survives"]
+    """The paper's α jump, "a new kink with smaller radius, leaving the old one stable", as a verdict: open where
+    the new kink is the smaller but the grid cannot tell the old one's fate."""
+    if not c["border_after_cm"] < c["border_before_cm"]:
+        return "finding"
+    return "open" if _survives(c) is None else _verdict(_survives(c))
 
 
 def _alpha_jump(n):
     c = n.claims["alpha_jump"]
-    if _smaller_and_old_kept(c):
-        return _jump(c), "agrees", "the new kink is the smaller, the old one kept"
-    return _jump(c), "finding", "rule: a smaller new kink and the old one kept; the model's R_k grows from 40° to 65°"
+    verdict = _smaller_and_old_kept(c)
+    if verdict == "agrees":
+        return _jump(c), verdict, "the new kink is the smaller, the old one kept"
+    if verdict == "open":
+        return _jump(c), verdict, _UNMEASURED
+    return _jump(c), verdict, "rule: a smaller new kink and the old one kept; the model's R_k grows from 40° to 65°"
 
 
 def _alpha_jump_down(n):
     c = n.claims["alpha_jump_down"]
-    return _jump(c), _verdict(_smaller_and_old_kept(c)), "rule: a smaller new kink, and a kink kept at the old border"
+    verdict = _smaller_and_old_kept(c)
+    why = _UNMEASURED if verdict == "open" else "rule: a smaller new kink, and a kink kept at the old border"
+    return _jump(c), verdict, why
 
 
 def _photo(n):
-    surface = n.figure("figure1")
-    g_over_w2_cm = 100.0 / omega_squared_over_g(230.0)
-    r2d = surface["R_k"] * g_over_w2_cm
-    r1d = n.claims["silica_gel_vs_sand"]["r_k_cm"]["sand"]
-    dr_2d = float(n.parameter("surface", "dR")) * g_over_w2_cm
-    dr_1d = float(n.parameter("experiment", "dr_mm")) / 10.0
-    tol_2d, tol_1d = PAPER_RADIUS_ERROR_CM + dr_2d, PAPER_RADIUS_ERROR_CM + dr_1d
-    ok_2d, ok_1d = abs(r2d - 2.0) <= tol_2d, abs(r1d - 2.0) <= tol_1d
-    ours = f"whole surface {r2d:.3f} cm (R_k = {surface['R_k']:.3f}); the diameter (1D) {r1d:.3f} cm"
-    why = (
-        f"rule: within 2.0 ± {tol_2d:.2f} cm (whole surface) and ± {tol_1d:.2f} cm (diameter); judged on the whole "
-        f"surface; the diameter, by its own rule: {_verdict(ok_1d)}, {100 * (1 - r1d / 2.0):.0f} % below"
-    )
-    return ours, _verdict(ok_2d), why
+    c = n.claims["silica_gel_vs_sand"]
+    r_k = c["r_k_cm"]["sand"]
+    tol = PAPER_RADIUS_ERROR_CM + n.claims["dr_cm"]
+    ours = f"r_k = {r_k:.3f} cm in the beaker at {c['rpm']:g} rpm, α = {c['alpha']:g}° ({100 * (r_k / 2.0 - 1):+.0f} %)"
+    return ours, _verdict(abs(r_k - 2.0) <= tol), f"rule: within 2.0 ± {tol:.2f} cm"
 
 
 def _settled(c):
@@ -609,6 +669,7 @@ CLAIMS = (
         "hysteresis_omega-up",
         "sandspin hysteresis --protocol omega-up --out DIR",
         _BORDERS,
+        models=BOTH,
         shifts=True,
     ),
     Claim(
@@ -619,6 +680,7 @@ CLAIMS = (
         "hysteresis_omega-down",
         "sandspin hysteresis --protocol omega-down --out DIR",
         _BORDERS,
+        models=BOTH,
         shifts=True,
     ),
     Claim(
@@ -629,6 +691,7 @@ CLAIMS = (
         "hysteresis_omega-random",
         "sandspin hysteresis --protocol omega-random --out DIR",
         _GRID + " Δr",
+        models=BOTH,
         shifts=True,
     ),
     Claim(
@@ -639,6 +702,7 @@ CLAIMS = (
         None,
         "sandspin reproduce --out DIR (claims.json)",
         "the paper's “about 20 %” to its last digit (± 0.05); both θ_f ± 1° in the θ_f column",
+        models=BOTH,
         shifts=True,
     ),
     Claim(
@@ -650,6 +714,7 @@ CLAIMS = (
         None,
         "sandspin reproduce --out DIR (claims.json)",
         _GRID + " Δr",
+        models=BOTH,
         shifts=True,
     ),
     Claim(
@@ -661,6 +726,7 @@ CLAIMS = (
         "hysteresis_alpha-jump",
         "sandspin hysteresis --protocol alpha-jump --out DIR",
         _BORDERS,
+        models=BOTH,
         shifts=True,
     ),
     Claim(
@@ -670,7 +736,9 @@ CLAIMS = (
         _photo,
         "figure1",
         "sandspin run --model 2d --rpm 230 --alpha 45 --json",
-        "the paper's ± 1 mm and each model's grid spacing",
+        "the paper's ± 1 mm and the grid spacing Δr",
+        models=BOTH,
+        shifts=True,
     ),
     Claim(
         19,
@@ -680,7 +748,7 @@ CLAIMS = (
         "figure1",
         "sandspin run2d --out DIR",
         _GRID,
-        True,
+        SURFACE,
     ),
     Claim(
         20,
@@ -691,7 +759,7 @@ CLAIMS = (
         "figure1",
         "sandspin run2d --out DIR",
         "—",
-        True,
+        SURFACE,
     ),
     Claim(
         21,
@@ -702,7 +770,7 @@ CLAIMS = (
         None,
         "sandspin run2d --box 3.5 7 --axis -1.75 0 --out DIR",
         _GRID,
-        True,
+        SURFACE,
     ),
     Claim(
         22,
@@ -712,7 +780,7 @@ CLAIMS = (
         None,
         "sandspin run2d --R-max R --out DIR",
         _GRID + "; each run settled",
-        True,
+        SURFACE,
     ),
     Claim(
         23,
@@ -723,6 +791,7 @@ CLAIMS = (
         None,
         "sandspin hysteresis --protocol alpha-jump --alpha-from 65 --alpha-to 40 --out DIR",
         _BORDERS,
+        models=BOTH,
         shifts=True,
     ),
     Claim(
@@ -795,7 +864,7 @@ CLAIMS = (
         None,
         "sandspin run2d --R-max 4 --axis 1.5 0 --out DIR",
         _GRID,
-        True,
+        SURFACE,
     ),
     Claim(
         31,
@@ -843,24 +912,39 @@ def theta_range(claim, numbers, verdict):
     return "; ".join(f"{v} at {k}" for k, v in at.items())
 
 
+def judged(claim, numbers):
+    """``claim`` judged by one model's ``numbers``, as a :class:`Judged`."""
+    ours, verdict, why = claim.judge(numbers)
+    return Judged(ours, verdict, why, theta_range(claim, numbers, verdict))
+
+
+def row(claim, numbers):
+    """The :class:`Row` of ``claim``: judged by each model that measures it, from ``numbers`` (:class:`Numbers`)."""
+    diameter = judged(claim, numbers) if "diameter" in claim.models else None
+    surface = None
+    if "surface" in claim.models:
+        surface = judged(claim, numbers.on_surface() if "diameter" in claim.models else numbers)
+    return Row(
+        claim.number,
+        claim.paper_says,
+        claim.paper_value,
+        diameter,
+        surface,
+        claim.tolerance,
+        claim.figure,
+        claim.command,
+    )
+
+
 def rows(numbers):
     """The claim table of ``numbers`` (:class:`Numbers`): one :class:`Row` per claim."""
-    out = []
-    for claim in CLAIMS:
-        ours, verdict, why = claim.judge(numbers)
-        out.append(
-            Row(
-                claim.number,
-                claim.paper_says,
-                claim.paper_value,
-                ours,
-                verdict,
-                why,
-                claim.tolerance,
-                theta_range(claim, numbers, verdict),
-                claim.figure,
-                claim.command,
-                claim.whole_surface,
-            )
-        )
+    return [row(claim, numbers) for claim in CLAIMS]
+
+
+def counts(table):
+    """How many judgements of each verdict each model gives in ``table`` (:func:`rows`)."""
+    out = {}
+    for model in BOTH:
+        verdicts = [getattr(r, model).verdict for r in table if getattr(r, model) is not None]
+        out[model] = {v: verdicts.count(v) for v in VERDICTS}
     return out

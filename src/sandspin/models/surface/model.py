@@ -223,8 +223,14 @@ class RasterModel:
         }
 
     def kinks_at_end(self, window):
+        """The live border (the kink's circle) and the circles of slope break frozen in the solid-like region
+        outside it (:func:`sandspin.kinks2d.frozen_circles` on the last surface: the solid region does not
+        move), each a whole circle (side 0)."""
+        g = self.grid
         radius, _ = self.circle(self.persistent(window))
-        return [kinks.Kink(float(radius), 0, "border", float("nan"))] if radius > 0 else []
+        border = [kinks.Kink(float(radius), 0, "border", float("nan"))] if radius > 0 else []
+        frozen = kinks2d.frozen_circles(window.h_last, g.mask, g.x, g.y, radius)
+        return border + [kinks.Kink(c.radius, 0, "frozen", c.jump_deg) for c in frozen]
 
     def segment_end(self, window):
         """The end of a segment: its kink, surface and the kink's fluid-like region."""
