@@ -188,3 +188,25 @@ def test_the_old_kinks_fate_is_told_only_where_the_grid_can_place_it(old, new, f
     assert fate["old_kink_survives"] is survives
     lo, hi = fate["frozen_range_cm"]
     assert (lo, hi) == pytest.approx((new + 1.1, bucket.radius_cm - 1.1))
+
+
+def test_a_bonds_slack_is_the_kernels_band_read_as_angles():
+    """measurements.slope_slack (Eq. 3 through theory.stability_band) against the 1D kernel's own bands
+    (band_steps: tan(β ± θ_f) by the addition theorem), phase by phase, on a random profile."""
+    from sandspin.models.diameter._kernel import band_steps
+
+    rng = np.random.default_rng(30)
+    r = np.linspace(-0.05, 0.05, 41)
+    h = np.cumsum(rng.uniform(-1.5, 1.5, r.size)) * (r[1] - r[0])
+    mid, dr, w2g, alpha, theta = 0.5 * (r[1:] + r[:-1]), r[1] - r[0], 25.0, 45.0, 34.0
+    phases = np.arange(0.0, 360.0, 7.5)
+    lo, hi = np.empty((phases.size, mid.size)), np.empty((phases.size, mid.size))
+    a, t = np.radians(alpha), math.tan(math.radians(theta))
+    for k, phase in enumerate(np.radians(phases)):
+        band_steps(mid, w2g, dr, phase, math.sin(a), math.cos(a), t, 0, lo[k], hi[k])
+    angle = np.arctan(np.diff(h) / dr)
+    below = np.degrees(angle - np.arctan(lo / dr)).min(axis=0)
+    above = np.degrees(np.arctan(hi / dr) - angle).min(axis=0)
+    slack = measurements.slope_slack(r, h, w2g, alpha, theta, phases)
+    assert slack == pytest.approx(np.minimum(below, above), abs=1e-9)
+    assert (slack < 0).any() and (slack > 0).any()  # the profile has bonds of both kinds

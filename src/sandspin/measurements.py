@@ -17,9 +17,9 @@ import math
 
 import numpy as np
 
-from . import protocols
+from . import protocols, theory
 from .kinks import frozen_margin
-from .params import ExperimentParams, RunParams, SurfaceParams
+from .params import ExperimentParams, RunParams, SurfaceParams, omega_squared_over_g
 from .simulate import kink_list, kink_outside_container, run
 
 #: The hysteresis experiments at α = 45°: rates in rpm.
@@ -93,6 +93,63 @@ def omega_change(experiment=None, rpm_from=OMEGA_LOW, rpm_to=OMEGA_HIGH, alpha=4
         "kinks_after": after,
         "new_border_cm": border_cm(ds, 2),
     } | old_kink(experiment, after, old, border_cm(ds, 2))
+
+
+def slope_slack(r, h, w2g, alpha, theta, phases, beta="radial"):
+    """How far (degrees) each bond of the profile ``h`` along the diameter ``r`` sits inside the stability band at
+    each of ``phases`` (degrees; Eq. 3, :func:`sandspin.theory.stability_band` at ``R = r ω²/g``): the least of
+    its angle above the highest lower bound and below the lowest upper bound. Negative: it breaks its band at
+    one of the phases, and avalanches.
+
+    Examples
+    --------
+    >>> r = np.array([1.0, 1.1])   # one bond at R = 1.05, upright: the band is β ± θ_f, tan β = R, at every phase
+    >>> h = np.array([0.0, 0.1 * np.tan(np.radians(20.0))])   # a 20° slope, 7.6° above the lower bound
+    >>> slack = slope_slack(r, h, 1.0, 0.0, 34.0, np.arange(0.0, 360.0, 6.0))[0]
+    >>> bool(np.isclose(slack, 20.0 - (np.degrees(np.arctan(1.05)) - 34.0)))
+    True
+    """
+    r, h = np.asarray(r, dtype=float), np.asarray(h, dtype=float)
+    mid = 0.5 * (r[1:] + r[:-1])
+    angle = np.degrees(np.arctan(np.diff(h) / np.diff(r)))
+    lower, upper = theory.stability_band((mid * w2g)[:, None], np.asarray(phases)[None, :], alpha, theta, beta)
+    return np.minimum(angle - lower.max(axis=1), upper.min(axis=1) - angle)
+
+
+def band_slack(experiment=None, rpm_from=OMEGA_LOW, rpm_to=OMEGA_HIGH, alpha=45.0):
+    """The mechanism of an ω change on the diameter: how far the solid region outside the old border sits inside
+    the band (:func:`slope_slack` against θ_start's band, at the phases the automaton steps through), before the
+    change, at the change (the same surface under the new ω) and once the new rate is steady.
+
+    The solid region is the bonds beyond the old border on both sides, out to Figure 5's interior
+    (``fig5.INTERIOR`` of the radius: the grains piled on the wall left out). Returns, for each moment, the least
+    and the median slack (degrees) and the share of those bonds that break their band by more than ``1e-9``°
+    (rounding).
+    """
+    from .figures.fig5 import INTERIOR
+
+    experiment = experiment or ExperimentParams()
+    first = run(experiment, protocols.tilt_then_spin(alpha, rpm_from))
+    changed = run(experiment, protocols.omega_steps([rpm_from, rpm_to], alpha))
+    r, phases, old = first.r.values, first.phase.values, border_cm(first)
+    start, _ = experiment.angles
+    w2g = {rpm: omega_squared_over_g(rpm, experiment.g) for rpm in (rpm_from, rpm_to)}
+    moments = {
+        "before": (first.h.values[-1], rpm_from),
+        "at_change": (first.h.values[-1], rpm_to),
+        "after": (changed.h.values[-1], rpm_to),
+    }
+    mid = np.abs(0.5 * (r[1:] + r[:-1])) * 100.0
+    solid = (mid > old) & (mid <= INTERIOR * experiment.radius_cm)
+    out = {"rpm_from": rpm_from, "rpm_to": rpm_to, "alpha": alpha, "theta": start, "old_border_cm": old}
+    for moment, (h, rpm) in moments.items():
+        slack = slope_slack(r, h, w2g[rpm], alpha, start, phases, experiment.beta)[solid]
+        out[moment] = {
+            "least_deg": float(slack.min()),
+            "median_deg": float(np.median(slack)),
+            "breaking_share": float(np.mean(slack < -1e-9)),
+        }
+    return out
 
 
 def path_independence(experiment=None, rpm_final=OMEGA_FINAL, alpha=45.0, seed=0):
