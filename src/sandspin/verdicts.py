@@ -2,8 +2,10 @@
 
 Each :class:`Claim` quotes the paper and holds its value, the source of the tolerance its rule allows, and a
 judge that reads a reproduction's numbers (``summary.json`` and ``claims.json`` of ``sandspin reproduce``, as
-:class:`Numbers`) and returns what we measured, a verdict and why. :func:`rows` gives the table that both the
-report page (:mod:`sandspin.report`) and docs/reproduction.md are written from, so that the two cannot disagree.
+:class:`Numbers`) and returns what we measured, a verdict and why. Two models judge: the paper's automaton along a
+diameter and the whole surface, each with its own numbers and the same judge (``Claim.models``; a claim of the
+beaker is run on both, :meth:`Numbers.on_surface`). :func:`rows` gives the table that both the report page
+(:mod:`sandspin.report`) and docs/reproduction.md are written from, so that the two cannot disagree.
 
 A verdict is ``"agrees"`` (the measured value meets the paper's, by the rule the row states), ``"finding"`` (the
 model disagrees with the paper: written down with the numbers, not tuned away), ``"by construction"`` (it holds
@@ -306,8 +308,8 @@ def _fate(c, what):
     """The old kink's fate in words: kept, gone, or where this grid cannot tell (``old_kink_survives`` None)."""
     if _survives(c) is None:
         lo, hi = c["frozen_range_cm"]
-        where = f"{lo:.2f}–{hi:.2f} cm" if lo is not None and lo <= hi else "nowhere"
-        return f"the old {what} lies where this grid cannot place a frozen kink (only at {where})"
+        where = f"only at {lo:.2f}–{hi:.2f} cm" if lo is not None and lo <= hi else "nowhere"
+        return f"the old {what} lies where this grid cannot place a frozen kink (it can place one {where})"
     return "the old kink survives" if _survives(c) else f"nothing within 2Δr of the old {what}"
 
 
