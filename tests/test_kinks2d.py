@@ -145,3 +145,13 @@ def test_the_whole_surface_reports_the_frozen_circles_of_its_last_surface():
     border, frozen = model.kinks_at_end(window)
     assert (border.kind, border.side, frozen.kind, frozen.side) == ("border", 0, "frozen", 0)
     assert border.radius == pytest.approx(0.5, abs=DX) and frozen.radius == pytest.approx(1.2, abs=DX)
+
+
+def test_a_break_that_runs_on_from_the_borders_own_slope_change_is_no_circle():
+    # a steepening that begins inside the excluded sites beyond the border: the run is cut off at its inner end
+    x, y, X, Y = _grid()
+    mask = np.hypot(X, Y) <= 1.98
+    h = _revolved(lambda r: 0.2 * r + 0.8 * np.maximum(r - 1.0, 0.0), x, y, mask)
+    start = kinks.solid_start(0.4, DX, kinks.ANGLE_REACH) * DX  # 0.95: the break's run spans it
+    assert start == pytest.approx(0.95) and frozen_circles(h, mask, x, y, border=0.4) == []
+    assert [round(c.radius, 2) for c in frozen_circles(h, mask, x, y, border=0.2)] == [1.0]

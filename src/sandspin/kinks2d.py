@@ -217,16 +217,23 @@ def frozen_circles(
 
 
 def _closed_breaks(r, profile, threshold, start, reach):
-    """The breaks of one ray's ``profile`` (:func:`~sandspin.kinks.angle_breaks`) whose run of strong jumps ends
-    before the wall: a run cut off by the wall's unmeasured sites has no place (it would pile up at the last one)."""
+    """The breaks of one ray's ``profile`` (:func:`~sandspin.kinks.angle_breaks`) whose run of strong jumps is
+    closed at both ends: it ends before the wall's unmeasured sites and begins beyond ``start``. A run cut off at
+    either end has no place: it would pile up at the wall's last measured site, or at ``start`` where the live
+    border's own change of slope runs on."""
     if np.isfinite(profile).sum() <= 2 * reach:
         return []
     jump = angle_jumps(r, profile, reach)[1]
+    strong = np.abs(jump) > threshold  # nan (unmeasured) is not strong
     closed = []
     for site, size in angle_breaks(jump, threshold, start, reach):
-        beyond = jump[site:]
-        weak = np.nonzero(~(np.abs(beyond) > threshold))[0]  # the first weak or unmeasured site after it
-        if weak.size and np.isfinite(beyond[weak[0]]):
+        weak_after = np.nonzero(~strong[site:])[0]
+        ends_before_wall = weak_after.size and np.isfinite(jump[site + weak_after[0]])
+        first = site
+        while first > start and strong[first - 1] and np.sign(jump[first - 1]) == np.sign(size):
+            first -= 1
+        begins_beyond_start = first > start or not (strong[start - 1] and np.sign(jump[start - 1]) == np.sign(size))
+        if ends_before_wall and begins_beyond_start:
             closed.append((site, size))
     return closed
 
