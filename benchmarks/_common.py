@@ -57,3 +57,15 @@ def table_asked(path, table):
     with open(path) as f:
         print(table(json.load(f)))
     return True
+
+
+def study(path, measure, table, section, doc="performance.md"):
+    """A study's main: with ``--table``, print ``table`` of the JSON kept at ``path``; else ``measure()``, keep its
+    JSON at ``path``, write its table into ``docs/<doc>``'s ``section`` and print it."""
+    if table_asked(path, table):
+        return
+    data = measure()
+    save_json(path, data)
+    text = table(data)
+    write_section(section, text, doc=doc)
+    print(text)

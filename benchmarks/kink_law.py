@@ -14,7 +14,7 @@ import sys
 import time
 
 import numpy as np
-from _common import ROOT, machine, save_json, table_asked, write_section
+from _common import ROOT, machine, study
 
 from sandspin import run, theory
 from sandspin.params import RunParams
@@ -77,13 +77,7 @@ def table(data):
 
 
 def main():
-    if table_asked(DATA, table):
-        return
-    data = measure()
-    save_json(DATA, data)
-    text = table(data)
-    write_section("kink-law", text)
-    print(text)
+    study(DATA, measure, table, "kink-law")
 
 
 if __name__ == "__main__":

@@ -14,7 +14,7 @@ table from the JSON alone.
 import os
 import time
 
-from _common import ROOT, machine, save_json, table_asked, write_section
+from _common import ROOT, machine, study
 
 from sandspin import measurements
 from sandspin.params import ExperimentParams
@@ -79,13 +79,7 @@ def table(data):
 
 
 def main():
-    if table_asked(DATA, table):
-        return
-    data = measure()
-    save_json(DATA, data)
-    text = table(data)
-    write_section("omega-steps", text, doc="model.md")
-    print(text)
+    study(DATA, measure, table, "omega-steps", doc="model.md")
 
 
 if __name__ == "__main__":

@@ -16,7 +16,7 @@ import os
 import sys
 import time
 
-from _common import ROOT, machine, save_json, table_asked, write_section
+from _common import ROOT, machine, study
 
 from sandspin import claims, figures, measurements, theory, verdicts
 from sandspin.materials import MATERIALS, Material
@@ -214,19 +214,17 @@ def table(data):
     return "\n".join(lines)
 
 
-def main():
-    if table_asked(DATA, table):
-        return
+def measure():
     start = time.perf_counter()
     pairs = []
     for label, a, b in PAIRS:
         pairs.append(measure_pair(label, a, b))
         print(f"{label}: {pairs[-1]['wall_s']}", file=sys.stderr)
-    data = {"machine": machine(), "wall_s": time.perf_counter() - start, "pairs": pairs}
-    save_json(DATA, data)
-    text = table(data)
-    write_section("two-angle-claims", text, doc="model.md")
-    print(text)
+    return {"machine": machine(), "wall_s": time.perf_counter() - start, "pairs": pairs}
+
+
+def main():
+    study(DATA, measure, table, "two-angle-claims", doc="model.md")
 
 
 if __name__ == "__main__":
