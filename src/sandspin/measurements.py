@@ -83,16 +83,16 @@ def omega_change(experiment=None, rpm_from=OMEGA_LOW, rpm_to=OMEGA_HIGH, alpha=4
     ds = run(experiment, protocols.omega_steps([rpm_from, rpm_to], alpha))
     before, after = kink_list(ds, 1), kink_list(ds, 2)
     old = single_rate(experiment, alpha, rpm_from)
-    new = single_rate(experiment, alpha, rpm_to)
+    border = border_cm(ds, 2)
     return {
         "rpm_from": rpm_from,
         "rpm_to": rpm_to,
         "alpha": alpha,
-        "single_rate_border_cm": {"from": old, "to": new},
+        "single_rate_border_cm": {"from": old, "to": single_rate(experiment, alpha, rpm_to)},
         "kinks_before": before,
         "kinks_after": after,
-        "new_border_cm": border_cm(ds, 2),
-    } | old_kink(experiment, after, old, border_cm(ds, 2))
+        "new_border_cm": border,
+    } | old_kink(experiment, after, old, border)
 
 
 def slope_slack(r, h, w2g, alpha, theta, phases, beta="radial"):
@@ -181,7 +181,7 @@ def alpha_jump(experiment=None, alpha_from=40.0, alpha_to=65.0, rpm=230.0):
     whether a kink stays at the old border (:func:`old_kink`)."""
     experiment = experiment or ExperimentParams()
     ds = run(experiment, protocols.alpha_jump(alpha_from, alpha_to, rpm))
-    before, after = border_cm(ds, 1), kink_list(ds, 2)
+    before, after, border = border_cm(ds, 1), kink_list(ds, 2), border_cm(ds, 2)
     return {
         "alpha_from": alpha_from,
         "alpha_to": alpha_to,
@@ -189,9 +189,9 @@ def alpha_jump(experiment=None, alpha_from=40.0, alpha_to=65.0, rpm=230.0):
         "kinks_before": kink_list(ds, 1),
         "kinks_after": after,
         "border_before_cm": before,
-        "border_after_cm": border_cm(ds, 2),
+        "border_after_cm": border,
         "single_tilt_border_cm": single_rate(experiment, alpha_to, rpm),
-    } | old_kink(experiment, after, before, border_cm(ds, 2))
+    } | old_kink(experiment, after, before, border)
 
 
 def materials_ratio(experiment=None, alpha=45.0, rpm=230.0, material="silica-gel", reference="sand", theta_shift=0.0):

@@ -42,21 +42,17 @@ PAPER_RADIUS_ERROR_CM = 0.1
 
 
 class Numbers(NamedTuple):
-    """A reproduction's numbers: ``summary`` (``summary.json``) and ``claims`` (``claims.json``).
-
-    ``model`` says whose claims ``claims`` holds: the diameter's (the paper's automaton, as ``claims.json`` has
-    them at its top) or the whole surface's (:meth:`on_surface`).
-    """
+    """A reproduction's numbers: ``summary`` (``summary.json``) and ``claims`` (``claims.json``): the diameter's
+    claims, as ``claims.json`` has them at its top, or the whole surface's (:meth:`on_surface`)."""
 
     summary: dict
     claims: dict
-    model: str = "diameter"
 
     def on_surface(self):
         """The numbers the whole surface measured in the paper's beaker (``claims.json``'s ``"surface"``, and
         its ``"surface_theta_f_range"`` as the θ_f shifts), for the claims both models judge."""
         claims = ChainMap({"theta_f_range": self.claims["surface_theta_f_range"]}, self.claims["surface"])
-        return Numbers(self.summary, claims, "surface")
+        return Numbers(self.summary, claims)
 
     def figure(self, name):
         """The numbers of figure ``name`` (``"figure3"``, …)."""
@@ -80,7 +76,7 @@ class Numbers(NamedTuple):
         return list(self.claims["theta_f_range"])
 
     def shifted(self, key):
-        """The numbers at θ_f shifted by ``key`` (one of :meth:`shifts`), of this :attr:`model`.
+        """The numbers at θ_f shifted by ``key`` (one of :meth:`shifts`), of the same model.
 
         The beaker's claims are replaced by those measured at that θ_f, and the dimensionless model's θ_f with
         them; for the diameter Figures 3 and 5 and the low tilt too. The runs of the whole surface in
@@ -100,7 +96,7 @@ class Numbers(NamedTuple):
             self.summary,
         )
         low_tilt = {"low_tilt": at["low_tilt"]} if "low_tilt" in at else {}
-        return Numbers(summary, ChainMap(low_tilt, at["claims"]), self.model)
+        return Numbers(summary, ChainMap(low_tilt, at["claims"]))
 
 
 class Judged(NamedTuple):
