@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 #: ``units`` of a length: metres in a physical run, ``g/omega^2`` in a dimensionless one.
 LENGTH = "length"
+#: ``units`` of an area (a length times a length: sand carried, a height times a distance).
+AREA = "area"
 #: A dimension that stands for the model's space (``R`` or ``r`` along the diameter); ``y, x`` are written out.
 SPACE = "space"
 
@@ -37,7 +39,7 @@ class Output:
     long_name : str
         Its ``long_name`` attribute.
     units : str or None
-        Its ``units`` attribute (:data:`LENGTH`: the run's length unit); ``None``: none.
+        Its ``units`` attribute (:data:`LENGTH`: the run's length unit, :data:`AREA` its square); ``None``: none.
     summary : bool
         Carried by :func:`sandspin.simulate.summary` (``sandspin run --json``) as a number; a length in
         metres as ``<name>_cm``, in cm.
@@ -60,12 +62,22 @@ class Output:
 
     def attrs(self, physical):
         """The variable's attributes in a run that is ``physical`` or not."""
-        units = ("m" if physical else "g/omega^2") if self.units == LENGTH else self.units
+        units = unit(self.units, physical)
         return {"long_name": self.long_name} | ({} if units is None else {"units": units})
 
     def in_run(self, physical):
         """Whether a run that is ``physical`` or not has this variable."""
         return self.physical is None or self.physical == physical
+
+
+def unit(units, physical):
+    """The ``units`` attribute that :data:`LENGTH` or :data:`AREA` stands for in a run that is ``physical`` or
+    not; any other ``units`` as it is.
+
+    >>> unit(AREA, physical=False), unit("rad", physical=True)
+    ('(g/omega^2)2', 'rad')
+    """
+    return {LENGTH: "m" if physical else "g/omega^2", AREA: "m2" if physical else "(g/omega^2)2"}.get(units, units)
 
 
 def variables(outputs, values, physical, space=(), **run):

@@ -109,6 +109,57 @@ def test_a_step_meets_the_karush_kuhn_tucker_conditions():
     assert np.abs(step - bound)[held].max() <= 1e-12
 
 
+def _first_moment(dh, grid):
+    """``Σ Δh (x, y)`` over the container: the centre of mass moved, times the mass (per unit cell area)."""
+    x, y = np.meshgrid(grid.x, grid.y)
+    inside = grid.mask
+    return np.array([(dh * x)[inside].sum(), (dh * y)[inside].sum()])
+
+
+@pytest.mark.parametrize("angles", [{}, {"theta_start": 38.0, "theta_stop": 32.0}])
+def test_the_sand_carried_moves_the_centre_of_mass_as_far_as_the_surface_does(angles):
+    """The flux, added up over many steps, carries the first moment of the height change to rounding: each
+    step's multipliers are those of its own move (with two angles a step in which nothing topples moves no
+    grain, however its forest was left)."""
+    p, grid, h = _disk(60.0, dR=0.1, radius=2.0, **angles)
+    state = projection.SweepState.of(p, grid)
+    phases, alphas = _steps(60.0, 400)
+    projection.advance(h, p, grid, phases[:200], alphas[:200], state=state)
+    h0 = h.copy()
+    stats = projection.advance(h, p, grid, phases[200:], alphas[200:], state=state)
+    moment = _first_moment(h - h0, grid)
+    carried = stats.flux[:, grid.mask].sum(axis=1)
+    assert np.abs(moment).max() > 1e-2  # the avalanches carry sand a long way
+    assert np.abs(carried - moment).max() <= 1e-10 * np.abs(moment).max()
+    assert (stats.flux[:, ~grid.mask] == 0).all()
+
+
+def test_one_steps_flux_is_that_of_the_qp_solvers_multipliers():
+    """Bond by bond, against Clarabel's dual solution: the grains moved across each bond held at its upper bound
+    go from its far cell to its near one, those at its lower bound the other way."""
+    p, grid, h = _disk(45.0)
+    state = projection.SweepState.of(p, grid)
+    phases, alphas = _steps(45.0, 21)
+    projection.advance(h, p, grid, phases[:20], alphas[:20], state=state)
+    before = h.copy()
+    stats = projection.advance(h, p, grid, phases[20:], alphas[20:], state=state)
+    bonds = ref.bands(grid, 8, phases[20], alphas[20], math.radians(34))
+    after, lam = ref.project_by_qp(before, grid.mask, bonds, multipliers=True)
+    flat = after.reshape(-1)
+    near, far = np.array([b[0] for b in bonds]), np.array([b[1] for b in bonds])
+    upper = np.abs(flat[far] - flat[near] - np.array([b[3] for b in bonds])) < 1e-6
+    signed = 0.5 * np.where(upper, lam, -lam)  # the QP's objective is Σ (h - h0)², twice the kernel's
+    nx = grid.mask.shape[1]
+    dj, di = np.divmod(near - far + nx + 1, nx)  # far cell to near cell, in cells: (di, dj) in -1..1, plus 1
+    step = np.stack([di - 1, dj - 1], axis=1) * grid.spacing
+    want = np.zeros((2, h.size))
+    for k in range(2):
+        np.add.at(want[k], near, 0.5 * signed * step[:, k])
+        np.add.at(want[k], far, 0.5 * signed * step[:, k])
+    assert np.abs(signed).max() > 1e-4  # the step moves sand
+    assert np.abs(stats.flux.reshape(2, -1) - want).max() <= 1e-6  # Clarabel solves to about 1e-8
+
+
 def test_a_restored_forest_is_indexed_as_the_steps_left_it():
     """A checkpoint keeps the forest's state alone; its indexes rebuilt from it are those the steps kept (the
     list of held bonds up to order), and the run goes on to the same surface to the bit."""

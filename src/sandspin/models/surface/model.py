@@ -25,7 +25,7 @@ import numpy as np
 from ... import kinks, kinks2d
 from ...budget import SURFACE_CELL
 from ..base import end_record
-from ..outputs import LENGTH, Output, json_number, kink_size_text, variables
+from ..outputs import AREA, LENGTH, Output, json_number, kink_size_text, variables
 from .grid import Grid, initial_surface
 from .rules import rule_named
 
@@ -39,7 +39,9 @@ class SurfaceWindow:
     ``phase``, ``alpha`` and ``rpm``, the last of them the current surface;
     ``regions`` the fluid-like region around the axis of each of the last
     ``depth`` full rotations of the current segment; ``rounds`` the most
-    relaxation rounds one step of the last rotation took.
+    relaxation rounds one step of the last rotation took; ``flux`` the sand
+    carried over the same steps as the extremes (``StepStats.flux``), or
+    ``None`` when the rule does not say.
     """
 
     size: int
@@ -52,6 +54,7 @@ class SurfaceWindow:
     rpm: np.ndarray = None
     rounds: int = 0
     regions: deque = field(default_factory=deque)
+    flux: np.ndarray | None = None
 
     def __post_init__(self):
         self.regions = deque(self.regions, maxlen=self.depth)
@@ -61,11 +64,14 @@ class SurfaceWindow:
         stats, kept = observed
         if self.h_min is None or phase.shape[0] >= self.size:
             self.h_min, self.h_max = stats.h_min, stats.h_max
+            self.flux = stats.flux
             self.frames = stats.frames
             self.phase, self.alpha, self.rpm = phase[kept], alpha[kept], rpm[kept]
         else:  # a shorter batch: the extremes grow, the newest surface replaces the last frame
             self.h_min = np.minimum(self.h_min, stats.h_min)
             self.h_max = np.maximum(self.h_max, stats.h_max)
+            if self.flux is not None and stats.flux is not None:
+                self.flux = self.flux + stats.flux
             self.frames = np.concatenate([self.frames[:-1], stats.frames[-1:]])
             for name, new in (("phase", phase), ("alpha", alpha), ("rpm", rpm)):
                 setattr(self, name, np.concatenate([getattr(self, name)[:-1], new[-1:]]))
@@ -79,6 +85,8 @@ class SurfaceWindow:
         out = {k: getattr(self, k) for k in ("h_min", "h_max", "frames", "phase", "alpha", "rpm")}
         out["rounds"] = np.array(self.rounds)
         out["regions"] = np.array(list(self.regions), dtype=bool).reshape(-1, *self.h_min.shape)
+        if self.flux is not None:
+            out["flux"] = self.flux
         return out
 
     @property
@@ -105,6 +113,14 @@ OUTPUTS = (
         "R_k_single", ("rotation",), "radius r omega^2/g of the circle of each rotation's fluid-like region alone", "1"
     ),
     Output("rounds_max", ("rotation",), "most relaxation rounds of one step"),
+    Output(
+        "flux_x",
+        ("y", "x"),
+        "sand carried along x over the last rotation, in the bucket's frame (height times distance; nan: the rule "
+        "does not know which grains it moved)",
+        AREA,
+    ),
+    Output("flux_y", ("y", "x"), "sand carried along y over the last rotation, in the bucket's frame", AREA),
     Output("h_end", ("segment", "y", "x"), "surface at the end of each segment", LENGTH),
     Output("fluid_end", ("segment", "y", "x"), "the kink's fluid-like region at the end of each segment"),
     Output("r_k", (), "r k (kink radius)", "m", physical=True),
@@ -173,6 +189,7 @@ class RasterModel:
             *(arrays[k] for k in names),
             rounds=int(arrays["rounds"]),
             regions=deque(arrays["regions"], maxlen=self.params.kink_rotations),
+            flux=arrays.get("flux"),
         )
 
     def kernel_arrays(self):
@@ -262,6 +279,7 @@ class RasterModel:
         masked = lambda a: np.where(outside, np.nan, a)  # noqa: E731
         window = len(last.regions)
         extra = trace.history_extra
+        flux = np.full((2, *g.mask.shape), np.nan) if last.flux is None else last.flux
         values = {
             "h": masked(last.frames),
             "h_initial": masked(trace.h_initial),
@@ -279,6 +297,8 @@ class RasterModel:
             "residual_history": np.array([e["residual"] for e in extra]),
             "R_k_single": np.array([e["radius_single"] for e in extra]) * np.asarray(trace.history_to_R),
             "rounds_max": np.array([e["rounds_max"] for e in extra], dtype=np.int64),
+            "flux_x": masked(flux[0]),
+            "flux_y": masked(flux[1]),
             "h_end": np.stack([masked(e["h_last"]) for e in trace.ends]),
             "fluid_end": np.stack([e["persistent"] for e in trace.ends]),
         }

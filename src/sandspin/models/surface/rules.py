@@ -111,12 +111,15 @@ def option_fields():
 
 @dataclass
 class StepStats:
-    """What a rule's ``advance`` saw: per-cell extremes, saved frames, relaxation rounds per step."""
+    """What a rule's ``advance`` saw: per-cell extremes, saved frames, relaxation rounds per step, and, from a
+    rule that knows which grains it moved, ``flux``: the sand the steps carried, ``(q_x, q_y)`` at each cell
+    (shape ``(2, ny, nx)``, a length squared: height times distance, added up over the steps), or ``None``."""
 
     h_min: np.ndarray
     h_max: np.ndarray
     frames: np.ndarray
     rounds: np.ndarray
+    flux: np.ndarray | None = None
 
     def record(self, frame_steps):
         """The :class:`StepRecord` a rule's kernel writes these into (flat views, no copies)."""

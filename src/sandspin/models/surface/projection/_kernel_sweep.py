@@ -158,12 +158,16 @@ class Dual(NamedTuple):
         The projection's scratch.
     marked : ndarray of int64
         Room for the cells a move changed.
+    flux : ndarray of float, one per slot
+        The grains moved across each bond (from its far cell to its near one) by the steps of one
+        :func:`advance`, added up: each step's multipliers, ``forest.lam``. Zeroed by the caller.
     """
 
     forest: tuple
     graph: tuple
     work: tuple
     marked: np.ndarray
+    flux: np.ndarray
 
 
 @overload(line_band)
@@ -362,7 +366,10 @@ def _project_two(h, rule, work, dual):
             lo[s], hi[s] = lo_r[s], hi_r[s]
             n += 1
     if n == 0:
-        return 1  # nothing topples: every bond stays where it is
+        # Nothing topples: every bond stays where it is, and no grain moves across a held one.
+        for k in range(forest.count[0]):
+            forest.lam[forest.members[k]] = 0.0
+        return 1
     total = project(h, lo, hi, tol, forest, graph, dual.work, dual.marked, rule.max_rounds)
     seeds = np.empty(graph.bonds.shape[0], np.int64)
     while total >= 0:
@@ -418,7 +425,8 @@ def advance(h, lines, steps, rule, work, dual, record):
     computes the bands and then projects ``h`` exactly (``rule.exact``, ``_kernel_dual.project``, the forest
     carried on from step to step) or relaxes it by the paper's rule along the lines. ``record.h_min`` and
     ``record.h_max`` are updated in place, ``record.frames[f]`` receives the surface after step
-    ``record.frame_steps[f]`` and ``record.rounds`` the rounds (projection) or sweeps (lines) of every step.
+    ``record.frame_steps[f]`` and ``record.rounds`` the rounds (projection) or sweeps (lines) of every step;
+    the projection adds each step's multipliers (the grains it moved across each bond) to ``dual.flux``.
     Returns 0, or -1 as soon as a step did not converge.
     """
     phases, alphas, w2gs = steps.phases, steps.alphas, steps.w2gs
@@ -446,6 +454,11 @@ def advance(h, lines, steps, rule, work, dual, record):
         rounds[k] = n
         if n < 0:
             return -1
+        if rule.exact:
+            forest = dual.forest
+            for q in range(forest.count[0]):
+                s = forest.members[q]
+                dual.flux[s] += forest.lam[s]
         for c in graph.cells:  # cells outside the container never move
             h_min[c] = min(h_min[c], h[c])
             h_max[c] = max(h_max[c], h[c])

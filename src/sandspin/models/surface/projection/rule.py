@@ -26,6 +26,7 @@ True
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -157,6 +158,32 @@ class SweepState:
             getattr(self.forest, k.removeprefix("forest_"))[...] = v
         _kernel_dual.index_forest(self.forest, self.graph)
 
+    @cached_property
+    def _transport(self):
+        """``(near, far, vector)`` of every bond: its cells, and the way a unit of sand moved across it from its
+        far cell to its near one goes, ``-L e`` (its length times its direction, reversed)."""
+        lines, g = self.lines, self.graph
+        family = np.repeat(np.repeat(np.arange(lines.e.shape[0]), np.diff(lines.family_ptr)), np.diff(lines.line_ptr))
+        vector = -(lines.e * lines.length[:, None])[family[g.bonds]]
+        return g.near[g.bonds], g.far[g.bonds], vector
+
+    def cell_flux(self, bond_flux):
+        """The sand carried across the surface at each cell, ``(q_x, q_y)`` of shape ``(2, ny, nx)``, from the
+        grains moved across each bond (``bond_flux``, one per slot, from its far cell to its near one).
+
+        A bond that moves ``λ`` (a height over one cell) along ``-L e`` carries ``λ L`` of transport per unit
+        area, a length squared: half is given to each of its cells. Summed over the cells it is the first moment
+        of the height change, ``Σ (h - h0) r``, the centre of mass moved times the mass.
+        """
+        near, far, vector = self._transport
+        n_cells = self.lines.n_cells
+        half = 0.5 * bond_flux[self.graph.bonds]
+        out = np.empty((2, n_cells))
+        for k in range(2):
+            w = half * vector[:, k]
+            out[k] = np.bincount(near, w, n_cells) + np.bincount(far, w, n_cells)
+        return out.reshape(2, *self.grid.mask.shape)
+
     def check(self, params, grid):
         """Raise ``ValueError`` unless this state was made for ``grid`` and the rule of ``params``."""
         if not self.grid.same_as(grid):
@@ -172,7 +199,8 @@ def advance(h, params, grid, phases, alphas, w2g=1.0, frame_steps=(), state=None
     (increasing step indices) selects the surfaces to keep; ``state`` (:class:`SweepState`) is carried on from
     an earlier call, ``None`` makes a fresh one. Returns the :class:`~sandspin.models.surface.rules.StepStats` of
     these steps (every rule's ``advance`` takes and gives these, :mod:`sandspin.models.surface.rules`); its
-    ``rounds`` are the rounds of each step.
+    ``rounds`` are the rounds of each step, and with the exact line map its ``flux`` is the sand the steps
+    carried (:meth:`SweepState.cell_flux` of the multipliers, added up over the steps).
 
     Raises
     ------
@@ -187,6 +215,7 @@ def advance(h, params, grid, phases, alphas, w2g=1.0, frame_steps=(), state=None
     """
     phases, alphas, w2gs, frame_steps, stats = step_arguments(h, grid, phases, alphas, w2g, frame_steps)
     state = state_for(SweepState, state, params, grid)
+    bond_flux = np.zeros(state.lines.cells.shape[0])
     status = _kernel_sweep.advance(
         h.reshape(-1),
         state.lines,
@@ -198,6 +227,7 @@ def advance(h, params, grid, phases, alphas, w2g=1.0, frame_steps=(), state=None
             graph=state.graph,
             work=state.dual_work,
             marked=np.empty(4 * state.lines.n_cells, dtype=np.int64),  # cells a move changed
+            flux=bond_flux,
         ),
         stats.record(frame_steps),
     )
@@ -206,6 +236,8 @@ def advance(h, params, grid, phases, alphas, w2g=1.0, frame_steps=(), state=None
             f"projection did not converge (max_rounds = {params.max_rounds} rounds of one step; with the paper's "
             f"line map, max_sweeps = {params.max_sweeps} sweeps along one line)"
         )
+    if state.rule.exact:  # the paper's line map moves sand along lines by its own rule: no multipliers
+        stats.flux = state.cell_flux(bond_flux)
     return stats
 
 
