@@ -198,6 +198,16 @@ def drive(params, schedule, progress=False, checkpoint=None, every=10, stop_afte
     return state
 
 
+def steps_after(params, schedule, state, n):
+    """``(phases, alphas, w2gs)`` of ``n`` more steps after a finished drive's ``state``, at its last tilt and rate:
+    the phases go on from its last step, the tilts in radians, ``ω²/g`` in the run's unit."""
+    dphi = 2.0 * math.pi / params.steps_per_rotation
+    phases = math.radians(params.phase0_deg) + dphi * np.arange(state.step, state.step + n)
+    w2g, _ = _w2g(params, schedule)
+    rate = w2g(np.full(n, state.seg_rpm if schedule.physical else 1.0))
+    return phases, np.full(n, math.radians(state.seg_alpha)), rate
+
+
 def _progress(total, initial, enabled):
     from tqdm.auto import tqdm
 
