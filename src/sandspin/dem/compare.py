@@ -366,7 +366,7 @@ def _paths(snapshots, result, folder):
     kink (:mod:`sandspin.dem.paths`), after writing their figure ``dem_paths`` and its data; None for each when the
     run has not one whole rotation of snapshots."""
     from ..figures import write_figure
-    from ..figures.dem import plot_dem_paths
+    from ..figures.paths import plot_paths
 
     keys = ("paths_last_rotation", "circulation_cm2_s", "swirl_rate_inside_rad_s", "swirl_rate_outside_rad_s")
     if snapshots.sizes["snapshot"] < int(snapshots.attrs["snapshots_per_rotation"]) + 1:
@@ -379,7 +379,7 @@ def _paths(snapshots, result, folder):
     found = {band: {k: json_number(v) for k, v in values.items()} for band, values in paths.summary(path_ds).items()}
     table = pd.DataFrame([{"band": band, **values} for band, values in found.items()])
     radius_cm = float(snapshots.attrs["radius_cm"])
-    write_figure(plot_dem_paths(path_ds, ring_r, gamma, radius_cm), path_ds, folder, "dem_paths", table)
+    write_figure(plot_paths(path_ds, ring_r, gamma, radius_cm / 100), path_ds, folder, "dem_paths", table)
     inside, outside = paths.swirl_rates(ring_r, gamma, float(result.r_k))
     circulation = [json_number(round(1e4 * v, 5)) for v in gamma.tolist()]
     return dict(zip(keys, (found, circulation, json_number(inside), json_number(outside)), strict=True))
