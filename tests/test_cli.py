@@ -86,6 +86,10 @@ def test_run_without_kink_reports_zero():
         (["hysteresis", "--protocol", "alpha-jump", "--rpm-from", "90", "--out", "figs"], "rpm_from is not allowed"),
         (["hysteresis", "--protocol", "omega-up", "--rpm-to", "-1", "--out", "figs"], "rpm_to = -1.0 is out of range"),
         (["figure", "2", "--out", "figs", "--dR", "0.1"], "--dR is not allowed here"),
+        (["paths", "--out", "figs", "--layer-mm", "0"], "layer_mm = 0.0 is out of range: allowed 0 < layer_mm"),
+        (["paths", "--out", "figs", "--follow", "0"], "follow = 0 is out of range"),
+        (["paths", "--out", "figs", "--alpha", "95"], "alpha = 95.0 is out of range"),
+        (["paths", "--out", "figs", "--rule", "bond-clip"], "the tracers need the whole surface's projection rule"),
     ],
 )
 def test_bad_input_exit_2_no_traceback_no_file(tmp_path, args, needle):
@@ -179,6 +183,17 @@ def test_hysteresis_writes_figure_and_reports_kinks_per_segment(tmp_path, protoc
     assert data["segments"][-1]["kinks"] and all(s["steady"] for s in data["segments"])
     for ext in ("png", "pdf", "nc", "csv"):
         assert (tmp_path / f"hysteresis_{protocol}.{ext}").stat().st_size > 0
+
+
+@pytest.mark.slow
+def test_paths_writes_the_tracers_figure_and_their_numbers(tmp_path):
+    out = sandspin("paths", "--out", str(tmp_path), "--dr-mm", "3.5", "--dphi-deg", "12", "--layer-mm", "1", "--json")
+    assert out.returncode == 0, out.stderr
+    n = json.loads(out.stdout)["numbers"]
+    assert (n["alpha"], n["rpm"], n["layer_mm"], n["dr_cm"]) == (45.0, 230.0, 1.0, pytest.approx(0.35))
+    assert set(n["bands"]) == {"inside", "just inside", "outside"} and n["bands"]["inside"]["grains"] > 0
+    for ext in ("png", "pdf", "nc", "csv"):
+        assert (tmp_path / f"surface_paths.{ext}").stat().st_size > 0
 
 
 @pytest.mark.slow

@@ -32,6 +32,7 @@ def _stub(*args, **kwargs):
 @pytest.fixture
 def stubbed(monkeypatch):
     monkeypatch.setattr("sandspin.simulate.drive", _stub)
+    monkeypatch.setattr("sandspin.drive.drive", _stub)  # the tracers' drive (sandspin paths)
     monkeypatch.setattr("sandspin.sweeps._client", _stub)
     monkeypatch.setattr("sandspin.dem.bucket.run_script", _stub)
     monkeypatch.setattr("sandspin.dem.repose.run_script", _stub)
@@ -82,7 +83,7 @@ def _call(argv):
 def test_the_fuzzed_commands_are_every_subcommand():
     assert set(COMMANDS) >= {
         "critical-radius", "run", "run2d", "figure", "hysteresis", "sweep", "dem run", "dem repose",
-        "materials", "reproduce",
+        "materials", "reproduce", "paths",
     }  # fmt: skip
 
 

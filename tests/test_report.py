@@ -129,6 +129,37 @@ def test_a_verdict_follows_its_rule(folder, excess, verdict):
     assert row.diameter.verdict == verdict and "1.2 ± " in row.diameter.why and row.surface is None
 
 
+@pytest.mark.parametrize(
+    "change, verdict",
+    [
+        ({}, None),
+        ({"contrast": 10.5, "share": 0.51}, "agrees"),
+        ({"contrast": 9.5, "share": 0.9}, "finding"),
+        ({"contrast": 100.0, "share": 0.5}, "finding"),
+    ],
+)
+def test_the_whirlpool_is_judged_on_the_tracers_swirl_and_how_many_move(folder, change, verdict):
+    """Claim 20: the rms swirl inside over ten times that outside, and over half the tracers inside moving."""
+    numbers = load(folder)
+    s = numbers.figure("surface_paths")
+    if change:
+        s["swirl_rms_rad_s"] = {"inside": change["contrast"] * 0.01, "outside": 0.01}
+        s["bands"]["inside"] |= {"grains": 10, "moving_share": change["share"]}
+    row = next(r for r in verdicts.rows(numbers) if r.number == 20)
+    assert row.diameter is None and row.surface.verdict in ({"agrees", "finding"} if verdict is None else {verdict})
+    assert "rms inside the kink" in row.surface.ours and "1/layer" in row.surface.why
+
+
+@pytest.mark.parametrize("drift, verdict", [(0.99, "agrees"), (1.01, "finding")])
+def test_the_paths_just_inside_the_kink_are_judged_on_their_drift(folder, drift, verdict):
+    """Claim 29: a median azimuthal drift under one grid cell a rotation, for the tracers just inside the kink."""
+    numbers = load(folder)
+    s = numbers.figure("surface_paths")
+    s["bands"]["just inside"] |= {"grains": 5, "drift_d_per_rotation": drift, "radial_span_d": 0.5}
+    row = next(r for r in verdicts.rows(numbers) if r.number == 29)
+    assert row.surface.verdict == verdict and f"drift {drift:.2g} cells" in row.surface.ours
+
+
 def test_each_rule_is_judged_again_at_the_ends_of_theta_f(folder):
     """The θ_f ± 1° column reads the numbers measured there: a change at one end shows at that end alone."""
     numbers = load(folder)
@@ -166,7 +197,7 @@ def test_the_whole_surface_judges_the_beakers_claims_from_its_own_runs(folder):
     both = [r.number for r in verdicts.rows(numbers) if r.diameter and r.surface]
     assert both == [12, 13, 14, 15, 16, 17, 18, 23]
     only_surface = [r.number for r in verdicts.rows(numbers) if r.surface and not r.diameter]
-    assert only_surface == [19, 20, 21, 22, 30]
+    assert only_surface == [19, 20, 21, 22, 29, 30]
 
 
 def test_rows_that_hold_by_construction_are_not_counted_as_agreement(folder):

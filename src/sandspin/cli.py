@@ -14,6 +14,7 @@ modules are imported here: each command imports what it needs, so
 import argparse
 import contextlib
 import json
+import math
 import os
 import re
 import sys
@@ -289,6 +290,27 @@ def build_parser():
     add_params(p, (RunParams, ExperimentParams), skip=("alpha", "init"))
     _common_options(p)
 
+    p = sub.add_parser(
+        "paths",
+        help="the whole surface's tracers: grains carried by its flux, their paths and the swirl about the kink",
+    )
+    p.add_argument("--out", required=True, help="folder for surface_paths (PNG, PDF, CSV and NetCDF)")
+    p.add_argument("--alpha", type=float, default=45.0, help="tilt, degrees (default 45)")
+    p.add_argument("--rpm", type=float, default=230.0, help="rate, rev/min (default 230, the paper's photo)")
+    p.add_argument(
+        "--follow", type=_count("follow"), default=1, help="rotations to follow once the kink is steady (default 1)"
+    )
+    p.add_argument(
+        "--layer-mm",
+        type=float,
+        help="thickness of the flowing layer that carries the tracers, mm (default ten grains of the material)",
+    )
+    p.add_argument(
+        "--every", type=_count("every"), default=2, help="a tracer at every N-th cell in x and y (default 2)"
+    )
+    add_params(p, (SurfaceExperimentParams,), skip=("alpha", "init"))
+    _common_options(p)
+
     p = sub.add_parser("hysteresis", help="a protocol of changing omega or alpha, with every kink after each change")
     p.add_argument("--protocol", required=True, help="alpha-jump, omega-up, omega-down, omega-random, or a TOML file")
     p.add_argument("--out", required=True, help="folder for PNG, PDF, CSV and NetCDF")
@@ -501,6 +523,30 @@ def _figure(args):
     return result, "\n".join(result["paths"].values())
 
 
+def _paths(args):
+    from ._validate import check_number
+    from .reproduce import make_surface_paths
+
+    check_output("out", args.out, kind="folder")
+    experiment = _experiment(args, model="2d")
+    check_number("alpha", args.alpha, 0.0, 90.0, unit="degrees")
+    check_number("rpm", args.rpm, 0.0, math.inf, low_open=True, high_open=True, unit="rev/min")
+    layer = args.layer_mm
+    if layer is not None:
+        layer = 1e-3 * check_number("layer_mm", layer, 0.0, math.inf, low_open=True, high_open=True, unit="mm")
+    follow = {"alpha": args.alpha, "rpm": args.rpm, "rotations": args.follow, "layer": layer, "every": args.every}
+    result = make_surface_paths(args.out, experiment, progress=_tty(args), **follow)
+    n = result["numbers"]
+    rms, just = n["swirl_rms_rad_s"], n["bands"]["just inside"]
+    text = [
+        f"kink r_k = {_fmt(n['r_k_cm'])} cm at {n['alpha']:g} deg, {n['rpm']:g} rpm; layer {n['layer_mm']:.2f} mm",
+        f"swirl (rms): {_fmt(rms['inside'])} rad/s inside the kink, {_fmt(rms['outside'])} outside",
+        f"just inside: {just['grains']} tracers, drift {_fmt(just.get('drift_d_per_rotation'))} cells a rotation",
+        *result["paths"].values(),
+    ]
+    return result, "\n".join(text)
+
+
 def _hysteresis(args):
     from . import protocols
     from .reproduce import make_hysteresis
@@ -673,6 +719,7 @@ COMMANDS = {
     "run": _run,
     "figure": _figure,
     "hysteresis": _hysteresis,
+    "paths": _paths,
     "materials": _materials,
     "dem": _dem,
     "reproduce": _reproduce,

@@ -17,9 +17,10 @@ import math
 
 import numpy as np
 
-from . import protocols, theory
+from . import grainpaths, protocols, theory
 from .kinks import frozen_margin
-from .params import ExperimentParams, RunParams, SurfaceParams, omega_squared_over_g
+from .models.outputs import json_number
+from .params import ExperimentParams, RunParams, SurfaceExperimentParams, SurfaceParams, omega_squared_over_g
 from .simulate import kink_list, kink_outside_container, run
 
 #: The hysteresis experiments at α = 45°: rates in rpm.
@@ -303,6 +304,43 @@ def surface_shapes(
         "steady_by_container": {name: bool(ds.attrs["steady"]) for name, ds in containers.items()},
         "rotations_by_container": {name: int(ds.attrs["rotations"]) for name, ds in containers.items()},
         "spread_cells": (max(radii.values()) - min(radii.values())) / surface.dR,
+    }
+
+
+#: The whole surface's tracers follow the photo's run (Fig. 1(b)): α = 45° at 230 rpm, for one rotation.
+PATHS_ALPHA, PATHS_RPM = 45.0, 230.0
+
+
+def follow_tracers(experiment=None, alpha=PATHS_ALPHA, rpm=PATHS_RPM, rotations=1, layer=None, every=2, progress=False):
+    """The whole surface in the beaker (``experiment``, default ``SurfaceExperimentParams()``) tilted to ``alpha``
+    and spun at ``rpm`` to its steady state, then tracers at every ``every``-th cell followed for ``rotations``
+    more (:func:`sandspin.models.surface.tracers.follow`; ``layer`` in metres, default ten grain diameters)."""
+    from .models.surface.tracers import follow
+
+    experiment = experiment or SurfaceExperimentParams()
+    schedule = protocols.tilt_then_spin(alpha, rpm)
+    return follow(experiment, schedule, rotations=rotations, layer=layer, every=every, progress=progress)
+
+
+def grain_paths(path_ds):
+    """What the tracers of :func:`follow_tracers` say of the swirl inside the kink (claim 20) and of the paths
+    just inside it (claim 29): the kink, the layer, the swirl's mean and rms rates (rad/s, + with the spin)
+    inside and outside the kink, and each band's paths (:func:`sandspin.grainpaths.summary`, in grid cells)."""
+    a = path_ds.attrs
+    bands = {
+        band: {k: json_number(v) if k != "grains" else v for k, v in values.items()}
+        for band, values in grainpaths.summary(path_ds).items()
+    }
+    return {
+        "alpha": a["alpha"],
+        "rpm": a["rpm"],
+        "rotations": int(a["rotations"]),
+        "r_k_cm": json_number(100 * a["r_k"]),
+        "dr_cm": 100 * a["grain_diameter"],
+        "layer_mm": 1e3 * a["layer"],
+        "swirl_rad_s": {k: json_number(a[f"swirl_{k}"]) for k in ("inside", "outside")},
+        "swirl_rms_rad_s": {k: json_number(a[f"swirl_rms_{k}"]) for k in ("inside", "outside")},
+        "bands": bands,
     }
 
 

@@ -48,6 +48,10 @@ CAPTIONS = {
     "R_k = {R_k45:.3f} and R_c = {R_c45:.3f} at 45°; the largest R_k is {top:.3f} at {top_alpha:g}°.",
     "figure5": "Figure 5: half a rotation of the steady profile at α = 45° for both preparations: (a) tilt then "
     "spin, R_k = {R_k_a:.3f}; (b) spin upright then tilt, R_k = {R_k_b:.3f}. R_c = {R_c:.3f}.",
+    "surface_paths": "The whole surface's tracers over {rotations} rotation(s) in the beaker at α = {alpha:g}°, "
+    "{rpm:g} rpm, carried by the sand each step moves over a flowing layer {layer_mm:.1f} mm thick (an assumption: "
+    "the distances scale as 1/layer); the kink at {r_k_cm:.3f} cm. The swirl's rms rate is {rms_in:.3g} rad/s inside "
+    "the kink and {rms_out:.2g} rad/s outside it.",
     "hysteresis": "{name}: the kinks (circles: border, crosses: frozen breaks) through the schedule {schedule}; "
     "the last segment ends at {last_rpm:g} rpm with its border at {last_border}.",
 }
@@ -400,6 +404,12 @@ def _caption(name, figure):
         return CAPTIONS[name].format(
             R_k_a=numbers["R_k"]["tilt"], R_k_b=numbers["R_k"]["spin-then-tilt"], R_c=numbers["R_c"]
         )
+    if name == "surface_paths":
+        rms = numbers["swirl_rms_rad_s"]
+        values = {k: numbers[k] for k in ("rotations", "alpha", "rpm", "layer_mm", "r_k_cm")}
+        values |= {"rms_in": rms["inside"], "rms_out": rms["outside"]}
+        # None: no kink, or no ring on that side of it (JSON has no nan)
+        return CAPTIONS[name].format(**{k: float("nan") if v is None else v for k, v in values.items()})
     segments = figure["segments"]
     schedule = " → ".join(f"{s['alpha']:g}°, {s['rpm']:g} rpm" for s in segments)
     borders = [k for k in segments[-1]["kinks"] if k["kind"] == "border"]

@@ -15,7 +15,7 @@ Examples
 ...     names = sorted(result["figures"])
 ...     page = os.path.basename(result["report"]["path"])
 >>> names[:4], len(names), page
-(['figure1', 'figure2', 'figure3', 'figure5'], 8, 'index.html')
+(['figure1', 'figure2', 'figure3', 'figure5'], 9, 'index.html')
 """
 
 import json
@@ -100,6 +100,24 @@ def make_figure(
         numbers = figure5_numbers(ds)
     else:
         raise ValueError(f"figure = {number!r} is not allowed: choose one of 1, 2, 3, 5")
+    return {"paths": paths, "numbers": numbers}
+
+
+def make_surface_paths(folder, experiment=None, progress=False, **follow):
+    """Follow the whole surface's tracers in the beaker (:func:`sandspin.measurements.follow_tracers` with
+    ``follow``: ``alpha``, ``rpm``, ``rotations``, ``layer``, ``every``) and write ``surface_paths`` (PNG, PDF,
+    NetCDF of the paths and the flux, CSV of each band's paths); returns its paths and numbers
+    (:func:`sandspin.measurements.grain_paths`)."""
+    import pandas as pd
+
+    from .figures.paths import plot_paths
+
+    experiment = experiment or SurfaceExperimentParams()
+    ds = measurements.follow_tracers(experiment, progress=progress, **follow)
+    numbers = measurements.grain_paths(ds)
+    table = pd.DataFrame([{"band": band, **values} for band, values in numbers["bands"].items()])
+    fig = plot_paths(ds, ds.ring.values, ds.circulation.values, experiment.radius_cm / 100, what="surface's tracers")
+    paths = figures.write_figure(fig, ds, folder, "surface_paths", table)
     return {"paths": paths, "numbers": numbers}
 
 
@@ -189,6 +207,7 @@ FIGURE_COMMANDS = {
     "figure2": "sandspin figure 2 --out DIR",
     "figure3": "sandspin figure 3 --out DIR",
     "figure5": "sandspin figure 5 --out DIR",
+    "surface_paths": "sandspin paths --out DIR",
 }
 
 
@@ -204,7 +223,8 @@ def reproduce(
     report=True,
     surface_experiment=None,
 ):
-    """Write Figures 1, 2, 3, 5, the hysteresis figures, ``claims.json``, ``summary.json`` and ``index.html``.
+    """Write Figures 1, 2, 3, 5, the hysteresis figures, the whole surface's tracers (``surface_paths``),
+    ``claims.json``, ``summary.json`` and ``index.html``.
 
     ``surface`` drives the 2D run of Figure 1 (default ``SurfaceParams()``) and ``shapes`` the whole
     surface's container claims (:func:`sandspin.measurements.surface_shapes`, default ``SurfaceParams(dR=0.07)``).
@@ -248,6 +268,7 @@ def reproduce(
         (f"hysteresis_{p}", make_hysteresis, (protocols.ready_made(p), folder, experiment, progress))
         for p in HYSTERESIS_PROTOCOLS
     ]
+    parts.append(("surface_paths", make_surface_paths, (folder, surface_experiment, progress)))
     claims = [
         ("claims_beaker", measurements.all_claims, (experiment,)),
         ("claims_low_tilt", measurements.low_tilt, (params,)),

@@ -443,13 +443,31 @@ def _circle(n):
     return _judge_circle(c, s["dR"])
 
 
+#: Claim 20's rule: the swirl's rms rate inside the kink at least this many times that outside it.
+WHIRLPOOL_CONTRAST = 10.0
+
+
+def _paths_setting(s):
+    return f"tracers over {s['rotations']} rotation(s) at α = {s['alpha']:g}°, {s['rpm']:g} rpm"
+
+
 def _whirlpool(n):
-    s = n.figure("figure1")
+    s = n.figure("surface_paths")
+    rms, mean, inside = s["swirl_rms_rad_s"], s["swirl_rad_s"], s["bands"]["inside"]
+    if rms["inside"] is None or rms["outside"] is None or not inside["grains"]:
+        return f"{_paths_setting(s)}: no tracer inside a kink", "open", "the run has no kink with rings inside it"
     ours = (
-        f"the inner region moves at every step ({100 * s['fluid_fraction']:.0f} % of the surface); "
-        f"the swirl is not measured"
+        f"{_paths_setting(s)}: swirl {rms['inside']:.3g} rad/s rms inside the kink (mean {mean['inside']:+.3g}, "
+        f"+ with the spin), {rms['outside']:.2g} outside; {100 * inside['moving_share']:.0f} % of the "
+        f"{inside['grains']} tracers inside travel over a cell"
     )
-    return ours, "open", "the automaton moves heights, not grains"
+    ok = rms["inside"] > WHIRLPOOL_CONTRAST * rms["outside"] and inside["moving_share"] > 0.5
+    why = (
+        f"rule: inside, the rms swirl over {WHIRLPOOL_CONTRAST:g}× that outside and most tracers travelling over a "
+        f"cell ({10 * s['dr_cm']:g} mm) in a rotation, on a flowing layer {s['layer_mm']:.1f} mm thick (an "
+        "assumption: travel ∝ 1/layer)"
+    )
+    return ours, _verdict(ok), why
 
 
 def _half_disc(n):
@@ -526,11 +544,21 @@ def _free_flight(n):
 
 
 def _circular_paths(n):
-    return (
-        "not measured",
-        "open",
-        "the automaton moves heights, not grains; the particle bucket's paths: docs/validation.md",
+    s = n.figure("surface_paths")
+    just = s["bands"]["just inside"]
+    if not just["grains"]:
+        return f"{_paths_setting(s)}: no tracer just inside a kink", "open", "the run has no kink"
+    drift = just["drift_d_per_rotation"]
+    ours = (
+        f"{_paths_setting(s)}: the {just['grains']} tracers within 2 cells inside the kink drift "
+        f"{drift:.2g} cells a rotation round the bucket (median), their radius spans {just['radial_span_d']:.2g} cells"
     )
+    why = (
+        f"rule: a drift under one cell a rotation; on the assumed layer of {s['layer_mm']:.1f} mm (drift ∝ "
+        f"1/layer: under a cell for any layer over {s['layer_mm'] * drift:.2g} mm); the particle bucket's grains: "
+        "docs/validation.md"
+    )
+    return ours, _verdict(drift < 1.0), why
 
 
 def _sugar(n):
@@ -754,9 +782,9 @@ CLAIMS = (
         "motion like a whirlpool”",
         "—",
         _whirlpool,
-        "figure1",
-        "sandspin run2d --out DIR",
-        "—",
+        "surface_paths",
+        "sandspin paths --out DIR",
+        "a grid cell (a tracer travelling over it moves); the swirl outside (the contrast)",
         SURFACE,
     ),
     Claim(
@@ -850,9 +878,10 @@ CLAIMS = (
         "azimuthal direction”",
         "circular paths",
         _circular_paths,
-        None,
-        "sandspin dem run --alpha 60 --out DIR",
-        "—",
+        "surface_paths",
+        "sandspin paths --out DIR",
+        "a grid cell per rotation",
+        SURFACE,
     ),
     Claim(
         30,

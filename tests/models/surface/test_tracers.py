@@ -70,6 +70,16 @@ def test_a_solid_body_rotation_inside_the_kink_is_its_rate_and_nothing_outside(g
     assert outside == 0.0
 
 
+def test_a_swirl_that_turns_both_ways_has_a_small_mean_and_a_large_rms():
+    """Rings turning at +1 and -1 in turn: the mean rate is 0 (to rounding), the rms 1; nothing outside."""
+    r = (np.arange(8) + 0.5) * 0.1
+    rate = np.where(np.arange(8) % 2 == 0, 1.0, -1.0)
+    rate[6:] = 0.0
+    gamma = 2 * math.pi * r**2 * rate
+    assert grainpaths.swirl_rates(r, gamma, r_k=0.6) == pytest.approx((0.0, 0.0), abs=1e-12)
+    assert grainpaths.swirl_rates(r, gamma, r_k=0.6, how="rms") == pytest.approx((1.0, 0.0))
+
+
 @pytest.fixture(scope="module")
 def followed():
     p = SurfaceParams(alpha=60, dR=0.2, R_max=2.0, max_rotations=2, min_rotations=2, steady_rotations=2)

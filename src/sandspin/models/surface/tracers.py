@@ -19,7 +19,7 @@ Examples
 >>> ds = follow(p, layer=0.02)
 >>> ds.sizes["sample"], ds.sizes["step"], sorted(set(ds.band.values.tolist()) - {""})
 (601, 600, ['inside', 'just inside', 'outside'])
->>> bool(ds.swirl_inside > 10 * abs(ds.swirl_outside))   # the sand inside the kink turns; outside it rests
+>>> bool(ds.swirl_rms_inside > 10 * ds.swirl_rms_outside)   # the sand inside the kink turns; outside it rests
 True
 """
 
@@ -28,7 +28,7 @@ import math
 import numpy as np
 from scipy.ndimage import map_coordinates
 
-from ... import grainpaths
+from ... import budget, grainpaths
 from ..._validate import ParameterError
 from ...params.units import MM
 from .. import outputs
@@ -112,9 +112,9 @@ def follow(params, schedule=None, rotations=1, layer=None, every=2, progress=Fal
         ``drift``, ``radial_span`` and ``radial_net`` (:func:`sandspin.grainpaths.path_dataset`); ``flux_x``,
         ``flux_y`` (step, y_cell, x_cell): the sand each step carried; ``h_start``, ``h_end`` (y_cell, x_cell): the
         surface before and after the followed rotations; ``circulation`` (ring): Γ(r) from the sand carried
-        over the rotations; attributes ``r_k`` (the kink's radius after the drive), ``layer``, ``period`` (of one
-        rotation), ``swirl_inside`` and ``swirl_outside`` (:func:`sandspin.grainpaths.swirl_rates`, rad per unit
-        time).
+        over the rotations; attributes ``r_k`` (the kink's radius after the drive), ``alpha`` (degrees),
+        ``layer``, ``period`` (of one rotation), ``swirl_inside``, ``swirl_outside`` and ``swirl_rms_inside``,
+        ``swirl_rms_outside`` (:func:`sandspin.grainpaths.swirl_rates`: the mean and the rms, rad per unit time).
     """
     from ... import drive
 
@@ -140,11 +140,12 @@ def follow(params, schedule=None, rotations=1, layer=None, every=2, progress=Fal
         )
     from ..base import model_for
 
+    n = rotations * params.steps_per_rotation
+    budget.check(params, schedule, frames=n)  # the kept flux weighs about one surface a step
     model = model_for(params)
     state = drive.drive(params, schedule, progress=progress, model=model)
     grid = model.grid
     r_k = float(model.circle(model.persistent(state.window))[0])
-    n = rotations * params.steps_per_rotation
     phases, alphas, w2gs = drive.steps_after(params, schedule, state, n)
     h_start = np.where(grid.mask, state.h, np.nan)
     x, y = seeds(grid, every)
@@ -159,6 +160,7 @@ def follow(params, schedule=None, rotations=1, layer=None, every=2, progress=Fal
     period = 60.0 / state.seg_rpm if schedule.physical else 2 * math.pi
     ring_r, gamma = flux_circulation(step_flux.sum(axis=0, dtype=float), grid, layer, rotations * period)
     inside, outside = grainpaths.swirl_rates(ring_r, gamma, r_k)
+    rms_inside, rms_outside = grainpaths.swirl_rates(ring_r, gamma, r_k, how="rms")
     unit = outputs.unit(outputs.LENGTH, schedule.physical)
     out = grainpaths.path_dataset(xs, ys, r_k, grid.spacing, rotations, time="sample", units=unit)
     step_flux[:, :, ~grid.mask] = np.nan
@@ -188,11 +190,14 @@ def follow(params, schedule=None, rotations=1, layer=None, every=2, progress=Fal
         y_cell=("y_cell", grid.y, {"long_name": "y of the cells' centres in the bucket's frame", "units": unit}),
     )
     out.attrs |= {
+        "alpha": float(state.seg_alpha),
         "layer": float(layer),
         "period": float(period),
         "rpm": float(state.seg_rpm) if schedule.physical else float("nan"),
         "swirl_inside": inside,
         "swirl_outside": outside,
+        "swirl_rms_inside": rms_inside,
+        "swirl_rms_outside": rms_outside,
         "time_unit": "s" if schedule.physical else "1/omega",
         "conventions": (
             "the bucket's frame; phase 90 deg puts +x highest; the bucket turns anticlockwise seen from above"
