@@ -465,7 +465,7 @@ def _whirlpool(n):
     why = (
         f"rule: inside, the rms swirl over {WHIRLPOOL_CONTRAST:g}× that outside and most tracers travelling over a "
         f"cell ({10 * s['dr_cm']:g} mm) in a rotation, on a flowing layer {s['layer_mm']:.1f} mm thick (an "
-        "assumption: travel ∝ 1/layer)"
+        "assumption: the rates scale as 1/layer, their contrast does not)"
     )
     return ours, _verdict(ok), why
 
@@ -554,9 +554,8 @@ def _circular_paths(n):
         f"{drift:.2g} cells a rotation round the bucket (median), their radius spans {just['radial_span_d']:.2g} cells"
     )
     why = (
-        f"rule: a drift under one cell a rotation; on the assumed layer of {s['layer_mm']:.1f} mm (drift ∝ "
-        f"1/layer: under a cell for any layer over {s['layer_mm'] * drift:.2g} mm); the particle bucket's grains: "
-        "docs/validation.md"
+        f"rule: a drift under one cell a rotation, on the assumed flowing layer of {s['layer_mm']:.1f} mm (drifts "
+        "grow about as 1/layer: docs/model.md, Tracers); the particle bucket's grains: docs/validation.md"
     )
     return ours, _verdict(drift < 1.0), why
 
