@@ -210,3 +210,19 @@ def test_a_bonds_slack_is_the_kernels_band_read_as_angles():
     slack = measurements.slope_slack(r, h, w2g, alpha, theta, phases)
     assert slack == pytest.approx(np.minimum(below, above), abs=1e-9)
     assert (slack < 0).any() and (slack > 0).any()  # the profile has bonds of both kinds
+
+
+def test_settling_counts_the_segments_that_wait_for_a_steady_kink():
+    """`settling` reads each run's segments against its schedule: spin-then-tilt's upright rotation and its ramp
+    turn fixed numbers of rotations and are left out; a cap too short for the steady test (fewer rotations than
+    it compares) leaves every waiting segment unsettled."""
+    steps = sandspin.run(BEAKER, protocols.omega_steps([150.0, 250.0], 45.0))
+    ramp = sandspin.run(BEAKER, protocols.spin_then_tilt(45.0, 230.0, tilt_rotations=3))
+    out = measurements.settling(steps, ramp)
+    turned = [*steps.segment_rotations.values, ramp.segment_rotations.values[-1]]
+    assert len(ramp.segment) == 3
+    assert out == {"segments": 3, "rotations": [min(turned), max(turned)], "cap": 60.0, "not_steady": 0}
+    short = BEAKER.steady_rotations - 1
+    capped = sandspin.run(BEAKER, protocols.omega_steps([150.0, 250.0], 45.0, rotations=short))
+    assert list(capped.segment_rotations.values) == [short, short]
+    assert measurements.settling(capped) == {"segments": 2, "rotations": [short, short], "cap": short, "not_steady": 2}

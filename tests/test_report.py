@@ -160,6 +160,40 @@ def test_the_paths_just_inside_the_kink_are_judged_on_their_drift(folder, drift,
     assert row.surface.verdict == verdict and f"drift {drift:.2g} cells" in row.surface.ours
 
 
+BEAKER_CLAIMS = {
+    12: "omega_up",
+    13: "omega_down",
+    14: "path_independence",
+    15: "silica_gel_vs_sand",
+    16: "container_independence",
+    17: "alpha_jump",
+    18: "silica_gel_vs_sand",
+    23: "alpha_jump_down",
+}
+
+
+@pytest.mark.parametrize("number, key", BEAKER_CLAIMS.items())
+def test_a_beaker_row_says_how_long_its_runs_turned_and_is_open_on_an_unsettled_run(folder, number, key):
+    """Each beaker claim, on both models, says how many rotations its runs turned to steady (claims.json's
+    "settling"); a run that reached its cap unsettled makes a counted verdict open, and leaves the others as
+    they were."""
+    numbers = load(folder)
+    for model, claims in (("diameter", numbers.claims), ("surface", numbers.claims["surface"])):
+        s = claims[key]["settling"]
+        assert s["segments"] >= 1 and s["not_steady"] == 0, (model, s)
+        before = getattr(next(r for r in verdicts.rows(numbers) if r.number == number), model)
+        lo, hi = s["rotations"]
+        assert f"{lo if lo == hi else f'{lo}–{hi}'} rotations each, all steady" in before.ours
+        s["not_steady"] = 1
+        after = getattr(next(r for r in verdicts.rows(numbers) if r.number == number), model)
+        assert "1 not steady at the cap" in after.ours
+        if before.verdict in verdicts.COUNTED:
+            assert after.verdict == "open" and f"else: {before.verdict}" in after.why
+        else:
+            assert after[1:3] == before[1:3]
+        s["not_steady"] = 0
+
+
 def test_each_rule_is_judged_again_at_the_ends_of_theta_f(folder):
     """The θ_f ± 1° column reads the numbers measured there: a change at one end shows at that end alone."""
     numbers = load(folder)

@@ -13,6 +13,7 @@ Examples
 True
 """
 
+import json
 import math
 
 import numpy as np
@@ -33,9 +34,38 @@ def border_cm(ds, segment=None):
     return borders[0]["r_cm"] if borders else None
 
 
-def single_rate(experiment, alpha, rpm):
-    """The steady border radius (cm) of a tilt-then-spin run at one rate."""
-    return border_cm(run(experiment, protocols.tilt_then_spin(alpha, rpm)))
+def settling(*runs):
+    """How long the segments of ``runs`` that wait for a steady kink turned (``Segment.until_steady``): how many
+    there are, the fewest and the most rotations one turned, their cap, and how many reached the cap without
+    settling (the driver's steady test, :func:`sandspin.drive.is_steady`).
+
+    Examples
+    --------
+    >>> ds = run(ExperimentParams(), protocols.omega_steps([150, 250], 45))
+    >>> out = settling(ds)
+    >>> out["segments"], out["not_steady"], out["cap"]
+    (2, 0, 60.0)
+    """
+    turned, caps, unsettled = [], [], 0
+    for ds in runs:
+        segments = protocols.from_dict(json.loads(ds.attrs["schedule"])).segments
+        ends = zip(segments, ds.segment_rotations.values, ds.segment_steady.values, strict=True)
+        for segment, rotations, steady in ends:
+            if segment.until_steady:
+                turned.append(int(rotations))
+                caps.append(float(segment.rotations))
+                unsettled += not steady
+    return {
+        "segments": len(turned),
+        "rotations": [min(turned), max(turned)] if turned else None,
+        "cap": max(caps) if caps else None,
+        "not_steady": unsettled,
+    }
+
+
+def single_rate_run(experiment, alpha, rpm):
+    """A tilt-then-spin run at one rate, to its steady state."""
+    return run(experiment, protocols.tilt_then_spin(alpha, rpm))
 
 
 def kinks_near(kinks, radius, tol):
@@ -82,17 +112,19 @@ def omega_change(experiment=None, rpm_from=OMEGA_LOW, rpm_to=OMEGA_HIGH, alpha=4
     kink's fate (:func:`old_kink`)."""
     experiment = experiment or ExperimentParams()
     ds = run(experiment, protocols.omega_steps([rpm_from, rpm_to], alpha))
+    alone = {"from": single_rate_run(experiment, alpha, rpm_from), "to": single_rate_run(experiment, alpha, rpm_to)}
     before, after = kink_list(ds, 1), kink_list(ds, 2)
-    old = single_rate(experiment, alpha, rpm_from)
+    old = border_cm(alone["from"])
     border = border_cm(ds, 2)
     return {
         "rpm_from": rpm_from,
         "rpm_to": rpm_to,
         "alpha": alpha,
-        "single_rate_border_cm": {"from": old, "to": single_rate(experiment, alpha, rpm_to)},
+        "single_rate_border_cm": {k: border_cm(v) for k, v in alone.items()},
         "kinks_before": before,
         "kinks_after": after,
         "new_border_cm": border,
+        "settling": settling(ds, *alone.values()),
     } | old_kink(experiment, after, old, border)
 
 
@@ -162,10 +194,9 @@ def path_independence(experiment=None, rpm_final=OMEGA_FINAL, alpha=45.0, seed=0
         "down": protocols.omega_down(OMEGA_HIGH, rpm_final, alpha),
         "random": protocols.omega_random(seed, rpm_final, alpha),
     }
-    borders, rates = {}, {}
-    for name, schedule in paths.items():
-        borders[name] = border_cm(run(experiment, schedule))
-        rates[name] = [schedule.rpm] + [s.rpm for s in schedule.segments if s.rpm is not None]
+    runs = {name: run(experiment, schedule) for name, schedule in paths.items()}
+    borders = {name: border_cm(ds) for name, ds in runs.items()}
+    rates = {name: [p.rpm] + [s.rpm for s in p.segments if s.rpm is not None] for name, p in paths.items()}
     values = [b for b in borders.values() if b is not None]
     return {
         "rpm_final": rpm_final,
@@ -174,6 +205,7 @@ def path_independence(experiment=None, rpm_final=OMEGA_FINAL, alpha=45.0, seed=0
         "rates": rates,
         "spread_cm": max(values) - min(values) if len(values) == len(borders) else None,
         "grid_spacing_cm": experiment.dr_mm / 10.0,
+        "settling": settling(*runs.values()),
     }
 
 
@@ -182,6 +214,7 @@ def alpha_jump(experiment=None, alpha_from=40.0, alpha_to=65.0, rpm=230.0):
     whether a kink stays at the old border (:func:`old_kink`)."""
     experiment = experiment or ExperimentParams()
     ds = run(experiment, protocols.alpha_jump(alpha_from, alpha_to, rpm))
+    alone = single_rate_run(experiment, alpha_to, rpm)
     before, after, border = border_cm(ds, 1), kink_list(ds, 2), border_cm(ds, 2)
     return {
         "alpha_from": alpha_from,
@@ -191,7 +224,8 @@ def alpha_jump(experiment=None, alpha_from=40.0, alpha_to=65.0, rpm=230.0):
         "kinks_after": after,
         "border_before_cm": before,
         "border_after_cm": border,
-        "single_tilt_border_cm": single_rate(experiment, alpha_to, rpm),
+        "single_tilt_border_cm": border_cm(alone),
+        "settling": settling(ds, alone),
     } | old_kink(experiment, after, before, border)
 
 
@@ -205,7 +239,8 @@ def materials_ratio(experiment=None, alpha=45.0, rpm=230.0, material="silica-gel
     buckets = [experiment.replace(material=m) for m in (material, reference)]
     if theta_shift:
         buckets = [b.replace(theta_f=b.theta_f + theta_shift) for b in buckets]
-    radii = {b.material.name: single_rate(b, alpha, rpm) for b in buckets}
+    runs = {b.material.name: single_rate_run(b, alpha, rpm) for b in buckets}
+    radii = {name: border_cm(ds) for name, ds in runs.items()}
     thetas = {b.material.name: b.theta_f for b in buckets}
     material, reference = (b.material.name for b in buckets)
     return {
@@ -215,15 +250,17 @@ def materials_ratio(experiment=None, alpha=45.0, rpm=230.0, material="silica-gel
         "theta_f": thetas,
         "ratio": radii[material] / radii[reference],
         "paper_ratio": 0.8,
+        "settling": settling(*runs.values()),
     }
 
 
 def container_independence(experiment=None, radii_cm=(4.0, 5.25, 8.0), small_cm=1.5, alpha=45.0, rpm=200.0):
     """The steady kink in containers of several radii, and in one smaller than the kink."""
     experiment = experiment or ExperimentParams()
-    borders = {}
+    borders, runs = {}, []
     for radius in (*radii_cm, small_cm):
-        ds = run(experiment.replace(radius_cm=radius), protocols.tilt_then_spin(alpha, rpm))
+        ds = single_rate_run(experiment.replace(radius_cm=radius), alpha, rpm)
+        runs.append(ds)
         borders[radius] = {
             "r_k_cm": None if ds.r_k.isnull() else 100.0 * float(ds.r_k),
             "kink_outside_container": kink_outside_container(ds),
@@ -236,6 +273,7 @@ def container_independence(experiment=None, radii_cm=(4.0, 5.25, 8.0), small_cm=
         "spread_cm": max(values) - min(values) if None not in values else None,
         "grid_spacing_cm": experiment.dr_mm / 10.0,
         "small_radius_cm": small_cm,
+        "settling": settling(*runs),
     }
 
 

@@ -23,6 +23,7 @@ Examples
 ('agrees', 'finding')
 """
 
+import functools
 import math
 from collections import ChainMap
 from collections.abc import Callable
@@ -313,6 +314,35 @@ def _fate(c, what):
 _UNMEASURED = "a frozen kink is placed only 2·5 + 1 grid spacings from the live border and from the wall"
 
 
+def _turned(s):
+    """How long the runs of ``s`` (:func:`sandspin.measurements.settling`) turned, in words."""
+    lo, hi = s["rotations"]
+    span = f"{lo}" if lo == hi else f"{lo}–{hi}"
+    state = "all steady" if not s["not_steady"] else f"{s['not_steady']} not steady at the cap of {s['cap']:g}"
+    return f" [{s['segments']} segments to steady, {span} rotations each, {state}]"
+
+
+def _on_settled_runs(key):
+    """A judge of ``n.claims[key]`` that also says how long its runs turned before they settled, and is open where
+    one of them reached its cap unsettled: its numbers are not the steady state the claim is about."""
+
+    def wrap(judge):
+        @functools.wraps(judge)
+        def settled_judge(n):
+            ours, verdict, why = judge(n)
+            s = n.claims[key].get("settling")  # absent from reproductions made before it was recorded
+            if not s or not s["segments"]:
+                return ours, verdict, why
+            ours += _turned(s)
+            if s["not_steady"] and verdict in COUNTED:
+                return ours, "open", f"a run reached its cap of {s['cap']:g} rotations unsettled (else: {verdict})"
+            return ours, verdict, why
+
+        return settled_judge
+
+    return wrap
+
+
 def _omega_change(c):
     """What an ω step did: the new border against the run at the new rate alone, and the old kink's fate."""
     new, single = c["new_border_cm"], c["single_rate_border_cm"]
@@ -323,6 +353,7 @@ def _omega_change(c):
     )
 
 
+@_on_settled_runs("omega_up")
 def _omega_up(n):
     c = n.claims["omega_up"]
     if _survives(c) is None:
@@ -332,6 +363,7 @@ def _omega_up(n):
     return _omega_change(c), "finding", "rule: the new kink inside and the old one kept; the old one is washed out"
 
 
+@_on_settled_runs("omega_down")
 def _omega_down(n):
     c = n.claims["omega_down"]
     if _survives(c) is None:
@@ -340,6 +372,7 @@ def _omega_down(n):
     return _omega_change(c), _verdict(ok), "rule: one kink, outside the old one"
 
 
+@_on_settled_runs("path_independence")
 def _path_independence(n):
     c = n.claims["path_independence"]
     ours = (
@@ -351,6 +384,7 @@ def _path_independence(n):
     return ours, _verdict(ok), f"rule: spread ≤ Δr = {c['grid_spacing_cm']:.3f} cm"
 
 
+@_on_settled_runs("silica_gel_vs_sand")
 def _silica_gel(n):
     c = n.claims["silica_gel_vs_sand"]
     (gel, r_gel), (sand, r_sand) = c["r_k_cm"].items()  # the material, then the reference
@@ -361,6 +395,7 @@ def _silica_gel(n):
     return ours, "finding", "in the model only θ_f differs, and a smaller θ_f gives a larger unstable region"
 
 
+@_on_settled_runs("container_independence")
 def _containers(n):
     c = n.claims["container_independence"]
     radii = {r: v["r_k_cm"] for r, v in c["by_radius_cm"].items()}
@@ -391,6 +426,7 @@ def _smaller_and_old_kept(c):
     return "open" if _survives(c) is None else _verdict(_survives(c))
 
 
+@_on_settled_runs("alpha_jump")
 def _alpha_jump(n):
     c = n.claims["alpha_jump"]
     verdict = _smaller_and_old_kept(c)
@@ -401,6 +437,7 @@ def _alpha_jump(n):
     return _jump(c), verdict, "rule: a smaller new kink and the old one kept; the model's R_k grows from 40° to 65°"
 
 
+@_on_settled_runs("alpha_jump_down")
 def _alpha_jump_down(n):
     c = n.claims["alpha_jump_down"]
     verdict = _smaller_and_old_kept(c)
@@ -408,6 +445,7 @@ def _alpha_jump_down(n):
     return _jump(c), verdict, why
 
 
+@_on_settled_runs("silica_gel_vs_sand")
 def _photo(n):
     c = n.claims["silica_gel_vs_sand"]
     r_k = c["r_k_cm"]["sand"]
