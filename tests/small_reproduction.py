@@ -17,4 +17,5 @@ def reproduce_small(folder):
         surface=surface,
         shapes=surface.replace(dR=0.35),
         surface_experiment=SurfaceExperimentParams(dr_mm=3.5, dphi_deg=12.0, steady_rotations=2),
+        surface_rpms=[200, 225, 250],  # 3.5 mm is too coarse for 275 rpm; the fit needs 3 kinks inside
     )

@@ -3,6 +3,7 @@
 import contextlib
 import io
 import json
+import math
 import subprocess
 import sys
 
@@ -86,6 +87,8 @@ def test_run_without_kink_reports_zero():
         (["hysteresis", "--protocol", "alpha-jump", "--rpm-from", "90", "--out", "figs"], "rpm_from is not allowed"),
         (["hysteresis", "--protocol", "omega-up", "--rpm-to", "-1", "--out", "figs"], "rpm_to = -1.0 is out of range"),
         (["figure", "2", "--out", "figs", "--dR", "0.1"], "--dR is not allowed here"),
+        (["figure", "3", "--out", "figs", "--model", "2d"], "--model is not allowed here: it belongs to figure 2"),
+        (["figure", "2", "--out", "figs", "--model", "2d", "--dr-mm", "3.5"], "rpm = 275 is out of range"),
         (["paths", "--out", "figs", "--layer-mm", "0"], "layer_mm = 0.0 is out of range: allowed 0 < layer_mm"),
         (["paths", "--out", "figs", "--follow", "0"], "follow = 0 is out of range"),
         (["paths", "--out", "figs", "--alpha", "95"], "alpha = 95.0 is out of range"),
@@ -203,6 +206,22 @@ def test_figure2_writes_png_pdf_csv_netcdf(tmp_path):
     data = json.loads(out.stdout)
     assert -0.2 <= data["numbers"]["45"]["x"] <= 0.1 and -0.2 <= data["numbers"]["60"]["x"] <= 0.1
     assert (tmp_path / "figure2.png").stat().st_size > 0
+
+
+@pytest.mark.slow
+def test_figure2_on_the_whole_surface_is_its_own_figure(tmp_path):
+    """``--model 2d`` runs Figure 2 on the whole surface (in the beaker, on its own grid) into figure2_surface: its
+    R_k is the same at every rate to the grid's spacing in R at the fastest rate (the only length is g/ω²)."""
+    args = ["figure", "2", "--model", "2d", "--dr-mm", "2.5", "--dphi-deg", "12", "--out", str(tmp_path), "--json"]
+    out = sandspin(*args)
+    assert out.returncode == 0, out.stderr
+    numbers = json.loads(out.stdout)["numbers"]
+    ds = xr.load_dataset(tmp_path / "figure2_surface.nc")
+    assert ds.attrs["dimensions"] == 2 and list(ds.rpm.values) == [175.0, 225.0, 275.0]
+    dR = 0.25 * (2 * math.pi * 275 / 60) ** 2 / 9.81 / 100  # 2.5 mm in units of g/ω² at 275 rpm
+    for alpha in ("45", "60"):
+        assert numbers[alpha]["R_k_spread"] * numbers[alpha]["R_k_mean"] <= dR
+    assert not (tmp_path / "figure2.png").exists()
 
 
 TOML_CASES = {

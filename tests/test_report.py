@@ -229,7 +229,7 @@ def test_the_whole_surface_judges_the_beakers_claims_from_its_own_runs(folder):
     theta = numbers.theta_f
     assert row.surface.theta_range == f"agrees at {theta - 1:g}°; finding at {theta + 1:g}°"
     both = [r.number for r in verdicts.rows(numbers) if r.diameter and r.surface]
-    assert both == [12, 13, 14, 15, 16, 17, 18, 23]
+    assert both == [10, 11, 12, 13, 14, 15, 16, 17, 18, 23]
     only_surface = [r.number for r in verdicts.rows(numbers) if r.surface and not r.diameter]
     assert only_surface == [19, 20, 21, 22, 29, 30]
 

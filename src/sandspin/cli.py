@@ -220,7 +220,7 @@ def _surface_kwargs(args, kw):
 
 def _run_params(args, strict=True, model=None):
     """A dimensionless run (1D or 2D); ``--material`` only lends its angles (unless ``--theta-f`` is given)."""
-    cls, kw = _params(args, False, model or getattr(args, "model", "1d"), strict)
+    cls, kw = _params(args, False, model or getattr(args, "model", None) or "1d", strict)
     if "theta_f" not in kw and getattr(args, "material", None) is not None:
         kw = material_angles(args.material) | kw
     return cls(**kw)
@@ -228,7 +228,7 @@ def _run_params(args, strict=True, model=None):
 
 def _experiment(args, strict=True, model=None):
     """A bucket in physical units (1D or 2D); the tilt and the rotations belong to the schedule."""
-    cls, kw = _params(args, True, model or getattr(args, "model", "1d"), strict)
+    cls, kw = _params(args, True, model or getattr(args, "model", None) or "1d", strict)
     return cls(**kw)
 
 
@@ -286,6 +286,12 @@ def build_parser():
         nargs=2,
         metavar=("THETA_START", "THETA_STOP"),
         help="figure 3: the two-angle series beside the one-angle one (default theta_f + 4 and theta_f)",
+    )
+    p.add_argument(
+        "--model",
+        choices=MODELS,
+        help="figure 2: 1d, the paper's diameter (default), or 2d, the whole surface (figure2_surface, at 175, 225 "
+        "and 275 rpm)",
     )
     add_params(p, (RunParams, ExperimentParams), skip=("alpha", "init"))
     _common_options(p)
@@ -499,15 +505,22 @@ def _run_text(out):
 
 
 def _figure(args):
+    from .figures import FIGURE2_RPMS, FIGURE2_SURFACE_RPMS
     from .reproduce import make_figure
 
     check_output("out", args.out, kind="folder")
     if args.number != 3:
         _refuse(args, ("surface_dR", "pair"), "it belongs to figure 3")
+    if args.number != 2:
+        _refuse(args, ("model",), "it belongs to figure 2 (figure 1 is the whole surface, 3 and 5 the diameter)")
     if args.number == 1:
         result = make_figure(1, args.out, progress=_tty(args), surface=_run_params(args, model="2d"))
     elif args.number == 2:
-        result = make_figure(2, args.out, experiment=_experiment(args), progress=_tty(args), rotations=args.rotations)
+        rpms = FIGURE2_SURFACE_RPMS if args.model == "2d" else FIGURE2_RPMS
+        experiment = _experiment(args)
+        result = make_figure(
+            2, args.out, experiment=experiment, progress=_tty(args), rotations=args.rotations, rpms=rpms
+        )
     else:
         params = _run_params(args)
         surface = None

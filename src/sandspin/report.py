@@ -44,6 +44,7 @@ CAPTIONS = {
     "The fluid-like region is the disc about the axis; its fitted circle has R_k = {R_k:.3f} "
     "(residual {residual:.1f} %), beside R_c = {R_c:.3f} and R_c^φ = {R_c_phi:.3f}, in units of g/ω².",
     "figure2": "Figure 2: the kink radius against ω in the paper's beaker, log–log. r_k ∝ ω^(−2+x) with {fits}.",
+    "figure2_surface": "Figure 2 on the whole surface, in the same beaker on its own grid: r_k ∝ ω^(−2+x) with {fits}.",
     "figure3": "Figure 3: the kink radius R_k (automaton) and the critical radius R_c (Eq. 7) against the tilt α. "
     "R_k = {R_k45:.3f} and R_c = {R_c45:.3f} at 45°; the largest R_k is {top:.3f} at {top_alpha:g}°.",
     "figure5": "Figure 5: half a rotation of the steady profile at α = 45° for both preparations: (a) tilt then "
@@ -390,7 +391,7 @@ def _caption(name, figure):
             R_c=numbers["R_c"],
             R_c_phi=numbers["R_c_phi"],
         )
-    if name == "figure2":
+    if name in ("figure2", "figure2_surface"):
         fits = ", ".join(
             f"x = {v['x']:+.3f} ± {v['x_err']:.3f} at {a}° (R_k = {v['R_k_mean']:.3f})" for a, v in numbers.items()
         )

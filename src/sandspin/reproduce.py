@@ -10,12 +10,13 @@ Examples
 >>> beaker = SurfaceExperimentParams(dr_mm=3.5, dphi_deg=12.0, steady_rotations=2)
 >>> with tempfile.TemporaryDirectory() as d:
 ...     result = reproduce(
-...         d, quick, bucket, [0, 45], [200, 250, 300], surface=surface, shapes=surface, surface_experiment=beaker
+...         d, quick, bucket, [0, 45], [200, 250, 300], surface=surface, shapes=surface, surface_experiment=beaker,
+...         surface_rpms=[200, 225, 250],
 ...     )
 ...     names = sorted(result["figures"])
 ...     page = os.path.basename(result["report"]["path"])
->>> names[:4], len(names), page
-(['figure1', 'figure2', 'figure3', 'figure5'], 9, 'index.html')
+>>> names[:5], len(names), page
+(['figure1', 'figure2', 'figure2_surface', 'figure3', 'figure5'], 10, 'index.html')
 """
 
 import json
@@ -29,7 +30,7 @@ import numpy as np
 from . import figures, measurements, protocols, theory
 from ._io import atomic_path, read_json, remove_stale_parts
 from ._version import __version__
-from .figures import FIGURE2_RPMS, FIGURE3_ALPHAS
+from .figures import FIGURE2_RPMS, FIGURE2_SURFACE_RPMS, FIGURE3_ALPHAS
 from .figures.fig3 import PAIR_GAP_DEG
 from .figures.fig5 import INTERIOR
 from .params import ExperimentParams, RunParams, SurfaceExperimentParams, SurfaceParams
@@ -62,8 +63,8 @@ def make_figure(
     closed-form law, and the automaton with the two angles ``pair = (θ_start, θ_stop)`` (default: θ_f + 4°
     and θ_f, unless ``params`` has two angles already).
 
-    Figure 2 runs ``experiment`` (a bucket in physical units) at ``rpms``, each
-    for at most ``rotations``;
+    Figure 2 runs ``experiment`` (a bucket in physical units, the diameter's or the whole surface's) at ``rpms``,
+    each for at most ``rotations``, and is written as ``figure2`` or, for the whole surface, ``figure2_surface``;
     Figures 3 and 5 run the dimensionless ``params`` (Figure 3 at ``alphas``).
     """
     if number == 1:
@@ -75,7 +76,8 @@ def make_figure(
         numbers = summary(ds) | {"dR": surface.dR}
     elif number == 2:
         ds = figures.figure2_data(experiment, rpms=rpms, progress=progress, rotations=rotations)
-        paths = figures.write_figure(figures.plot_figure2(ds), ds, folder, "figure2", figures.figure2_table(ds))
+        name = "figure2_surface" if ds.attrs["dimensions"] == 2 else "figure2"
+        paths = figures.write_figure(figures.plot_figure2(ds), ds, folder, name, figures.figure2_table(ds))
         numbers = {
             f"{a:g}": {k: float(ds[k].sel(alpha=a)) for k in ("x", "x_err", "R_k_mean", "R_k_spread")}
             for a in ds.alpha.values
@@ -205,6 +207,7 @@ def shifted_numbers(shift, params, experiment, alphas):
 FIGURE_COMMANDS = {
     "figure1": "sandspin run2d --out DIR",
     "figure2": "sandspin figure 2 --out DIR",
+    "figure2_surface": "sandspin figure 2 --model 2d --out DIR",
     "figure3": "sandspin figure 3 --out DIR",
     "figure5": "sandspin figure 5 --out DIR",
     "surface_paths": "sandspin paths --out DIR",
@@ -222,16 +225,17 @@ def reproduce(
     shapes=None,
     report=True,
     surface_experiment=None,
+    surface_rpms=FIGURE2_SURFACE_RPMS,
 ):
-    """Write Figures 1, 2, 3, 5, the hysteresis figures, the whole surface's tracers (``surface_paths``),
-    ``claims.json``, ``summary.json`` and ``index.html``.
+    """Write Figures 1, 2, 3, 5, Figure 2 on the whole surface (``figure2_surface``), the hysteresis figures, the
+    whole surface's tracers (``surface_paths``), ``claims.json``, ``summary.json`` and ``index.html``.
 
     ``surface`` drives the 2D run of Figure 1 (default ``SurfaceParams()``) and ``shapes`` the whole
     surface's container claims (:func:`sandspin.measurements.surface_shapes`, default ``SurfaceParams(dR=0.07)``).
     ``surface_experiment`` is the whole surface in the paper's beaker (default ``SurfaceExperimentParams()``
     with ``experiment``'s material, θ_f, radius, δφ and backward rule): it runs the beaker's claims again, at θ_f
     and at θ_f ± 1°, for the table's whole-surface column (``claims.json``'s ``surface`` and
-    ``surface_theta_f_range``).
+    ``surface_theta_f_range``), and its Figure 2 at ``surface_rpms``.
 
     ``params`` (dimensionless) drives Figures 3 and 5, ``experiment`` (physical
     units) Figure 2, the hysteresis protocols and the claims of
@@ -259,11 +263,14 @@ def reproduce(
         },
         alphas=[float(a) for a in alphas],
         rpms=[float(r) for r in rpms],
+        surface_rpms=[float(r) for r in surface_rpms],
     )
     wall = result["provenance"]["wall_s"]
     done = _Finished(folder, result["provenance"])
     result["provenance"]["resumed"] = done.resumed
     parts = [(f"figure{n}", make_figure, (n, folder, params, alphas, progress, experiment, rpms)) for n in (1, 2, 3, 5)]
+    on_surface = (2, folder, params, alphas, progress, surface_experiment, surface_rpms)
+    parts.insert(2, ("figure2_surface", make_figure, on_surface))
     parts += [
         (f"hysteresis_{p}", make_hysteresis, (protocols.ready_made(p), folder, experiment, progress))
         for p in HYSTERESIS_PROTOCOLS

@@ -51,9 +51,12 @@ class Numbers(NamedTuple):
 
     def on_surface(self):
         """The numbers the whole surface measured in the paper's beaker (``claims.json``'s ``"surface"``, and
-        its ``"surface_theta_f_range"`` as the θ_f shifts), for the claims both models judge."""
+        its ``"surface_theta_f_range"`` as the θ_f shifts; its Figure 2, ``figure2_surface``, as Figure 2), for
+        the claims both models judge."""
         claims = ChainMap({"theta_f_range": self.claims["surface_theta_f_range"]}, self.claims["surface"])
-        return Numbers(self.summary, claims)
+        figures = self.summary["figures"]
+        summary = ChainMap({"figures": ChainMap({"figure2": figures["figure2_surface"]}, figures)}, self.summary)
+        return Numbers(summary, claims)
 
     def figure(self, name):
         """The numbers of figure ``name`` (``"figure3"``, …)."""
@@ -713,6 +716,7 @@ CLAIMS = (
         "figure2",
         "sandspin figure 2 --out DIR",
         _EXACT,
+        BOTH,
     ),
     Claim(
         11,
@@ -722,6 +726,7 @@ CLAIMS = (
         "figure2",
         "sandspin figure 2 --out DIR",
         _EXACT,
+        BOTH,
     ),
     Claim(
         12,

@@ -15,7 +15,15 @@ hysteresis    profiles and kinks after each protocol segment   :mod:`.hysteresis
 """
 
 from ._write import write_figure
-from .fig2 import FIGURE2_ALPHAS, FIGURE2_RPMS, figure2_data, figure2_table, fit_exponent, plot_figure2
+from .fig2 import (
+    FIGURE2_ALPHAS,
+    FIGURE2_RPMS,
+    FIGURE2_SURFACE_RPMS,
+    figure2_data,
+    figure2_table,
+    fit_exponent,
+    plot_figure2,
+)
 from .fig3 import FIGURE3_ALPHAS, figure3_data, figure3_table, plot_figure3
 from .fig5 import figure5_data, figure5_table, plot_figure5
 from .hysteresis import hysteresis_table, plot_hysteresis
@@ -23,6 +31,7 @@ from .hysteresis import hysteresis_table, plot_hysteresis
 __all__ = [
     "FIGURE2_ALPHAS",
     "FIGURE2_RPMS",
+    "FIGURE2_SURFACE_RPMS",
     "FIGURE3_ALPHAS",
     "figure2_data",
     "figure2_table",

@@ -8,6 +8,7 @@ is roughly constant. The model runs the beaker in physical units at each ω
 import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
+from matplotlib.ticker import FuncFormatter
 from scipy import stats
 
 from ..params import ExperimentParams
@@ -17,6 +18,11 @@ from ..simulate import RUN_ONLY_ATTRS, run
 #: Tilts and rates of Figure 2 (the paper's 0–300 rpm motor; ≥ 100 rpm as in its figure).
 FIGURE2_ALPHAS = (45.0, 60.0)
 FIGURE2_RPMS = np.arange(100.0, 301.0, 10.0)
+
+#: The whole surface's rates for Figure 2, fewer than the diameter's as each of its runs costs hundreds of the
+#: diameter's (at 60°, 175 rpm on the 1 mm grid, 27 rotations took 199 s on 2 cores beside a DEM run): from the
+#: slowest at which both tilts' kinks lie well inside the beaker (4.3 cm at 60°) to near the fastest, 50 rpm apart.
+FIGURE2_SURFACE_RPMS = np.array([175.0, 225.0, 275.0])
 
 
 def fit_exponent(rpm, r_k):
@@ -121,9 +127,12 @@ def plot_figure2(ds):
         rpm.max(), radius_cm * 1.03, "container wall; triangles: kink outside it", fontsize=7, color="0.4", ha="right"
     )
     ax.set(xscale="log", yscale="log", xlabel=r"$\omega$ (rpm)", ylabel=r"$r_k$ (cm)")
-    ticks = [t for t in (100, 150, 200, 250, 300) if rpm.min() <= t <= rpm.max()]
-    ax.set_xticks(ticks, [str(t) for t in ticks])
+    ticks = [t for t in (100, 150, 200, 250, 300) if rpm.min() <= t <= rpm.max()] if rpm.size > 6 else rpm
+    ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
     ax.set_xticks([], minor=True)
+    plain = FuncFormatter(lambda v, _: f"{v:g}")  # a range under a decade gets minor labels such as 4×10⁰
+    ax.yaxis.set_major_formatter(plain)
+    ax.yaxis.set_minor_formatter(plain)
     ax.set_title(r"(a) $r_k$ with $r_k \propto \omega^{-2}$ lines", fontsize=10)
     ax.legend(fontsize=8, loc="lower left")
     bx.set(
@@ -131,8 +140,9 @@ def plot_figure2(ds):
     )
     bx.set_title(r"(b) $R_k$; shaded: mean $\pm$ 10 %", fontsize=10)
     bx.legend(fontsize=8, loc="lower right")
+    model = "the whole surface" if int(ds.attrs["dimensions"]) == 2 else "the diameter"
     fig.suptitle(
-        f"Fig. 2: {ds.attrs['material']} ($\\theta_f={float(ds.attrs['theta_f']):g}^\\circ$) "
+        f"Fig. 2 on {model}: {ds.attrs['material']} ($\\theta_f={float(ds.attrs['theta_f']):g}^\\circ$) "
         f"in a beaker of radius {radius_cm:g} cm, grid {float(ds.attrs['dr_mm']):g} mm"
     )
     return fig
