@@ -5,9 +5,11 @@ here; the model adds those of its own space (:meth:`dataset_variables` of
 :mod:`sandspin.models.diameter` and :mod:`sandspin.models.surface.model`). The whole
 schema is one table in docs/architecture.md ("The dataset").
 
-Lengths are in ``g/ω²`` (dimensionless runs) or metres (physical runs);
-every ``R…`` variable is dimensionless, ``r ω²/g`` at the rate of its moment
-(units ``"1"``). Angles are degrees.
+Lengths are in ``g/ω²`` (dimensionless runs: units ``"1"``, the dataset's
+``length_unit`` says in what) or metres (physical runs); every ``R…`` variable
+is dimensionless, ``r ω²/g`` at the rate of its moment (units ``"1"``). Angles
+are degrees, rates rpm. The metadata follow CF-1.11 (``Conventions``): units
+that UDUNITS and pint both read, attributes on every coordinate.
 """
 
 import json
@@ -18,10 +20,18 @@ import xarray as xr
 
 from . import theory
 from ._version import __version__
+from .models import outputs
 from .models.base import end_kinks
 from .params.units import omega_squared_over_g
 
-CONVENTIONS = "phase 90 deg puts the R > 0 end highest; R < 0 is azimuth phase + 180 deg"
+#: The metadata conventions a run's dataset follows (its global ``Conventions``).
+CF_CONVENTIONS = "CF-1.11"
+
+#: How the diameter's frame is laid out (the ``frame_convention`` attribute).
+FRAME_CONVENTION = "phase 90 deg puts the R > 0 end highest; R < 0 is azimuth phase + 180 deg"
+
+#: The units of a rotation rate: revolutions per minute, as both UDUNITS and pint spell it.
+RPM = "rpm"
 
 
 def _scalar(value, **attrs):
@@ -34,7 +44,7 @@ def build_dataset(model, schedule, trace):
     physical = schedule.physical
     last = trace.window
     to_R = float(omega_squared_over_g(last.rpm[-1], params.g)) if physical else 1.0
-    unit = "m" if physical else "g/omega^2"
+    unit = outputs.unit(outputs.LENGTH, physical)
     alpha_final = float(last.alpha[-1])
     data, coords, model_attrs = model.dataset_variables(trace, schedule, to_R)
     history = np.asarray(trace.history, dtype=float)
@@ -75,17 +85,17 @@ def build_dataset(model, schedule, trace):
     )
     data.update(_kink_table(model, schedule, trace))
     if physical:
-        data["rpm"] = ("step", last.rpm, {"long_name": "rotation rate", "units": "rev/min"})
-        data["rotation_rpm"] = ("rotation", np.asarray(trace.history_rpm), {"long_name": "rate", "units": "rev/min"})
+        data["rpm"] = ("step", last.rpm, {"long_name": "rotation rate", "units": RPM})
+        data["rotation_rpm"] = ("rotation", np.asarray(trace.history_rpm), {"long_name": "rate", "units": RPM})
         data["segment_rpm"] = (
             "segment",
             [float(e["rpm"]) for e in trace.ends],
-            {"long_name": "rate at end", "units": "rev/min"},
+            {"long_name": "rate at end", "units": RPM},
         )
     coords.update(
-        step=np.arange(last.phase.shape[0]),
-        rotation=np.arange(1, len(trace.history) + 1),
-        segment=np.arange(1, len(schedule.segments) + 1),
+        step=("step", np.arange(last.phase.shape[0]), {"long_name": "step of the last rotation kept", "units": "1"}),
+        rotation=("rotation", np.arange(1, len(trace.history) + 1), {"long_name": "full rotation", "units": "1"}),
+        segment=("segment", np.arange(1, len(schedule.segments) + 1), {"long_name": "schedule segment", "units": "1"}),
     )
     attrs = {
         **params.as_attrs(),
@@ -94,13 +104,14 @@ def build_dataset(model, schedule, trace):
         "rotations": trace.segment_rotations[-1],
         "total_rotations": len(trace.history),
         "steady": int(trace.segment_steady[-1]),
-        "length_unit": unit,
+        "length_unit": "m" if physical else "g/omega^2",
         "spacing": params.spacing,
         "dimensions": params.dimensions,
         "sandspin_version": __version__,
         "model": model.description,
         "dphi_rad": 2.0 * math.pi / params.steps_per_rotation,
-        "conventions": CONVENTIONS,
+        "Conventions": CF_CONVENTIONS,
+        "frame_convention": FRAME_CONVENTION,
         **model_attrs,
     }
     return xr.Dataset(data, coords=coords, attrs=attrs)
@@ -114,7 +125,7 @@ def _kink_table(model, schedule, trace):
         for k in end_kinks(end):
             rows.append((index, k.radius, k.radius * to_R, k.side, k.kind, k.jump_deg))
     columns = list(zip(*rows, strict=True)) if rows else [[]] * 6
-    unit = "m" if schedule.physical else "g/omega^2"
+    unit = outputs.unit(outputs.LENGTH, schedule.physical)
     return {
         "kink_segment": ("kink", np.asarray(columns[0], dtype=int), {"long_name": "segment at whose end it was seen"}),
         "kink_radius": ("kink", np.asarray(columns[1], dtype=float), {"long_name": "kink radius", "units": unit}),

@@ -41,6 +41,7 @@ import signal
 import sys
 import tempfile
 import threading
+import typing
 from dataclasses import fields
 
 import numpy as np
@@ -52,6 +53,7 @@ from ._validate import ParameterError, check_bool, check_int, check_string
 from ._version import __version__
 from .models.surface.rules import option_fields
 from .params import ExperimentParams, RunParams, SurfaceOptions, params_class
+from .params.metadata import parameters
 
 #: The parameter class of a point, by (physical units?, dimensions of the model): an alias of
 #: :func:`sandspin.params.params_class`'s table, kept for earlier callers.
@@ -429,6 +431,29 @@ def _site(spec):
     return ("r" if spec["kind"] == "physical" else "R"), np.asarray(site_radii(params))
 
 
+#: The units a swept parameter's axis carries, by the unit its help names (UDUNITS and pint both read these).
+_AXIS_UNITS = {"degrees": "degree", "cm": "cm", "mm": "mm", "m/s^2": "m/s^2"}
+
+
+def axis_attrs(name):
+    """The attributes of a swept parameter's axis: what it is and, for a number, its units (CF-1.11).
+
+    >>> axis_attrs("alpha"), axis_attrs("rpm")["units"], axis_attrs("init")
+    ({'long_name': 'tilt', 'units': 'degree'}, 'rpm', {'long_name': 'preparation of Fig. 5'})
+    """
+    if name == "rpm":  # a schedule's, not a parameter class's
+        return {"long_name": "rotation rate", "units": "rpm"}
+    param = parameters()[name]
+    attrs = {"long_name": param.metadata["help"]}
+    unit = param.metadata.get("unit")
+    if unit is not None:
+        attrs["units"] = _AXIS_UNITS[unit]
+    elif name != "steady_tol" and {param.type, *typing.get_args(param.type)} & {int, float}:
+        # a number without a unit is dimensionless; steady_tol is in the run's length unit, m or g/ω²
+        attrs["units"] = "1"
+    return attrs
+
+
 def _empty_store(path, spec):
     """Create the store, every point missing, atomically: it is complete or absent.
 
@@ -445,7 +470,7 @@ def _empty_store(path, spec):
     }
     data["done"] = (names, np.zeros(shape, dtype=DONE[0]), DONE[2])
     data["status"] = (names, np.full(shape, MISSING, dtype=STATUS[0]), STATUS[2])
-    coords = {n: (n, np.asarray(spec["grid"][n])) for n in names}
+    coords = {n: (n, np.asarray(spec["grid"][n]), axis_attrs(n)) for n in names}
     # scalars: one chunk, rewritten whole at each flush
     encoding = {name: {"chunks": shape, "filters": [CRC32()]} for name in data}
     for name, (dtype, _, _) in {**_variables(spec), "done": DONE, "status": STATUS}.items():
@@ -457,11 +482,11 @@ def _empty_store(path, spec):
     encoding.update({n: {"filters": [CRC32()]} for n in names})
     if spec["profiles"]:
         site, radii = _site(spec)
-        coords[site] = (site, radii, {"units": "m" if site == "r" else "g/omega^2"})
+        coords[site] = (site, radii, {"long_name": "distance from the axis", "units": "m" if site == "r" else "1"})
         data["h_final"] = (
             [*names, site],
             np.full((*shape, radii.size), np.nan),
-            {"long_name": "surface at the last step", "units": "m" if site == "r" else "g/omega^2"},
+            {"long_name": "surface at the last step", "units": "m" if site == "r" else "1"},
         )
         encoding["h_final"] = {
             "chunks": (1,) * len(names) + (radii.size,),

@@ -47,7 +47,7 @@ def test_one_dataset_schema_for_every_model(name):
     for var in ("R_k", "R_c", "R_c_phi"):
         assert ds[var].dims == () and ds[var].attrs["units"] == "1", var
     assert ds.R_k_history.dims == ("rotation",) and ds.R_k_history.attrs["units"] == "1"
-    assert ds.kink_history.attrs["units"] == ("m" if "cm" in name else "g/omega^2")
+    assert ds.kink_history.attrs["units"] == ("m" if "cm" in name else "1")  # "1": a length in g/ω²
     assert set(ds.h.dims) == {"step", *space} and ds.h.dims[0] == "step"
     for var in ("h_initial", "height_range", "fluid"):
         assert set(ds[var].dims) == set(space), var

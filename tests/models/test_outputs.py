@@ -55,7 +55,7 @@ def test_the_summary_carries_what_the_model_marks_and_the_outside_test_reads_its
 def test_values_and_declaration_must_agree():
     outputs = (Output("a", (SPACE,), "a length", LENGTH), Output("b", (), "only in metres", "m", physical=True))
     data = variables(outputs, {"a": np.zeros(3)}, physical=False, space=("R",))
-    assert data["a"][0] == ("R",) and data["a"][2] == {"long_name": "a length", "units": "g/omega^2"}
+    assert data["a"][0] == ("R",) and data["a"][2] == {"long_name": "a length", "units": "1"}
     with pytest.raises(AssertionError, match=r"not given \['b'\]"):
         variables(outputs, {"a": np.zeros(3)}, physical=True, space=("r",))
     with pytest.raises(AssertionError, match=r"given but not declared \['c'\]"):

@@ -82,7 +82,7 @@ def figure2_data(experiment=None, alphas=FIGURE2_ALPHAS, rpms=FIGURE2_RPMS, prog
         },
         coords={
             "alpha": ("alpha", alphas, {"units": "degree", "long_name": "tilt"}),
-            "rpm": ("rpm", rpms, {"units": "rev/min", "long_name": "rotation rate"}),
+            "rpm": ("rpm", rpms, {"units": "rpm", "long_name": "rotation rate"}),
         },
         attrs={k: v for k, v in ds.attrs.items() if k not in RUN_ONLY_ATTRS},
     )

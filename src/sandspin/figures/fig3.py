@@ -81,7 +81,7 @@ def figure3_data(
         out.attrs["pair_theta_start"], out.attrs["pair_theta_stop"] = float(start), float(stop)
     for k in ("R_k", "R_k_left", "R_k_right", "R_c", "R_c_phi", "break_R_left", "break_R_right", "R_k_law", "R_k_pair"):
         if k in out:
-            out[k].attrs["units"] = "g/omega^2"
+            out[k].attrs["units"] = "1"  # r ω²/g
     if surface is not None:
         radii = [
             float(run(surface.replace(alpha=float(a))).R_k)
@@ -99,7 +99,7 @@ def with_surface_series(ds, alphas, radii, surface):
         "alpha_surface",
         np.asarray(radii, dtype=float),
         {
-            "units": "g/omega^2",
+            "units": "1",
             "long_name": f"whole-surface kink radius ({surface.rule} rule, dR = {surface.dR:g}, "
             f"{surface.max_rotations} rotations)",
         },

@@ -18,7 +18,8 @@ Examples
 import math
 from dataclasses import dataclass
 
-#: ``units`` of a length: metres in a physical run, ``g/omega^2`` in a dimensionless one.
+#: ``units`` of a length: metres in a physical run, ``1`` in a dimensionless one (whose lengths are in g/ω²: the
+#: dataset's ``length_unit``).
 LENGTH = "length"
 #: ``units`` of an area (a length times a length: sand carried, a height times a distance).
 AREA = "area"
@@ -74,10 +75,10 @@ def unit(units, physical):
     """The ``units`` attribute that :data:`LENGTH` or :data:`AREA` stands for in a run that is ``physical`` or
     not; any other ``units`` as it is.
 
-    >>> unit(AREA, physical=False), unit("rad", physical=True)
-    ('(g/omega^2)2', 'rad')
+    >>> unit(AREA, physical=True), unit(LENGTH, physical=False), unit("rad", physical=True)
+    ('m^2', '1', 'rad')
     """
-    return {LENGTH: "m" if physical else "g/omega^2", AREA: "m2" if physical else "(g/omega^2)2"}.get(units, units)
+    return {LENGTH: "m" if physical else "1", AREA: "m^2" if physical else "1"}.get(units, units)
 
 
 def variables(outputs, values, physical, space=(), **run):

@@ -113,7 +113,7 @@ def test_the_tracers_start_in_every_band_and_their_dataset_has_units(followed):
     p, ds = followed
     assert set(grainpaths.BANDS) <= set(ds.band.values)
     assert ds.sizes["step"] == p.steps_per_rotation and ds.sizes["sample"] == p.steps_per_rotation + 1
-    assert ds.x.attrs["units"] == "g/omega^2" and ds.flux_x.attrs["units"] == "(g/omega^2)2"
+    assert ds.x.attrs["units"] == "1" and ds.flux_x.attrs["units"] == "1"  # lengths in g/ω²
     assert ds.attrs["layer"] == 0.02 and ds.attrs["period"] == pytest.approx(2 * math.pi)
 
 
@@ -161,5 +161,5 @@ def test_a_runs_dataset_keeps_the_sand_its_last_rotation_carried():
     carried = np.array([float(three.flux_x.sum()), float(three.flux_y.sum())])
     assert np.abs(moment).max() > 0.1
     assert np.abs(carried - moment).max() <= 1e-10 * np.abs(moment).max()
-    assert np.isnan(three.flux_x.values[~inside]).all() and three.flux_x.attrs["units"] == "(g/omega^2)2"
+    assert np.isnan(three.flux_x.values[~inside]).all() and three.flux_x.attrs["units"] == "1"
     assert np.isnan(_run(2, rule="bond-clip").flux_x).all()

@@ -190,7 +190,7 @@ class DiameterModel:
                 "R": (
                     "R",
                     r,
-                    {"long_name": "signed dimensionless radius r omega^2/g along the diameter", "units": "g/omega^2"},
+                    {"long_name": "signed dimensionless radius r omega^2/g along the diameter", "units": "1"},
                 )
             }
         return variables(OUTPUTS, values, physical, space=("r",) if physical else ("R",)), coords, {}

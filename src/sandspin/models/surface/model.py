@@ -25,7 +25,7 @@ import numpy as np
 from ... import kinks, kinks2d
 from ...budget import SURFACE_CELL
 from ..base import end_record
-from ..outputs import AREA, LENGTH, Output, json_number, kink_size_text, variables
+from ..outputs import AREA, LENGTH, Output, json_number, kink_size_text, unit, variables
 from .grid import Grid, initial_surface
 from .rules import rule_named
 
@@ -268,7 +268,7 @@ class RasterModel:
         kink's circle."""
         g, last = self.grid, trace.window
         physical = schedule.physical
-        length = {"units": "m" if physical else "g/omega^2"}
+        length = {"units": unit(LENGTH, physical)}
         fluid = self.persistent(last)
         radius, circle = self.circle(fluid)
         nan = float("nan")
@@ -306,15 +306,15 @@ class RasterModel:
             values["r_k"] = radius
         data = variables(OUTPUTS, values, physical, window=window)
         coords = {
-            "x": ("x", g.x, {"long_name": "x in the bucket's frame, from the axis", **length}),
-            "y": ("y", g.y, {"long_name": "y in the bucket's frame, from the axis", **length}),
+            "x": ("x", g.x, {"long_name": "x in the bucket's frame, from the axis", "axis": "X", **length}),
+            "y": ("y", g.y, {"long_name": "y in the bucket's frame, from the axis", "axis": "Y", **length}),
         }
         mass0 = trace.h_initial[g.mask].sum()
         attrs = {
             "mass_drift": float((last.h_last[g.mask].sum() - mass0) / mass0) if mass0 else 0.0,
             "kink_window": window,
             "kink": "none" if circle is None else "circle",
-            "conventions": "phase 90 deg puts +x highest; the bucket turns anticlockwise seen from above",
+            "frame_convention": "phase 90 deg puts +x highest; the bucket turns anticlockwise seen from above",
         }
         return data, coords, attrs
 

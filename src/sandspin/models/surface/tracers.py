@@ -199,7 +199,7 @@ def follow(params, schedule=None, rotations=1, layer=None, every=2, progress=Fal
         "swirl_rms_inside": rms_inside,
         "swirl_rms_outside": rms_outside,
         "time_unit": "s" if schedule.physical else "1/omega",
-        "conventions": (
+        "frame_convention": (
             "the bucket's frame; phase 90 deg puts +x highest; the bucket turns anticlockwise seen from above"
         ),
     }
