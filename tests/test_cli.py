@@ -345,3 +345,32 @@ def test_figure_3_takes_the_whole_surface_as_its_own_series(tmp_path, capsys):
     assert len(numbers["R_k_surface"]) == 11
     assert main(["figure", "2", "--out", str(tmp_path), "--surface-dR", "0.1"]) == 2
     assert "--surface-dR is not allowed here: it belongs to figure 3" in capsys.readouterr().err
+
+
+def test_bash_completes_commands_options_and_choices(tmp_path):
+    """``--print-completion bash`` writes a script that bash sources and completes with: a command, an option of
+    it, an option's choices (as bash calls it: COMP_WORDS, COMP_CWORD, the completion function)."""
+    script = sandspin("--print-completion", "bash")
+    assert script.returncode == 0, script.stderr
+    (tmp_path / "sandspin.bash").write_text(script.stdout)
+    harness = """
+source "$1"
+complete_line() {
+  COMP_LINE="$1"; COMP_POINT=${#COMP_LINE}
+  read -ra COMP_WORDS <<< "$COMP_LINE"
+  [[ "$COMP_LINE" == *" " ]] && COMP_WORDS+=("")
+  COMP_CWORD=$(( ${#COMP_WORDS[@]} - 1 ))
+  COMPREPLY=()
+  _shtab_sandspin sandspin "${COMP_WORDS[COMP_CWORD]}" "${COMP_WORDS[COMP_CWORD-1]}"
+  echo "${COMPREPLY[*]}"
+}
+complete_line "sandspin fi"
+complete_line "sandspin run --al"
+complete_line "sandspin run --init "
+complete_line "sandspin figure "
+"""
+    out = subprocess.run(
+        ["bash", "-c", harness, "bash", str(tmp_path / "sandspin.bash")], capture_output=True, text=True
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.splitlines() == ["figure", "--alpha", "tilt spin-then-tilt", "1 2 3 5"]

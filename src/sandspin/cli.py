@@ -22,6 +22,8 @@ import threading
 import time
 from dataclasses import fields
 
+import shtab
+
 from ._io import check_output
 from ._validate import ParameterError
 from ._version import __version__
@@ -235,6 +237,9 @@ def _experiment(args, strict=True, model=None):
 def build_parser():
     parser = _Parser(prog="sandspin", description="Circular kinks on sand in a tilted spinning bucket.")
     parser.add_argument("--version", action="version", version=f"sandspin {__version__}")
+    shtab.add_argument_to(
+        parser, ["--print-completion"], help="print the shell's completion script (bash, zsh or tcsh) and exit"
+    )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser(
