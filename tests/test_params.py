@@ -8,6 +8,7 @@ import pytest
 
 from sandspin import RunParams
 from sandspin.dem.params import DEMRun
+from sandspin.params import ExperimentParams, SurfaceExperimentParams, SurfaceParams
 
 
 @pytest.mark.parametrize(
@@ -114,3 +115,16 @@ def test_dem_experiment_refuses_a_file_as_its_folder(tmp_path):
     (tmp_path / "f").write_text("")
     with pytest.raises(ValueError, match="folder = '.*f' is not a folder"):
         compare.dem_experiment(DEMRun(), tmp_path / "f", 30.0)
+
+
+@pytest.mark.parametrize("cls", [RunParams, ExperimentParams, SurfaceParams, SurfaceExperimentParams])
+def test_parameters_show_themselves_in_a_notebook_with_units(cls):
+    """One row per parameter, each with its value, unit and help from the field's own metadata."""
+    from dataclasses import fields
+
+    page = cls()._repr_html_()
+    rows = page.split("<tr>")[2:]  # after the header's
+    names = [f.name for f in fields(cls) if f.init]
+    assert [r.split("</td>")[0].removeprefix("<td>") for r in rows] == names
+    row = rows[names.index("dphi_deg")]
+    assert f"<td>{cls().dphi_deg}</td><td>degrees</td><td>rotation per step</td>" in row

@@ -272,3 +272,31 @@ def test_omega_steps_refuses_bad_rates():
         protocols.omega_steps(150)
     with pytest.raises(ValueError, match=r"rpms = \[\] is not allowed"):
         protocols.omega_steps([])
+
+
+def test_a_schedule_shows_itself_in_a_notebook_as_an_escaped_table():
+    from html.parser import HTMLParser
+
+    class Cells(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.cells, self.tags = [], []
+
+        def handle_starttag(self, tag, attrs):
+            self.tags.append(tag)
+
+        def handle_data(self, data):
+            self.cells.append(data)
+
+    schedule = protocols.omega_steps([150.0, 250.0, 200.0], 45.0, name="<b>steps</b>")
+    parser = Cells()
+    parser.feed(schedule._repr_html_())
+    assert "b" not in parser.tags and parser.tags.count("tr") == 1 + len(schedule.segments)
+    assert "schedule '<b>steps</b>': from alpha = 45 deg, 150 rpm, a level surface" in parser.cells
+    assert parser.cells[parser.cells.index("3") + 1 : parser.cells.index("3") + 6] == [
+        "60.0",
+        "—",
+        "200.0",
+        "jump",
+        "yes",
+    ]

@@ -246,6 +246,21 @@ class Schedule:
                 )
         object.__setattr__(self, "segments", tuple(segments))
 
+    def _repr_html_(self):
+        """A table of the segments for a notebook, under where the schedule starts."""
+        from ._html import table
+
+        start = f"schedule {self.name!r}: from alpha = {self.alpha:g} deg" + (
+            f", {self.rpm:g} rpm" if self.physical else " (dimensionless)"
+        )
+        start += f", a {self.surface} surface"
+        header = ("segment", "rotations", "alpha (deg)", "rpm", "change", "until steady")
+        rows = [
+            (i, s.rotations, s.alpha, s.rpm, s.change, "yes" if s.until_steady else "no")
+            for i, s in enumerate(self.segments, start=1)
+        ]
+        return table(start, header, rows)
+
     @property
     def physical(self):
         """True when the schedule sets a rotation rate (the run is in metres)."""

@@ -206,6 +206,18 @@ class ModelOptions(ABC):
         """A copy with ``changes`` applied (and validated)."""
         return _replaced(self, changes)
 
+    def _repr_html_(self):
+        """A table of the parameters for a notebook: each one's value, unit and what it is."""
+        from .._html import table
+
+        value = lambda v: getattr(v, "name", v)  # noqa: E731  (a material by its name)
+        rows = [
+            (f.name, value(getattr(self, f.name)), f.metadata.get("unit", ""), f.metadata.get("help", ""))
+            for f in fields(self)
+            if f.init
+        ]
+        return table(type(self).__name__, ("parameter", "value", "unit", "what"), rows)
+
     def as_attrs(self):
         """The parameters as NetCDF-safe attributes (``None`` becomes ``"none"``).
 
