@@ -8,6 +8,7 @@ from .. import theory
 from ..params import RunParams
 from ..simulate import RUN_ONLY_ATTRS as _RUN_ONLY
 from ..simulate import run
+from .palette import OKABE_ITO as C
 
 #: Tilts of Figure 3: every degree the model accepts (0 <= alpha < 90).
 FIGURE3_ALPHAS = np.arange(0.0, 90.0, 1.0)
@@ -114,24 +115,31 @@ def plot_figure3(ds):
     theta_f = float(ds.attrs["theta_f"])
     ax.plot(fine, theory.critical_radius(fine, theta_f), "k-", lw=1.5, label=r"$R_c$ (Eq. 7)")
     ax.plot(fine, theory.azimuthal_critical_radius(fine, theta_f), "k:", lw=1.0, label=r"$R_c^{\phi}$ (azimuthal)")
-    ax.plot(ds.alpha, ds.R_k, "o-", ms=3.5, mfc="white", color="tab:blue", lw=0.8, label=r"$R_k$ automaton (diameter)")
+    ax.plot(ds.alpha, ds.R_k, "o-", ms=3.5, mfc="white", color=C["blue"], lw=0.8, label=r"$R_k$ automaton (diameter)")
     if "R_k_law" in ds:
         law = float(ds.attrs.get("start_angle", theta_f))
-        ax.plot(fine, theory.kink_radius(fine, law), "-", color="tab:green", lw=1.2, label=r"$R_k$ closed form")
+        ax.plot(fine, theory.kink_radius(fine, law), "--", color=C["bluish green"], lw=1.4, label=r"$R_k$ closed form")
     if "R_k_pair" in ds:
         start, stop = ds.attrs["pair_theta_start"], ds.attrs["pair_theta_stop"]
         ax.plot(
             ds.alpha,
             ds.R_k_pair,
-            "^-",
+            "^-.",
             ms=3.5,
-            color="tab:orange",
+            color=C["orange"],
             lw=0.8,
             label=rf"$R_k$ automaton, two angles ${start:g}^\circ/{stop:g}^\circ$",
         )
     if "R_k_surface" in ds:
         ax.plot(
-            ds.alpha_surface, ds.R_k_surface, "s-", ms=4.5, color="tab:red", lw=0.8, label=r"$R_k$ whole surface (2D)"
+            ds.alpha_surface,
+            ds.R_k_surface,
+            "s",
+            ls=(0, (1, 1)),
+            ms=4.5,
+            color=C["vermillion"],
+            lw=1.0,
+            label=r"$R_k$ whole surface (2D)",
         )
     ax.axvline(theta_f, color="0.6", lw=0.8, ls="--")
     ax.text(theta_f + 0.8, 0.05, r"$\alpha=\theta_f$", color="0.4", fontsize=8)
