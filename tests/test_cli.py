@@ -374,3 +374,16 @@ complete_line "sandspin figure "
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout.splitlines() == ["figure", "--alpha", "tilt spin-then-tilt", "1 2 3 5"]
+
+
+def test_verbose_logs_each_segment_and_quiet_only_errors(capsys):
+    import logging
+
+    assert main(["run", "--alpha", "45", "--verbose"]) == 0
+    err = capsys.readouterr().err
+    assert "sandspin: segment 1 of 1: " in err and ", steady, kink at 1.045" in err
+    assert main(["run", "--alpha", "45", "--quiet"]) == 0
+    assert capsys.readouterr().err == "" and logging.getLogger("sandspin").level == logging.ERROR
+    assert main(["run", "--alpha", "45", "-q", "-v"]) == 2
+    assert "not allowed with argument" in capsys.readouterr().err
+    assert main(["run", "--alpha", "45"]) == 0 and capsys.readouterr().err == ""  # warnings only, and none came

@@ -14,12 +14,14 @@ modules are imported here: each command imports what it needs, so
 import argparse
 import contextlib
 import json
+import logging
 import math
 import os
 import re
 import sys
 import threading
 import time
+import warnings
 from dataclasses import fields
 
 import shtab
@@ -406,7 +408,40 @@ def build_parser():
     p.add_argument("folder", help="a folder written by sandspin reproduce")
     p.add_argument("--markdown", help="also write the claim tables' Markdown here (docs/reproduction.md)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    for leaf in _leaf_parsers(parser):
+        _verbosity_options(leaf)
     return parser
+
+
+def _leaf_parsers(parser):
+    """The parsers of ``parser``'s commands that take arguments (``dem run``, not ``dem``)."""
+    subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    if not subs:
+        return [parser]
+    return [leaf for sub in subs for p in dict.fromkeys(sub.choices.values()) for leaf in _leaf_parsers(p)]
+
+
+def _verbosity_options(p):
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("-v", "--verbose", action="store_true", help="log what the work does (segments, parts)")
+    group.add_argument("-q", "--quiet", action="store_true", help="errors only: no warnings, no progress bars")
+
+
+def _configure_logging(args):
+    """The package's log to standard error: warnings by default, everything with --verbose, errors alone with
+    --quiet (which also silences Python's warnings)."""
+    level = logging.INFO if args.verbose else logging.ERROR if args.quiet else logging.WARNING
+    log = logging.getLogger("sandspin")
+    log.setLevel(level)
+    handler = next((h for h in log.handlers if getattr(h, "_sandspin_cli", False)), None)
+    if handler is None:
+        handler = logging.StreamHandler()
+        handler.setFormatter(logging.Formatter("sandspin: %(message)s"))
+        handler._sandspin_cli = True
+        log.addHandler(handler)
+    handler.setStream(sys.stderr)  # the standard error of now: main() may run again, under another
+    if args.quiet:
+        warnings.simplefilter("ignore")
 
 
 def _critical_radius(args):
@@ -728,7 +763,7 @@ def _report(args):
 
 
 def _tty(args):
-    return not args.json and sys.stderr.isatty()
+    return not args.json and not args.quiet and sys.stderr.isatty()
 
 
 COMMANDS = {
@@ -771,6 +806,7 @@ def main(argv=None):
             _signals_as_exceptions(ignore_after=not argv_given),
             _memory_limit(getattr(args, "max_memory", None)),
         ):
+            _configure_logging(args)
             out, text = COMMANDS[args.command](args)
             return _print(json.dumps(out) if args.json else text)
     except BaseException as err:

@@ -28,6 +28,7 @@ Examples
 """
 
 import json
+import logging
 import math
 import os
 import zipfile
@@ -41,6 +42,8 @@ from ._validate import ParameterError
 from ._version import __version__
 from .models.base import model_class, model_for
 from .params.units import CM, omega_squared_over_g
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -188,6 +191,14 @@ def drive(params, schedule, progress=False, checkpoint=None, every=10, stop_afte
         state.ends.append(model.segment_end(state.window))
         state.segment_rotations.append(len(state.seg_history))
         state.segment_steady.append(is_steady(state.seg_history, params.steady_rotations, tolerance))
+        log.info(
+            "segment %d of %d: %d rotations, %s, kink at %s",
+            state.segment + 1,
+            len(schedule.segments),
+            state.segment_rotations[-1],
+            "steady" if state.segment_steady[-1] else "not steady",
+            f"{state.seg_history[-1]:.4g}" if state.seg_history else "none",
+        )
         last_alpha, last_rpm = seg.values(state.seg_alpha, state.seg_rpm, n, state.done - 1, 1)  # the last step run
         state.seg_alpha = float(last_alpha[0])
         state.seg_rpm = float(last_rpm[0]) if schedule.physical else None

@@ -20,6 +20,7 @@ Examples
 """
 
 import json
+import logging
 import os
 import re
 import shutil
@@ -36,6 +37,8 @@ from .figures.fig5 import INTERIOR
 from .params import ExperimentParams, RunParams, SurfaceExperimentParams, SurfaceParams
 from .report import build, provenance
 from .simulate import kink_list, run, summary
+
+log = logging.getLogger(__name__)
 
 #: Figure 5's numbers given for each preparation.
 _FIGURE5_NUMBERS = ("R_k", "range_inside", "range_outside")
@@ -364,11 +367,13 @@ class _Finished:
             record = {}
         if record.get("fingerprint") == self.fingerprint and _files_there(record["made"]):
             self.resumed.append(name)
+            log.info("%s: taken as it was (made in %.1f s)", name, record["wall_s"])
             return record["made"], record["wall_s"]
         start = time.perf_counter()
         made = json.loads(json.dumps(make(*args, **kwargs)))  # as the record will give it back
         seconds = round(time.perf_counter() - start, 2)
         _write_json(path, {"fingerprint": self.fingerprint, "made": made, "wall_s": seconds})
+        log.info("%s: made in %.1f s", name, seconds)
         return made, seconds
 
     def clear(self):
