@@ -7,6 +7,7 @@ import math
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 import xarray as xr
 
@@ -387,3 +388,38 @@ def test_verbose_logs_each_segment_and_quiet_only_errors(capsys):
     assert main(["run", "--alpha", "45", "-q", "-v"]) == 2
     assert "not allowed with argument" in capsys.readouterr().err
     assert main(["run", "--alpha", "45"]) == 0 and capsys.readouterr().err == ""  # warnings only, and none came
+
+
+def test_export_writes_the_whole_surface_as_vtu_that_meshio_reads(tmp_path):
+    """The surface's points are the cells inside the container at their last heights; its quads every 2×2 block of
+    such cells (counted here cell by cell); the kink a closed ring of points on the fitted circle."""
+    import meshio
+
+    run_nc, vtu = tmp_path / "run.nc", tmp_path / "surface.vtu"
+    args = ["--model", "2d", "--rpm", "230", "--dr-mm", "3.5", "--dphi-deg", "12", "--out", str(run_nc)]
+    assert main(["run", *args]) == 0
+    assert main(["export", str(run_nc), "--vtk", str(vtu), "--json"]) == 0
+    ds = xr.load_dataset(run_nc)
+    mesh = meshio.read(vtu)
+    inside = ds.mask.values.astype(bool)
+    blocks = sum(
+        inside[j : j + 2, i : i + 2].all() for j in range(inside.shape[0] - 1) for i in range(inside.shape[1] - 1)
+    )
+    quads, lines = (block.data for block in mesh.cells)
+    assert len(quads) == blocks and len(lines) == 72 and len(mesh.points) == inside.sum() + 72
+    surface, ring = mesh.points[: inside.sum()], mesh.points[inside.sum() :]
+    np.testing.assert_array_equal(surface[:, 2], ds.h.values[-1][inside])
+    centre = np.array([float(ds.kink_x0), float(ds.kink_y0)])
+    np.testing.assert_allclose(np.hypot(*(ring[:, :2] - centre).T), float(ds.r_k), rtol=1e-12)
+    assert mesh.cell_data["R_k"][1][0] == float(ds.R_k) and np.isnan(mesh.cell_data["R_k"][0]).all()
+    assert set(mesh.point_data["kink"]) == {0.0, 1.0}
+    np.testing.assert_array_equal(mesh.point_data["fluid"][: inside.sum()], ds.fluid.values[inside])
+
+
+def test_export_refuses_a_run_without_a_surface(tmp_path, capsys):
+    run_nc = tmp_path / "run.nc"
+    assert main(["run", "--out", str(run_nc)]) == 0
+    assert main(["export", str(run_nc), "--vtk", str(tmp_path / "s.vtu")]) == 2
+    assert "it has no surface" in capsys.readouterr().err and not list(tmp_path.glob("s.vtu*"))
+    assert main(["export", str(tmp_path / "none.nc"), "--vtk", str(tmp_path / "s.vtu")]) == 2
+    assert "cannot be read" in capsys.readouterr().err and not list(tmp_path.glob("s.vtu*"))

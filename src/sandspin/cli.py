@@ -404,6 +404,11 @@ def build_parser():
     add_params(p, (RunParams, ExperimentParams), skip=("alpha", "init"))
     _common_options(p)
 
+    p = sub.add_parser("export", help="a saved whole-surface run for other tools: a VTK file for ParaView")
+    p.add_argument("run", help="a run's NetCDF file (sandspin run --model 2d --out RUN.nc)")
+    p.add_argument("--vtk", required=True, metavar="FILE", help="write the surface, its fluid map and kink here (.vtu)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
     p = sub.add_parser("report", help="(re)build index.html and reproduction.md of a reproduce folder, running nothing")
     p.add_argument("folder", help="a folder written by sandspin reproduce")
     p.add_argument("--markdown", help="also write the claim tables' Markdown here (docs/reproduction.md)")
@@ -762,6 +767,30 @@ def _report(args):
     return out, "\n".join([out["path"], *out["markdown"]])
 
 
+def _export(args):
+    import xarray as xr
+
+    from .export import write_vtu
+
+    check_output("vtk", args.vtk)
+    try:
+        ds = xr.load_dataset(args.run)
+    except (OSError, ValueError) as err:
+        raise ParameterError(
+            f"run = {args.run!r} cannot be read: {err}", "run", args.run, "a run's NetCDF file"
+        ) from None
+    mesh = write_vtu(ds, args.vtk)
+    out = {
+        "path": args.vtk,
+        "points": len(mesh.points),
+        "cells": {block.type: len(block.data) for block in mesh.cells},
+        "point_data": sorted(mesh.point_data),
+        "R_k": float(ds.R_k),
+    }
+    cells = ", ".join(f"{n} {kind}s" for kind, n in out["cells"].items())
+    return out, f"{args.vtk}: {out['points']} points, {cells}; point data {', '.join(out['point_data'])}"
+
+
 def _tty(args):
     return not args.json and not args.quiet and sys.stderr.isatty()
 
@@ -775,6 +804,7 @@ COMMANDS = {
     "paths": _paths,
     "materials": _materials,
     "dem": _dem,
+    "export": _export,
     "reproduce": _reproduce,
     "report": _report,
     "run2d": _run2d,
