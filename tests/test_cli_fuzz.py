@@ -83,7 +83,7 @@ def _call(argv):
 def test_the_fuzzed_commands_are_every_subcommand():
     assert set(COMMANDS) >= {
         "critical-radius", "run", "run2d", "figure", "hysteresis", "sweep", "dem run", "dem repose",
-        "materials", "reproduce", "paths",
+        "materials", "reproduce", "paths", "export",
     }  # fmt: skip
 
 
