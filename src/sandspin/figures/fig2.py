@@ -20,7 +20,7 @@ FIGURE2_ALPHAS = (45.0, 60.0)
 FIGURE2_RPMS = np.arange(100.0, 301.0, 10.0)
 
 #: The whole surface's rates for Figure 2, fewer than the diameter's as each of its runs costs hundreds of the
-#: diameter's (at 60°, 175 rpm on the 1 mm grid, 27 rotations took 199 s on 2 cores beside a DEM run): from the
+#: diameter's (the six runs on the 1 mm grid took 87 s on 2 cores, the diameter's 42 took 3.4 s): from the
 #: slowest at which both tilts' kinks lie well inside the beaker (4.3 cm at 60°) to near the fastest, 50 rpm apart.
 FIGURE2_SURFACE_RPMS = np.array([175.0, 225.0, 275.0])
 
