@@ -311,3 +311,11 @@ def test_the_page_in_a_real_browser(folder):
         driver.save_screenshot(str(shots / "report_390px.png"))
         errors = [e for e in driver.get_log("browser") if e["level"] == "SEVERE"]
         assert errors == []
+
+
+def test_the_scale_free_row_gives_figure_2s_own_relative_spread(folder):
+    """Claim 10 shows R_k's largest deviation from its mean as Figure 2 measured it (a share already)."""
+    numbers = load(folder)
+    numbers.figure("figure2")["45"] |= {"R_k_mean": 1.2, "R_k_spread": 0.05}
+    row = next(r for r in verdicts.rows(numbers) if r.number == 10)
+    assert "45°: R_k = 1.200, spread 5.0 %" in row.diameter.ours

@@ -285,8 +285,8 @@ def _azimuthal(n):
 
 def _scale_free(n):
     f2 = n.figure("figure2")
-    spreads = {a: v["R_k_spread"] / v["R_k_mean"] for a, v in f2.items()}
-    ours = "; ".join(f"{a}°: R_k = {v['R_k_mean']:.3f}, spread {100 * spreads[a]:.1f} %" for a, v in f2.items())
+    # R_k_spread is already relative: the largest deviation from the mean over the mean (figures.figure2_data)
+    ours = "; ".join(f"{a}°: R_k = {v['R_k_mean']:.3f}, spread {100 * v['R_k_spread']:.1f} %" for a, v in f2.items())
     return ours, "by construction", "the model's only length is g/ω²: R_k is exactly constant but for the grid in cm"
 
 
