@@ -432,19 +432,29 @@ def _verbosity_options(p):
     group.add_argument("-q", "--quiet", action="store_true", help="errors only: no warnings, no progress bars")
 
 
+class _StandardError(logging.StreamHandler):
+    """A handler that writes to the standard error of the moment: ``main`` may run again under another one (a
+    test's capture, which is closed once the test ends), and a handler holding the old one would write there."""
+
+    @property
+    def stream(self):
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, _):  # StreamHandler sets it; the property always reads sys.stderr
+        pass
+
+
 def _configure_logging(args):
     """The package's log to standard error: warnings by default, everything with --verbose, errors alone with
     --quiet (which also silences Python's warnings)."""
     level = logging.INFO if args.verbose else logging.ERROR if args.quiet else logging.WARNING
     log = logging.getLogger("sandspin")
     log.setLevel(level)
-    handler = next((h for h in log.handlers if getattr(h, "_sandspin_cli", False)), None)
-    if handler is None:
-        handler = logging.StreamHandler()
+    if not any(isinstance(h, _StandardError) for h in log.handlers):
+        handler = _StandardError()
         handler.setFormatter(logging.Formatter("sandspin: %(message)s"))
-        handler._sandspin_cli = True
         log.addHandler(handler)
-    handler.setStream(sys.stderr)  # the standard error of now: main() may run again, under another
     if args.quiet:
         warnings.simplefilter("ignore")
 

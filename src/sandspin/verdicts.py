@@ -320,9 +320,9 @@ _UNMEASURED = "a frozen kink is placed only 2·5 + 1 grid spacings from the live
 def _turned(s):
     """How long the runs of ``s`` (:func:`sandspin.measurements.settling`) turned, in words."""
     lo, hi = s["rotations"]
-    span = f"{lo}" if lo == hi else f"{lo}–{hi}"
-    state = "all steady" if not s["not_steady"] else f"{s['not_steady']} not steady at the cap of {s['cap']:g}"
-    return f" [{s['segments']} segments to steady, {span} rotations each, {state}]"
+    span = f"{lo:d}" if lo == hi else f"{lo:d}–{hi:d}"  # numeric formats: the report refuses a string here
+    state = "all steady" if s["not_steady"] <= 0 else f"{s['not_steady']:d} not steady at the cap of {s['cap']:g}"
+    return f" [{s['segments']:d} segments to steady, {span} rotations each, {state}]"
 
 
 def _on_settled_runs(key):
@@ -334,10 +334,10 @@ def _on_settled_runs(key):
         def settled_judge(n):
             ours, verdict, why = judge(n)
             s = n.claims[key].get("settling")  # absent from reproductions made before it was recorded
-            if not s or not s["segments"]:
+            if not s or s["segments"] <= 0:
                 return ours, verdict, why
             ours += _turned(s)
-            if s["not_steady"] and verdict in COUNTED:
+            if s["not_steady"] > 0 and verdict in COUNTED:
                 return ours, "open", f"a run reached its cap of {s['cap']:g} rotations unsettled (else: {verdict})"
             return ours, verdict, why
 
