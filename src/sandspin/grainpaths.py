@@ -88,9 +88,10 @@ def ring_circulation(r, v_phi, width, n_rings):
 
 
 def summary(path_ds):
-    """Per band: grains, and the median |drift| per rotation, radial span and |radial change| per rotation, in
-    units of the resolution; the drift over the radial span (the paper's 'no relative azimuthal movement' is
-    a small one); and the share of grains whose path is longer than the resolution per rotation (those that move)."""
+    """Per band: grains, and the median absolute drift per rotation, radial span and absolute radial change per
+    rotation, in units of the resolution; the drift over the radial span (the paper's 'no relative azimuthal
+    movement' is a small one); and the share of grains whose path is longer than the resolution per rotation
+    (those that move)."""
     d = float(path_ds.attrs["grain_diameter"])
     out = {}
     for band in BANDS:
